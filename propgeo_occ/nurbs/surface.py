@@ -1,0 +1,151 @@
+"""Tensor-product NURBS surfaces: immutable data plus vectorised evaluation (A4.4, first
+derivatives), on tensor grids (design matrices) or at scattered (u, v) pairs (gathered basis)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NurbsError
+from .basis import ders_basis_funs, design_matrix
+from .curve import _frozen
+from .knots import breakpoints, find_spans, validate_knots
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class NurbsSurface:
+    """A NURBS surface ``S(u, v)`` in 3D.
+
+    Attributes
+    ----------
+    degree_u, degree_v : int
+    knots_u : (nu + degree_u + 1,) float
+    knots_v : (nv + degree_v + 1,) float
+    ctrl : (nu, nv, 3) float, Euclidean control points
+    weights : (nu, nv) float, all > 0
+    """
+
+    degree_u: int
+    degree_v: int
+    knots_u: np.ndarray
+    knots_v: np.ndarray
+    ctrl: np.ndarray
+    weights: np.ndarray
+
+    def __post_init__(self) -> None:
+        ctrl = np.asarray(self.ctrl, dtype=np.float64)
+        if ctrl.ndim != 3 or ctrl.shape[2] != 3:
+            raise NurbsError(f"surface control net must be (nu, nv, 3), got {ctrl.shape}")
+        weights = np.asarray(self.weights, dtype=np.float64)
+        if weights.shape != ctrl.shape[:2]:
+            raise NurbsError(f"weights {weights.shape} do not match control net {ctrl.shape[:2]}")
+        if not (np.all(np.isfinite(ctrl)) and np.all(np.isfinite(weights))):
+            raise NurbsError("surface control points or weights contain NaN or inf")
+        if np.any(weights <= 0):
+            raise NurbsError("surface weights must be positive")
+        ku = validate_knots(self.knots_u, int(self.degree_u), ctrl.shape[0])
+        kv = validate_knots(self.knots_v, int(self.degree_v), ctrl.shape[1])
+        object.__setattr__(self, "degree_u", int(self.degree_u))
+        object.__setattr__(self, "degree_v", int(self.degree_v))
+        object.__setattr__(self, "knots_u", _frozen(ku))
+        object.__setattr__(self, "knots_v", _frozen(kv))
+        object.__setattr__(self, "ctrl", _frozen(ctrl))
+        object.__setattr__(self, "weights", _frozen(weights))
+
+    @property
+    def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        pu, pv = self.degree_u, self.degree_v
+        return (
+            (float(self.knots_u[pu]), float(self.knots_u[-pu - 1])),
+            (float(self.knots_v[pv]), float(self.knots_v[-pv - 1])),
+        )
+
+    @property
+    def is_rational(self) -> bool:
+        return bool(np.ptp(self.weights) > 1e-14 * self.weights.max())
+
+    def rational_in(self, direction: int) -> bool:
+        """True when the weights vary along ``direction`` (0 = u, 1 = v)."""
+        w = self.weights if direction == 0 else self.weights.T
+        return bool(np.max(np.ptp(w, axis=0)) > 1e-14 * self.weights.max())
+
+    def breakpoints_u(self) -> np.ndarray:
+        return breakpoints(self.knots_u, self.degree_u)
+
+    def breakpoints_v(self) -> np.ndarray:
+        return breakpoints(self.knots_v, self.degree_v)
+
+    def points(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Scattered pairs: (n,), (n,) → (n, 3)."""
+        return surface_derivatives(self, u, v)[0]
+
+    def derivatives(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Scattered pairs → points, S_u, S_v, each (n, 3)."""
+        d = surface_derivatives(self, u, v)
+        return d[0], d[1], d[2]
+
+    def grid_derivatives(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tensor grid: (nu,), (nv,) → points, S_u, S_v, each (nu, nv, 3)."""
+        return surface_grid_derivatives(self, u, v)
+
+    def transformed(self, matrix: np.ndarray, offset: np.ndarray) -> "NurbsSurface":
+        """The surface under ``x -> matrix @ x + offset`` (exact)."""
+        ctrl = self.ctrl @ np.asarray(matrix, dtype=np.float64).T + np.asarray(offset, dtype=np.float64)
+        return NurbsSurface(self.degree_u, self.degree_v, self.knots_u, self.knots_v, ctrl, self.weights)
+
+
+def _homogeneous(surface: NurbsSurface) -> np.ndarray:
+    """(nu, nv, 4) control net ``(w x, w y, w z, w)``."""
+    w = surface.weights[..., None]
+    return np.concatenate([surface.ctrl * w, w], axis=-1)
+
+
+def _divide(h: np.ndarray, hu: np.ndarray, hv: np.ndarray):
+    """Homogeneous point and partials (..., 4) → Euclidean point and first partials (A4.4)."""
+    w = h[..., 3:]
+    pt = h[..., :3] / w
+    su = (hu[..., :3] - hu[..., 3:] * pt) / w
+    sv = (hv[..., :3] - hv[..., 3:] * pt) / w
+    return pt, su, sv
+
+
+def surface_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Point and first partials at scattered (u, v) pairs (A4.4 with k = 1), vectorised.
+
+    Parameters
+    ----------
+    u, v : (n,) float
+    Returns
+    -------
+    (3, n, 3) float: ``S``, ``S_u``, ``S_v``
+    """
+    u = np.asarray(u, dtype=np.float64).ravel()
+    v = np.asarray(v, dtype=np.float64).ravel()
+    pu, pv = surface.degree_u, surface.degree_v
+    su = find_spans(surface.knots_u, pu, u)
+    sv = find_spans(surface.knots_v, pv, v)
+    bu = ders_basis_funs(surface.knots_u, pu, su, u, 1)  # (2, n, pu+1)
+    bv = ders_basis_funs(surface.knots_v, pv, sv, v, 1)  # (2, n, pv+1)
+    iu = su[:, None] - pu + np.arange(pu + 1)[None, :]
+    iv = sv[:, None] - pv + np.arange(pv + 1)[None, :]
+    net = _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]  # (n, pu+1, pv+1, 4)
+    h = np.einsum("ni,nj,nijc->nc", bu[0], bv[0], net)
+    hu = np.einsum("ni,nj,nijc->nc", bu[1], bv[0], net)
+    hv = np.einsum("ni,nj,nijc->nc", bu[0], bv[1], net)
+    return np.stack(_divide(h, hu, hv))
+
+
+def surface_grid_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray):
+    """Point and first partials on the tensor grid ``u × v`` through design matrices.
+
+    Returns three (nu, nv, 3) arrays: ``S``, ``S_u``, ``S_v``.
+    """
+    bu = design_matrix(surface.knots_u, surface.degree_u, u, 1)  # (2, nu, n_ctrl_u)
+    bv = design_matrix(surface.knots_v, surface.degree_v, v, 1)
+    net = _homogeneous(surface)
+    left = np.tensordot(bu, net, axes=([2], [0]))  # (2, nu, n_ctrl_v, 4)
+    h = np.einsum("ick,jc->ijk", left[0], bv[0])
+    hu = np.einsum("ick,jc->ijk", left[1], bv[0])
+    hv = np.einsum("ick,jc->ijk", left[0], bv[1])
+    return _divide(h, hu, hv)

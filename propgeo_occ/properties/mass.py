@@ -1,0 +1,204 @@
+"""Mass properties of a trimmed-NURBS solid by the RIM: volume, area, centroid, the inertia
+tensor (OCCT's convention), principal moments and axes, with an error estimate per quantity."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GeometryError
+from ..quadrature import moment_terms
+from ..quadrature.solid import SolidSums, integrate_faces
+from ..solids import Solid
+
+CLOSURE_TOL = 1e-9  # |∮ n dS| relative to the area above which the surface is not closed
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, slots=True)
+class MassErrors:
+    """Estimated absolute errors of the matching :class:`MassProperties` fields."""
+
+    volume: float
+    area: float
+    mass: float
+    centroid: np.ndarray
+    inertia: np.ndarray
+    principal_moments: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {
+            "volume": self.volume, "area": self.area, "mass": self.mass,
+            "centroid": self.centroid.tolist(), "inertia": self.inertia.tolist(),
+            "principal_moments": self.principal_moments.tolist(),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class MassProperties:
+    """Geometric and mass properties of a solid (all fields computed, none optional).
+
+    Attributes
+    ----------
+    volume, area, mass : float
+    centroid : (3,) float
+    inertia : (3, 3) float, about the centroid, axes parallel to the global ones; diagonal
+        ∫(y² + z²) dm etc., off-diagonal **minus** the products (−∫xy dm): OCCT's
+        ``GProp_GProps.MatrixOfInertia`` convention.
+    inertia_origin : (3, 3) float, the same tensor about the global origin.
+    principal_moments : (3,) float, ascending; principal_axes : (3, 3), row k is the unit axis of
+        moment k (right-handed set).
+    radii_of_gyration : (3,) float, ``sqrt(principal_moments / mass)``.
+    density : float
+    error : per-quantity error estimates
+    n_points : number of surface quadrature points used (all faces, final rules)
+    """
+
+    volume: float
+    area: float
+    mass: float
+    centroid: np.ndarray
+    inertia: np.ndarray
+    inertia_origin: np.ndarray
+    principal_moments: np.ndarray
+    principal_axes: np.ndarray
+    radii_of_gyration: np.ndarray
+    density: float
+    error: MassErrors
+
+    def to_dict(self) -> dict:
+        return {
+            "volume": self.volume, "area": self.area, "mass": self.mass, "density": self.density,
+            "centroid": self.centroid.tolist(), "inertia": self.inertia.tolist(),
+            "inertia_origin": self.inertia_origin.tolist(),
+            "principal_moments": self.principal_moments.tolist(),
+            "principal_axes": self.principal_axes.tolist(),
+            "radii_of_gyration": self.radii_of_gyration.tolist(),
+            "error": self.error.to_dict(),
+        }
+
+
+def inertia_from_second_moments(s: np.ndarray) -> np.ndarray:
+    """(3, 3) matrix of ∫x_i x_j → inertia tensor ``tr(S)·1 − S`` (off-diagonals −∫x_i x_j)."""
+    return np.trace(s) * np.eye(3) - s
+
+
+def _second_moment_matrix(m: np.ndarray) -> np.ndarray:
+    xx, yy, zz, xy, yz, xz = m[5:11]
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def _derived(m: np.ndarray, origin: np.ndarray, density: float) -> dict:
+    """All reported quantities from the moment vector about ``origin``."""
+    vol = m[1]
+    c_rel = m[2:5] / vol
+    s_c = _second_moment_matrix(m) - vol * np.outer(c_rel, c_rel)
+    centroid = origin + c_rel
+    inertia = density * inertia_from_second_moments(s_c)
+    inertia_o = density * inertia_from_second_moments(s_c + vol * np.outer(centroid, centroid))
+    return {
+        "volume": vol, "area": m[0], "mass": density * vol, "centroid": centroid,
+        "inertia": inertia, "inertia_origin": inertia_o,
+        "principal_moments": np.linalg.eigvalsh(0.5 * (inertia + inertia.T)),
+    }
+
+
+def _principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    vals, vecs = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    axes = vecs.T.copy()
+    # Deterministic signs: largest component positive; then make the set right-handed.
+    idx = np.argmax(np.abs(axes), axis=1)
+    axes *= np.sign(axes[np.arange(3), idx])[:, None]
+    if np.linalg.det(axes) < 0:
+        axes[2] *= -1
+    return vals, axes
+
+
+def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float) -> dict:
+    """First-order propagation of the moment errors ``dm`` to every derived quantity: the sum
+    over moments of |effect of perturbing that moment by its error|."""
+    base = _derived(m, origin, density)
+    err = {k: np.zeros_like(np.asarray(v, dtype=float)) for k, v in base.items()}
+    for j in np.flatnonzero(dm[:11] > 0):
+        mp = m.copy()
+        mp[j] += dm[j]
+        pert = _derived(mp, origin, density)
+        for k in err:
+            err[k] = err[k] + np.abs(np.asarray(pert[k]) - np.asarray(base[k]))
+    return err
+
+
+def solid_origin(solid: Solid) -> np.ndarray:
+    """The RIM reference point: the centre of the solid's control box (keeps the moment sums
+    well conditioned for solids far from the global origin)."""
+    box = solid.control_box()
+    return 0.5 * (box[0] + box[1])
+
+
+def check_closed(solid: Solid, sums: SolidSums) -> None:
+    gap = float(np.linalg.norm(sums.value[11:14]))
+    area = float(sums.value[0])
+    if not area > 0 or gap > CLOSURE_TOL * area + sums.error[11:14].sum():
+        raise GeometryError(
+            f"{solid.name or 'solid'} is not closed: its faces leave a vector-area gap of "
+            f"{gap:.3g} against a surface area of {area:.6g}"
+        )
+    if sums.value[1] <= 0:
+        raise GeometryError(
+            f"{solid.name or 'solid'} has non-positive volume {sums.value[1]:.6g}: its faces "
+            "are oriented inward"
+        )
+
+
+def mass_properties(
+    solid: Solid,
+    density: float = 1.0,
+    *,
+    gauss_points: int | None = None,
+    rtol: float = 1e-15,
+) -> MassProperties:
+    """Volume, area, centroid and inertia of ``solid`` by the 3D RIM (paper eq. 42-47).
+
+    Parameters
+    ----------
+    density : uniform density (mass = density · volume; inertia scales with it)
+    gauss_points : force this many Gauss points per span in every direction (the paper used 6);
+        by default the order is chosen per face from the integrand's degree and rationality and
+        spans are bisected until the a-posteriori estimate is below ``rtol`` of the totals.
+
+    The polynomial moment integrands are exact for polynomial faces at the default orders;
+    rational faces converge geometrically and are checked by a second, higher-order rule,
+    whose difference (plus a round-off bound) is reported in ``error``.
+    """
+    density = float(density)
+    if not (math.isfinite(density) and density > 0):
+        raise GeometryError(f"density must be positive and finite, got {density}")
+    if gauss_points is not None and not (isinstance(gauss_points, int) and 1 <= gauss_points <= 200):
+        raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
+    origin = solid_origin(solid)
+    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol)
+    check_closed(solid, sums)
+    d = _derived(sums.value, origin, density)
+    e = _propagate(sums.value, sums.error, origin, density)
+    vals, axes = _principal_axes(d["inertia"])
+    # Weyl: eigenvalues move no more than the matrix norm of the perturbation.
+    pm_err = np.maximum(e["principal_moments"], np.linalg.norm(e["inertia"]))
+    errors = MassErrors(
+        float(e["volume"]), float(e["area"]), float(e["mass"]),
+        _frozen(e["centroid"]), _frozen(e["inertia"]), _frozen(pm_err),
+    )
+    return MassProperties(
+        volume=float(d["volume"]), area=float(d["area"]), mass=float(d["mass"]),
+        centroid=_frozen(d["centroid"]), inertia=_frozen(d["inertia"]),
+        inertia_origin=_frozen(d["inertia_origin"]), principal_moments=_frozen(vals),
+        principal_axes=_frozen(axes),
+        radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
+        density=density, error=errors,
+    )

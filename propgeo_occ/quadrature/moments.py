@@ -1,0 +1,43 @@
+"""The integrands of the 3D RIM for the polynomial moments: volume, first and second moments
+of the solid and the surface area, as rows of one array (paper eq. 42-47).
+
+With the radial integral of eq. (43) done in closed form for a monomial of degree k,
+``∫₀¹ t^(k+2) dt = 1/(k+3)``, the RIM turns every volume moment into a surface integral:
+
+    ∫_Ω x^a dV = 1/(k+3) ∫_S x^a (x · n) dS,       k = |a|,
+
+with x measured from the RIM origin. Rows: 0 area, 1 volume, 2-4 ∫x, ∫y, ∫z,
+5-10 ∫xx, ∫yy, ∫zz, ∫xy, ∫yz, ∫xz, and 11-13 the vector area ∫n dS, which vanishes on a
+closed surface (the closure check).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+N_ROWS = 14
+ROW_NAMES = ("area", "volume", "x", "y", "z", "xx", "yy", "zz", "xy", "yz", "xz", "nx", "ny", "nz")
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2))
+
+
+def moment_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Moment integrands at surface points.
+
+    Parameters
+    ----------
+    x : (n, 3) float, points relative to the RIM origin
+    normal : (n, 3) float, outward ``S_u × S_v`` (not normalised: it carries the area element)
+    Returns
+    -------
+    (14, n) float; multiply by the parametric quadrature weights and sum.
+    """
+    xn = np.einsum("ij,ij->i", x, normal)
+    out = np.empty((N_ROWS, x.shape[0]))
+    out[0] = np.linalg.norm(normal, axis=1)
+    out[1] = xn / 3.0
+    out[2:5] = (x * (xn / 4.0)[:, None]).T
+    xn5 = xn / 5.0
+    for r, (i, j) in enumerate(_PAIRS, start=5):
+        out[r] = x[:, i] * x[:, j] * xn5
+    out[11:14] = normal.T
+    return out

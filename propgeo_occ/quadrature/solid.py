@@ -1,0 +1,70 @@
+"""Quadrature over all faces of a solid with an a-posteriori error estimate per row.
+
+Every face is integrated with its default rule and with a higher one; the higher result is
+kept and the difference is its error estimate (an over-estimate, since the higher rule
+converges faster). A face whose estimate is not below ``rtol`` of the solid's scale gets its
+spans bisected, up to ``max_refine`` times. With a forced ``gauss_points`` (the paper's fixed
+rule) the forced-rule value is returned and the higher rule only measures its error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..solids import Solid
+from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule
+
+EPS = np.finfo(float).eps
+ROUNDOFF_FACTOR = 4.0  # round-off bound: this many ulps of the sum of |contributions|
+
+
+@dataclass(frozen=True, slots=True)
+class SolidSums:
+    """Face-summed integrals of one integrand over a solid.
+
+    value, error, abs_sum : (rows,) — the integral, its estimated error (quadrature difference
+    plus a round-off bound), and the sum of absolute contributions.
+    rules : the rule each face was finally integrated with.
+    """
+
+    value: np.ndarray
+    error: np.ndarray
+    abs_sum: np.ndarray
+    rules: tuple[FaceRule, ...]
+
+
+def integrate_faces(
+    solid: Solid,
+    origin: np.ndarray,
+    terms: Terms,
+    *,
+    gauss_points: int | None = None,
+    rtol: float = 1e-15,
+    max_refine: int = 4,
+) -> SolidSums:
+    lo_list, hi_list, abs_list, rules = [], [], [], []
+    for face in solid.faces:  # a loop over faces; every face is integrated in one batch
+        rule = fixed_rule(gauss_points) if gauss_points else default_rule(face)
+        lo, _ = face_sums(face, origin, terms, rule)
+        hi, ab = face_sums(face, origin, terms, rule.raised())
+        lo_list.append(lo)
+        hi_list.append(hi)
+        abs_list.append(ab)
+        rules.append(rule)
+    lo, hi, ab = np.array(lo_list), np.array(hi_list), np.array(abs_list)
+    if not gauss_points:
+        scale = np.maximum(np.abs(hi).sum(axis=0), np.finfo(float).tiny)
+        for _ in range(max_refine):
+            bad = np.flatnonzero(np.any(np.abs(hi - lo) > np.maximum(rtol * scale, 4 * ROUNDOFF_FACTOR * EPS * ab), axis=1))
+            if bad.size == 0:
+                break
+            for f in bad:
+                rules[f] = rules[f].refined()
+                lo[f], _ = face_sums(solid.faces[f], origin, terms, rules[f])
+                hi[f], ab[f] = face_sums(solid.faces[f], origin, terms, rules[f].raised())
+    value = lo.sum(axis=0) if gauss_points else hi.sum(axis=0)
+    abs_sum = ab.sum(axis=0)
+    error = np.abs(hi - lo).sum(axis=0) + ROUNDOFF_FACTOR * EPS * abs_sum
+    return SolidSums(value, error, abs_sum, tuple(rules))

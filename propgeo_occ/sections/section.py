@@ -1,0 +1,288 @@
+"""A 2D section in the paper's input form (Tables 1-2): numbered points plus segments
+``(from, to, r)``. Validated, chained into closed loops, nested into outer boundaries and holes,
+and oriented (material on the left: outer loops counter-clockwise, holes clockwise)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SectionError
+from ..nurbs import NurbsCurve
+from .segments import TWO_PI, Segment, contact_points
+
+DEFAULT_REL_TOL = 1e-9
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Loop:
+    """A closed chain of segments, oriented with the section's material on its left.
+
+    ``depth`` is the number of other loops enclosing it: even = outer boundary, odd = hole.
+    """
+
+    segments: tuple[Segment, ...]
+    depth: int
+
+    @property
+    def is_hole(self) -> bool:
+        return self.depth % 2 == 1
+
+    @property
+    def signed_area(self) -> float:
+        return math.fsum(s.area_term() for s in self.segments)
+
+    def curves(self) -> tuple[NurbsCurve, ...]:
+        """The exact NURBS curves of the loop, in order, each running with the loop."""
+        return tuple(s.to_nurbs() for s in self.segments)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Section:
+    """A validated plane section. Build it with :meth:`from_table`, :meth:`from_dict` or
+    :meth:`from_json`; every problem raises :class:`~propgeo_occ.errors.SectionError`.
+
+    Attributes
+    ----------
+    points : (n, 2) float, the input points (P1 is row 0)
+    segments : (m, 3) float, the input ``(from, to, r)`` rows, point numbers 1-based
+    loops : the closed loops, oriented, outer boundaries and holes
+    units : the declared length unit, or None
+    tol : the absolute length tolerance used for closure and contact tests
+    """
+
+    points: np.ndarray
+    segments: np.ndarray
+    loops: tuple[Loop, ...]
+    units: str | None
+    tol: float
+
+    # --- constructors -----------------------------------------------------------------------
+    @classmethod
+    def from_table(cls, points, segments, *, units: str | None = None, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+        """Build from a point table and a segment table (1-based point numbers).
+
+        ``rel_tol`` (default 1e-9) times the bounding-box diagonal of the points is the absolute
+        tolerance for zero lengths, the half-chord radius check and segment contacts.
+        """
+        pts, segs = _parse_tables(points, segments)
+        span = float(np.hypot(*(pts.max(0) - pts.min(0)))) if len(pts) else 0.0
+        tol = rel_tol * max(span, np.finfo(float).tiny)
+        segment_objs = _make_segments(pts, segs, tol)
+        _check_point_use(pts, segs)
+        chains = _chain_loops(segment_objs, segs)
+        _check_contacts(chains, tol)
+        loops = _nest_and_orient(chains)
+        pts.flags.writeable = False
+        segs.flags.writeable = False
+        return cls(pts, segs, loops, units, tol)
+
+    @classmethod
+    def from_dict(cls, data: dict, *, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+        """Build from ``{"points": [[x, y], ...], "segments": [[i, j, r], ...], "units": "mm"}``."""
+        if not isinstance(data, dict) or "points" not in data or "segments" not in data:
+            raise SectionError('section data must be an object with "points" and "segments"')
+        units = data.get("units")
+        if units is not None and not isinstance(units, str):
+            raise SectionError(f'"units" must be a string, got {units!r}')
+        return cls.from_table(data["points"], data["segments"], units=units, rel_tol=rel_tol)
+
+    @classmethod
+    def from_json(cls, path: str | Path, *, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+        """Read a section JSON file (see :meth:`from_dict` for the form)."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise SectionError(f"cannot read section file {path}: {exc.strerror or exc}") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise SectionError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+        try:
+            return cls.from_dict(data, rel_tol=rel_tol)
+        except SectionError as exc:
+            raise SectionError(f"{path}: {exc}") from None
+
+    def to_dict(self) -> dict:
+        out = {
+            "points": self.points.tolist(),
+            "segments": [[int(i), int(j), float(r)] for i, j, r in self.segments],
+        }
+        if self.units:
+            out["units"] = self.units
+        return out
+
+    def moved(self, angle_deg: float = 0.0, offset=(0.0, 0.0), mirror: bool = False) -> "Section":
+        """The same section rotated by ``angle_deg`` about the origin, optionally mirrored in the
+        x axis first, then translated. A mirror reverses every arc's turning sense."""
+        pts = self.points * ([1.0, -1.0] if mirror else [1.0, 1.0])
+        c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+        pts = pts @ np.array([[c, -s], [s, c]]).T + np.asarray(offset, dtype=float)
+        segs = self.segments.copy()
+        if mirror:
+            segs[:, 2] *= -1
+        return Section.from_table(pts, segs, units=self.units)
+
+    # --- derived ----------------------------------------------------------------------------
+    @property
+    def outer_loops(self) -> tuple[Loop, ...]:
+        return tuple(l for l in self.loops if not l.is_hole)
+
+    @property
+    def holes(self) -> tuple[Loop, ...]:
+        return tuple(l for l in self.loops if l.is_hole)
+
+    def extent(self, direction) -> tuple[float, float]:
+        """Exact min and max of ``direction · x`` over the boundary (arcs' bulges included)."""
+        d = np.asarray(direction, dtype=float)
+        ext = [s.extent(d) for l in self.loops for s in l.segments]
+        return min(e[0] for e in ext), max(e[1] for e in ext)
+
+    def bounding_box(self) -> np.ndarray:
+        """Exact (2, 2) box ``[[xmin, ymin], [xmax, ymax]]``."""
+        (x0, x1), (y0, y1) = self.extent([1.0, 0.0]), self.extent([0.0, 1.0])
+        return np.array([[x0, y0], [x1, y1]])
+
+
+# --- validation steps -------------------------------------------------------------------------
+def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        pts = np.array(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SectionError("points must be a list of [x, y] numbers") from None
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+        raise SectionError(f"points must be a list of at least two [x, y] pairs, got shape {pts.shape}")
+    bad = np.flatnonzero(~np.all(np.isfinite(pts), axis=1))
+    if bad.size:
+        i = int(bad[0])
+        raise SectionError(f"point P{i + 1} is not finite: {pts[i].tolist()}")
+    try:
+        segs = np.array(segments, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SectionError("segments must be a list of [from, to, r] numbers") from None
+    if segs.ndim != 2 or segs.shape[1] != 3 or segs.shape[0] < 2:
+        raise SectionError(f"segments must be a list of at least two [from, to, r] rows, got shape {segs.shape}")
+    for k, (i, j, r) in enumerate(segs, start=1):
+        if not math.isfinite(r):
+            raise SectionError(f"segment {k}: radius is not finite ({r})")
+        for q in (i, j):
+            if not (math.isfinite(q) and q == int(q) and 1 <= q <= len(pts)):
+                raise SectionError(f"segment {k}: point number {q} is not one of P1..P{len(pts)}")
+        if i == j:
+            raise SectionError(f"segment {k} (P{int(i)}-P{int(j)}) starts and ends at the same point")
+    return pts, segs
+
+
+def _make_segments(pts: np.ndarray, segs: np.ndarray, tol: float) -> list[Segment]:
+    out = []
+    for k, (i, j, r) in enumerate(segs, start=1):
+        i, j = int(i), int(j)
+        seg = Segment(pts[i - 1], pts[j - 1], float(r), k, (f"P{i}", f"P{j}"))
+        c = seg.chord
+        if c <= tol:
+            raise SectionError(f"{seg.where} has zero length (the points coincide: {pts[i - 1].tolist()})")
+        if seg.is_arc and abs(seg.radius) < 0.5 * c - tol:
+            raise SectionError(
+                f"{seg.where}: arc radius |r| = {abs(seg.radius):g} is smaller than half the chord "
+                f"({0.5 * c:g}); no circle of that radius passes through "
+                f"{seg.labels[0]} {pts[i - 1].tolist()} and {seg.labels[1]} {pts[j - 1].tolist()}"
+            )
+        if seg.is_arc and abs(seg.radius) < 0.5 * c:  # within tol of a half circle
+            seg = Segment(seg.start, seg.end, math.copysign(0.5 * c, seg.radius), k, seg.labels)
+        out.append(seg)
+    return out
+
+
+def _check_point_use(pts: np.ndarray, segs: np.ndarray) -> None:
+    ends = segs[:, :2].astype(int).ravel()
+    uses = np.bincount(ends, minlength=len(pts) + 1)[1:]
+    for p in range(1, len(pts) + 1):
+        n = int(uses[p - 1])
+        if n == 2:
+            continue
+        which = [k + 1 for k in range(len(segs)) if p in segs[k, :2].astype(int)]
+        names = ", ".join(f"{k} (P{int(segs[k - 1, 0])}-P{int(segs[k - 1, 1])})" for k in which)
+        if n == 0:
+            raise SectionError(f"point P{p} is used by no segment (every point must join two segments)")
+        if n == 1:
+            raise SectionError(
+                f"open loop: point P{p} ends only segment {names}; no other segment continues from it"
+            )
+        raise SectionError(f"point P{p} is used by {n} segments ({names}); a boundary point joins exactly two")
+
+
+def _chain_loops(segments: list[Segment], segs: np.ndarray) -> list[list[Segment]]:
+    """Chain segments into closed loops, reversing any that run against their neighbours."""
+    by_point: dict[int, list[int]] = {}
+    for k, (i, j, _) in enumerate(segs):
+        by_point.setdefault(int(i), []).append(k)
+        by_point.setdefault(int(j), []).append(k)
+    used = np.zeros(len(segments), dtype=bool)
+    loops = []
+    for first in range(len(segments)):
+        if used[first]:
+            continue
+        chain = []
+        k, at = first, int(segs[first, 0])
+        while not used[k]:
+            used[k] = True
+            i, j = int(segs[k, 0]), int(segs[k, 1])
+            seg = segments[k] if i == at else segments[k].reversed()
+            at = j if i == at else i
+            chain.append(seg)
+            nxt = [m for m in by_point[at] if m != k]
+            k = nxt[0]
+        loops.append(chain)
+    return loops
+
+
+def _bbox(seg: Segment) -> np.ndarray:
+    (x0, x1), (y0, y1) = seg.extent(np.array([1.0, 0.0])), seg.extent(np.array([0.0, 1.0]))
+    return np.array([x0, y0, x1, y1])
+
+
+def _check_contacts(chains: list[list[Segment]], tol: float) -> None:
+    """Reject crossing, touching or overlapping segments (self-intersection, overlapping loops).
+
+    Broad phase: vectorised bounding-box overlap over all pairs; narrow phase: exact
+    line/arc intersection for the candidate pairs only.
+    """
+    flat = [(li, s) for li, chain in enumerate(chains) for s in chain]
+    boxes = np.array([_bbox(s) for _, s in flat])
+    lo, hi = boxes[:, :2] - tol, boxes[:, 2:] + tol
+    overlap = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
+    cand = np.argwhere(np.triu(overlap, 1))
+    for a, b in cand:
+        (la, s), (lb, t) = flat[a], flat[b]
+        shared = [p for p in (s.start, s.end) if any(np.array_equal(p, q) for q in (t.start, t.end))]
+        pts = contact_points(s, t, tol)
+        kind = "self-intersection" if la == lb else "overlapping loops"
+        if isinstance(pts, str):
+            raise SectionError(f"{kind}: {s.where} and {t.where} overlap along a common piece")
+        for p in pts:
+            if all(math.hypot(*(p - q)) > 10 * tol for q in shared):
+                raise SectionError(
+                    f"{kind}: {s.where} and {t.where} meet at ({p[0]:.6g}, {p[1]:.6g})"
+                )
+
+
+def _winding(chain: list[Segment], q: np.ndarray) -> int:
+    return round(math.fsum(s.winding_angle(q) for s in chain) / TWO_PI)
+
+
+def _nest_and_orient(chains: list[list[Segment]]) -> tuple[Loop, ...]:
+    loops = []
+    for i, chain in enumerate(chains):
+        q = chain[0].start
+        depth = sum(1 for j, other in enumerate(chains) if j != i and _winding(other, q) != 0)
+        area = math.fsum(s.area_term() for s in chain)
+        want_ccw = depth % 2 == 0
+        if (area > 0) != want_ccw:
+            chain = [s.reversed() for s in reversed(chain)]
+        loops.append(Loop(tuple(chain), depth))
+    return tuple(loops)

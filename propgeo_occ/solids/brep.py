@@ -1,0 +1,62 @@
+"""The B-rep data model: a solid is a set of trimmed NURBS faces. Faces from our builders and
+faces read from STEP files meet here; nothing downstream knows where a face came from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GeometryError
+from ..nurbs import NurbsCurve, NurbsSurface
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TrimmedFace:
+    """A NURBS surface restricted to a region of its (u, v) domain.
+
+    Attributes
+    ----------
+    surface : the underlying NURBS surface
+    loops : trimming loops in the (u, v) domain, each a tuple of 2D NURBS curves running head to
+        tail, oriented with the face's region on their left (outer loops counter-clockwise, holes
+        clockwise, in parameter space). Empty: the face is the whole, untrimmed surface.
+    reversed : False when ``S_u × S_v`` points out of the solid, True when it points in.
+    name : where the face came from, for messages ("side of segment 12", "face 7 of solid 1").
+    """
+
+    surface: NurbsSurface
+    loops: tuple[tuple[NurbsCurve, ...], ...] = ()
+    reversed: bool = False
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        for k, loop in enumerate(self.loops):
+            for c in loop:
+                if c.dim != 2:
+                    raise GeometryError(f"{self.name or 'face'}: trimming loop {k} has a {c.dim}D curve")
+
+    @property
+    def is_trimmed(self) -> bool:
+        return bool(self.loops)
+
+    @property
+    def sign(self) -> float:
+        return -1.0 if self.reversed else 1.0
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Solid:
+    """A closed solid bounded by trimmed NURBS faces with consistent outward orientation."""
+
+    faces: tuple[TrimmedFace, ...]
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.faces:
+            raise GeometryError(f"solid {self.name!r} has no faces")
+
+    def control_box(self) -> np.ndarray:
+        """(2, 3) box of all control points; it contains the solid (convex-hull property)."""
+        pts = np.concatenate([f.surface.ctrl.reshape(-1, 3) for f in self.faces])
+        return np.array([pts.min(0), pts.max(0)])
