@@ -17,7 +17,7 @@ from ..solids import Solid
 from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule
 
 EPS = np.finfo(float).eps
-ROUNDOFF_FACTOR = 4.0  # round-off bound: this many ulps of the sum of |contributions|
+ROUNDOFF_FACTOR = 16.0  # round-off bound: ulps of the sum of |contributions| (evaluation + summation)
 
 
 @dataclass(frozen=True, slots=True)

@@ -172,7 +172,7 @@ def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
             raise SectionError(f"segment {k}: radius is not finite ({r})")
         for q in (i, j):
             if not (math.isfinite(q) and q == int(q) and 1 <= q <= len(pts)):
-                raise SectionError(f"segment {k}: point number {q} is not one of P1..P{len(pts)}")
+                raise SectionError(f"segment {k}: point number {q:g} is not one of P1..P{len(pts)}")
         if i == j:
             raise SectionError(f"segment {k} (P{int(i)}-P{int(j)}) starts and ends at the same point")
     return pts, segs
@@ -192,7 +192,9 @@ def _make_segments(pts: np.ndarray, segs: np.ndarray, tol: float) -> list[Segmen
                 f"({0.5 * c:g}); no circle of that radius passes through "
                 f"{seg.labels[0]} {pts[i - 1].tolist()} and {seg.labels[1]} {pts[j - 1].tolist()}"
             )
-        if seg.is_arc and abs(seg.radius) < 0.5 * c:  # within tol of a half circle
+        if seg.is_arc and abs(abs(seg.radius) - 0.5 * c) <= tol:
+            # Within tol of a half circle: make it exact. The sweep of a near-half circle is
+            # ill-conditioned in (chord, radius) (an error δ in r moves it by √δ), its points are not.
             seg = Segment(seg.start, seg.end, math.copysign(0.5 * c, seg.radius), k, seg.labels)
         out.append(seg)
     return out
@@ -278,7 +280,8 @@ def _winding(chain: list[Segment], q: np.ndarray) -> int:
 def _nest_and_orient(chains: list[list[Segment]]) -> tuple[Loop, ...]:
     loops = []
     for i, chain in enumerate(chains):
-        q = chain[0].start
+        # A generic point of the loop (not a vertex: symmetric input puts vertices on chords).
+        q = chain[0].point_at(1.0 / math.pi)
         depth = sum(1 for j, other in enumerate(chains) if j != i and _winding(other, q) != 0)
         area = math.fsum(s.area_term() for s in chain)
         want_ccw = depth % 2 == 0

@@ -54,15 +54,17 @@ class Segment:
         a, b, r = self.start, self.end, self.radius
         d = b - a
         c = math.hypot(*d)
-        h = math.sqrt(max(r * r - 0.25 * c * c, 0.0))
+        h = math.sqrt(max((abs(r) - 0.5 * c) * (abs(r) + 0.5 * c), 0.0))
         left = np.array([-d[1], d[0]]) / c
         return 0.5 * (a + b) + math.copysign(h, r) * left
 
     @property
     def sweep(self) -> float:
         """Signed sweep angle in radians (positive = counter-clockwise), |sweep| <= π."""
-        ratio = min(1.0, self.chord / (2.0 * abs(self.radius)))
-        return math.copysign(2.0 * math.asin(ratio), self.radius)
+        half = 0.5 * self.chord
+        r = abs(self.radius)
+        h = math.sqrt(max((r - half) * (r + half), 0.0))
+        return math.copysign(2.0 * math.atan2(half, h), self.radius)
 
     @property
     def start_angle(self) -> float:
@@ -104,7 +106,11 @@ class Segment:
     def winding_angle(self, q: np.ndarray) -> float:
         """Angle the segment subtends as seen from ``q`` (exact; sums to 2π·winding number)."""
         a, b = self.start - q, self.end - q
-        ang = math.atan2(_cross(a, b), float(a @ b))
+        cr, dot = _cross(a, b), float(a @ b)
+        if self.is_arc and dot < 0 and abs(cr) <= 1e-14 * math.hypot(*a) * math.hypot(*b):
+            # q on the chord, between the ends: the arc passes it on its bulge side.
+            return math.copysign(math.pi, self.radius)
+        ang = math.atan2(cr, dot)
         if self.is_arc:
             c = self.center
             inside_disc = math.hypot(*(q - c)) < abs(self.radius)
@@ -113,6 +119,13 @@ class Segment:
             if inside_disc and bulge:
                 ang += math.copysign(TWO_PI, self.radius)
         return ang
+
+    def point_at(self, t: float) -> np.ndarray:
+        """The point at fraction ``t`` of the segment (by angle on an arc)."""
+        if not self.is_arc:
+            return self.start + t * (self.end - self.start)
+        ang = self.start_angle + t * self.sweep
+        return self.center + abs(self.radius) * np.array([math.cos(ang), math.sin(ang)])
 
     def to_nurbs(self) -> NurbsCurve:
         """The exact NURBS curve: degree 1 for a line, rational quadratic for an arc."""
