@@ -111,11 +111,44 @@ def _tensor_sums(s: NurbsSurface, sign: float, origin, terms: Terms, rule: FaceR
     return contrib.sum(axis=1), np.abs(contrib).sum(axis=1)
 
 
-def boundary_grid(curves: list[NurbsCurve], n: int, pieces: int = 1):
-    """Gauss points on every span of a set of 2D curves: points (m, 2), tangents (m, 2), weights (m,)."""
+CROSSING_SAMPLES = 32  # sign-change search per span for knot-line crossings
+
+
+def knot_crossings(curve: NurbsCurve, knots_u: np.ndarray, knots_v: np.ndarray) -> np.ndarray:
+    """Parameters where a 2D trimming curve crosses the lines u = κ (κ in ``knots_u``) or
+    v = κ (``knots_v``): sign changes on a sample of every span, then bisection to round-off,
+    all brackets at once. Tangential touches (no sign change) need no split."""
+    if knots_u.size == 0 and knots_v.size == 0:
+        return np.empty(0)
+    bp = curve.breakpoints()
+    grid = (bp[:-1, None] + np.diff(bp)[:, None] * np.linspace(0.0, 1.0, CROSSING_SAMPLES + 1)[None, :]).ravel()
+    pts = curve.points(grid)
+    levels = np.concatenate([knots_u, knots_v])
+    coord = np.concatenate([np.zeros(knots_u.size, int), np.ones(knots_v.size, int)])
+    f = pts[:, coord] - levels  # (samples, levels)
+    k, j = np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    if k.size == 0:
+        return np.empty(0)
+    lo, hi = grid[k], grid[k + 1]
+    flo = f[k, j]
+    for _ in range(60):  # bisection over all brackets together
+        mid = 0.5 * (lo + hi)
+        fm = curve.points(mid)[np.arange(mid.size), coord[j]] - levels[j]
+        left = np.sign(fm) == np.sign(flo)
+        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+        flo = np.where(left, fm, flo)
+    return np.unique(0.5 * (lo + hi))
+
+
+def boundary_grid(curves: list[NurbsCurve], n: int, pieces: int = 1, knots_u=None, knots_v=None):
+    """Gauss points on every span of a set of 2D curves (spans also split at crossings with the
+    given knot lines): points (m, 2), tangents (m, 2), weights (m,)."""
     q, dq, w = [], [], []
+    ku = np.empty(0) if knots_u is None else knots_u
+    kv = np.empty(0) if knots_v is None else knots_v
     for c in curves:  # a loop over curves, not over points
-        t, wt = span_grid(subdivide(c.breakpoints(), pieces), n)
+        breaks = np.union1d(c.breakpoints(), knot_crossings(c, ku, kv))
+        t, wt = span_grid(subdivide(breaks, pieces), n)
         d = curve_derivatives(c, t, 1)
         q.append(d[0])
         dq.append(d[1])
@@ -149,11 +182,12 @@ def uv_origin(face: TrimmedFace) -> np.ndarray:
 def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
     s = face.surface
     curves = [c for loop in face.loops for c in loop]
-    q, dq, wq = boundary_grid(curves, rule.a, rule.pieces)
+    ku, kv = s.breakpoints_u()[1:-1], s.breakpoints_v()[1:-1]
+    q, dq, wq = boundary_grid(curves, rule.a, rule.pieces, ku, kv)
     o = uv_origin(face)
     p = q - o
     jac = p[:, 0] * dq[:, 1] - p[:, 1] * dq[:, 0]
-    br = radial_breaks(o, p, s.breakpoints_u()[1:-1], s.breakpoints_v()[1:-1])
+    br = radial_breaks(o, p, ku, kv)
     if rule.pieces > 1:
         br = np.sort(np.concatenate([br, (br[:, :-1, None] + np.diff(br, axis=1)[..., None] * (np.arange(1, rule.pieces) / rule.pieces)).reshape(len(br), -1)], axis=1), axis=1)
     x, w = gauss_legendre(rule.b)

@@ -150,23 +150,24 @@ class Section:
 
 
 # --- validation steps -------------------------------------------------------------------------
-def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
+def _as_table(rows, what: str, form: str, width: int) -> np.ndarray:
+    """Rows of numbers as an (n, width) float array, n >= 2, or a SectionError saying what."""
     try:
-        pts = np.array(points, dtype=np.float64)
+        table = np.array(rows, dtype=np.float64)
     except (TypeError, ValueError):
-        raise SectionError("points must be a list of [x, y] numbers") from None
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
-        raise SectionError(f"points must be a list of at least two [x, y] pairs, got shape {pts.shape}")
+        raise SectionError(f"{what} must be a list of {form} numbers") from None
+    if table.ndim != 2 or table.shape[1] != width or table.shape[0] < 2:
+        raise SectionError(f"{what} must be a list of at least two {form} rows, got shape {table.shape}")
+    return table
+
+
+def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
+    pts = _as_table(points, "points", "[x, y]", 2)
     bad = np.flatnonzero(~np.all(np.isfinite(pts), axis=1))
     if bad.size:
         i = int(bad[0])
         raise SectionError(f"point P{i + 1} is not finite: {pts[i].tolist()}")
-    try:
-        segs = np.array(segments, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise SectionError("segments must be a list of [from, to, r] numbers") from None
-    if segs.ndim != 2 or segs.shape[1] != 3 or segs.shape[0] < 2:
-        raise SectionError(f"segments must be a list of at least two [from, to, r] rows, got shape {segs.shape}")
+    segs = _as_table(segments, "segments", "[from, to, r]", 3)
     for k, (i, j, r) in enumerate(segs, start=1):
         if not math.isfinite(r):
             raise SectionError(f"segment {k}: radius is not finite ({r})")
