@@ -52,30 +52,42 @@ def _solid_command(args) -> int:
         solid = revolve(section, (x0, y0), (dx, dy), args.angle)
         title = f"{args.section}: revolved {args.angle:g}° about ({x0:g}, {y0:g}) + t({dx:g}, {dy:g})"
     props = mass_properties(solid, args.density, gauss_points=args.gauss_points)
+    if args.step:
+        from .occ.export import export_solid
+
+        model_unit = section.units or "mm"
+        path = export_solid(solid, props, args.step, model_unit=model_unit, file_unit=args.step_units or model_unit, name=Path(args.section).stem)
+        title += f"\n  STEP: {path}"
     print(_props_json(props) if args.json else _props_table(props, title))
     return EXIT_OK
 
 
 def _validate_command(args) -> int:
+    from .errors import PropgeoError
     from .validate.run import run_suite
 
-    out = None if args.no_report else Path(args.out)
-    rows = run_suite(out, args.tolerance)
+    if not (0 < args.eps < 1e-3):
+        raise PropgeoError("--eps must be in (0, 1e-3): OCCT is not adaptive above that")
+    out = None if args.no_report else Path(args.report)
+    rows = run_suite(out, eps=args.eps, tolerance=args.tolerance)
     if args.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        print(f"{'case':16s} {'faces':>5s} {'volume':>9s} {'area':>9s} {'centroid':>9s} {'inertia':>9s}  verdict")
-        for r in rows:
-            if "diff" not in r:
-                print(f"{r['name']:16s} {'':>5s} {r.get('error', '')}")
-                continue
-            d = r["diff"]
-            print(f"{r['name']:16s} {r['faces']:5d} {d['volume']:9.1e} {d['area']:9.1e} {d['centroid']:9.1e} {d['inertia']:9.1e}  {r['verdict']}")
-        n_pass = sum(r["verdict"] == "pass" for r in rows)
-        print(f"{n_pass} of {len(rows)} cases agree with their closed forms to {args.tolerance:.0e} (relative)")
-        if out is not None:
-            print(f"report: {out / 'report.md'}, {out / 'report.json'}")
-    return EXIT_OK if all(r["verdict"] == "pass" for r in rows) else EXIT_FAIL
+        print(json.dumps(rows, indent=1))
+        return EXIT_OK if all(r["verdict"] == "pass" for r in rows) else EXIT_FAIL
+    cols = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
+    print("worst relative error against the closed form, per engine:")
+    print(f"{'case':15s} {'faces':>5s} {'RIM':>8s} {'OCCT def':>8s} {'OCCT ad':>8s} {'NURBS def':>9s} {'NURBS ad':>8s} {'b123d/cq':>8s}  verdict")
+    for r in rows:
+        if "errors" not in r:
+            print(f"{r['name']:15s} error: {r.get('error', '')}")
+            continue
+        w = [max(r["errors"][k].values()) for k in cols]
+        print(f"{r['name']:15s} {r['faces']:5d} {w[0]:8.1e} {w[1]:8.1e} {w[2]:8.1e} {w[3]:9.1e} {w[4]:8.1e} "
+              f"{max(r['twin_agreement'].values()):8.1e}  {r['verdict']}")
+    n_pass = sum(r["verdict"] == "pass" for r in rows)
+    print(f"{n_pass} of {len(rows)} cases: RIM within {args.tolerance:.0e} of the closed form, twins agree")
+    if out is not None:
+        print(f"report: {out / 'report.md'} (and report.json, step/)")
+    return EXIT_OK if n_pass == len(rows) else EXIT_FAIL
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -88,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--density", type=float, default=1.0)
         sp.add_argument("--gauss-points", type=int, default=None, help="force N Gauss points per span (paper: 6)")
         sp.add_argument("--json", action="store_true", help="print one JSON object")
+        sp.add_argument("--step", metavar="OUT.step", help="also write the native NURBS solid as STEP with validation properties")
+        sp.add_argument("--step-units", default=None, choices=["mm", "cm", "m", "in"],
+                        help="length unit of the STEP file (default: the section's units, else mm)")
 
     e = sub.add_parser("extrude", help="extrude a section along +z and print its properties")
     solid_opts(e)
@@ -96,8 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     solid_opts(r)
     r.add_argument("--axis", type=float, nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"))
     r.add_argument("--angle", type=float, default=360.0, help="degrees (default 360)")
-    v = sub.add_parser("validate", help="run the built-in suite against closed forms and write a report")
-    v.add_argument("--out", default="propgeo-report", help="report folder (default ./propgeo-report)")
+    v = sub.add_parser("validate", help="run the built-in suite (RIM, OCCT, closed forms) and write a report")
+    v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
+                   help="report folder (default ./propgeo-report)")
+    v.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
     v.add_argument("--no-report", action="store_true", help="print only, write no files")
     v.add_argument("--tolerance", type=float, default=1e-13)
     v.add_argument("--json", action="store_true")

@@ -79,11 +79,32 @@ def test_bad_input_exits_2_with_one_line(tmp_path):
 
 def test_validate_writes_report_and_passes(tmp_path, capsys):
     out = tmp_path / "rep"
-    assert main(["validate", "--out", str(out)]) == 0
+    assert main(["validate", "--report", str(out), "--eps", "1e-9"]) == 0
     text = capsys.readouterr().out
-    assert "13 of 13 cases agree" in text
+    assert "13 of 13 cases: RIM within 1e-13 of the closed form" in text
     data = json.loads((out / "report.json").read_text())
     assert {c["name"] for c in data["cases"]} >= {"c_beam", "wheel", "sphere", "torus", "cone", "ipe200"}
     assert all(c["verdict"] == "pass" for c in data["cases"])
-    assert "| c_beam |" in (out / "report.md").read_text()
-    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+    for c in data["cases"]:
+        assert set(c["engines"]) == {"rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive"}
+    cyl = next(c for c in data["cases"] if c["name"] == "cylinder")
+    assert cyl["errors"]["occt_nurbs_default"]["volume"] > 1e-4  # shown, not hidden
+    md = (out / "report.md").read_text()
+    assert "| c_beam |" in md and "| volume | 102.51061869541 |" in md
+    assert (out / "step" / "c_beam.step").exists() and (out / "step" / "c_beam_twin.step").exists()
+    assert not [p.name for p in out.rglob(".*")]  # no temp files left
+
+
+def test_validate_rejects_a_non_adaptive_eps(capsys):
+    res = _run("validate", "--no-report", "--eps", "0.01")
+    assert res.returncode == 2 and "--eps" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_extrude_writes_step(tmp_path):
+    path = _write(tmp_path, "c.json", c_beam_section().to_dict())
+    out = tmp_path / "beam.step"
+    res = _run("extrude", path, "--length", "10", "--step", str(out), "--step-units", "in", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["volume"] == pytest.approx(102.5106186954104, rel=1e-13)
+    text = out.read_text()
+    assert "geometric validation property" in text and "CONVERSION_BASED_UNIT('INCH'" in text

@@ -110,7 +110,7 @@ def _derived(m: np.ndarray, origin: np.ndarray, density: float) -> dict:
     }
 
 
-def _principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vals, vecs = np.linalg.eigh(0.5 * (inertia + inertia.T))
     axes = vecs.T.copy()
     # Deterministic signs: largest component positive; then make the set right-handed.
@@ -187,7 +187,7 @@ def mass_properties(
     check_closed(solid, sums)
     d = _derived(sums.value, origin, density)
     e = _propagate(sums.value, sums.error, origin, density)
-    vals, axes = _principal_axes(d["inertia"])
+    vals, axes = principal_frame(d["inertia"])
     # Weyl: eigenvalues move no more than the matrix norm of the perturbation.
     pm_err = np.maximum(e["principal_moments"], np.linalg.norm(e["inertia"]))
     errors = MassErrors(

@@ -129,6 +129,17 @@ class Section:
         return Section.from_table(pts, segs, units=self.units)
 
     # --- derived ----------------------------------------------------------------------------
+    def regions(self) -> tuple[tuple[Loop, tuple[Loop, ...]], ...]:
+        """Each connected region: an outer loop and the holes directly inside it."""
+        out = []
+        for outer in self.outer_loops:
+            holes = tuple(
+                h for h in self.holes
+                if h.depth == outer.depth + 1 and _winding(list(outer.segments), h.segments[0].point_at(1.0 / math.pi)) != 0
+            )
+            out.append((outer, holes))
+        return tuple(out)
+
     @property
     def outer_loops(self) -> tuple[Loop, ...]:
         return tuple(l for l in self.loops if not l.is_hole)

@@ -56,6 +56,18 @@ class Solid:
         if not self.faces:
             raise GeometryError(f"solid {self.name!r} has no faces")
 
+    def transformed(self, matrix: np.ndarray, offset=(0.0, 0.0, 0.0)) -> "Solid":
+        """The solid under ``x -> matrix @ x + offset``: exact, acting on control points (trims
+        live in parameter space and do not change). ``matrix`` must keep orientation
+        (positive determinant), so the faces stay outward."""
+        matrix = np.asarray(matrix, dtype=float)
+        if np.linalg.det(matrix) <= 0:
+            raise GeometryError("a solid can only be transformed by an orientation-preserving map")
+        faces = tuple(
+            TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name) for f in self.faces
+        )
+        return Solid(faces, self.name)
+
     def control_box(self) -> np.ndarray:
         """(2, 3) box of all control points; it contains the solid (convex-hull property)."""
         pts = np.concatenate([f.surface.ctrl.reshape(-1, 3) for f in self.faces])

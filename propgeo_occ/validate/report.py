@@ -1,4 +1,4 @@
-"""Writing reports: atomic file writes and the Markdown/JSON forms of a validation run."""
+"""Writing reports: atomic file writes and the Markdown form of a validation run."""
 
 from __future__ import annotations
 
@@ -6,6 +6,20 @@ import json
 import os
 import tempfile
 from pathlib import Path
+
+SHORT = {
+    "rim": "RIM",
+    "occt_default": "OCCT default",
+    "occt_adaptive": "OCCT adaptive",
+    "occt_nurbs_default": "OCCT default (NURBS)",
+    "occt_nurbs_adaptive": "OCCT adaptive (NURBS)",
+}
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -18,6 +32,7 @@ def write_atomic(path: Path, text: str) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -28,33 +43,60 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 def write_json(path: Path, data) -> None:
-    write_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    write_atomic(path, json.dumps(data, indent=1) + "\n")
 
 
-def _fmt(x: float) -> str:
-    return f"{x:.1e}"
+def _e(x: float) -> str:
+    return "0" if x == 0 else f"{x:.1e}"
 
 
 def markdown_report(rows: list[dict], header: dict) -> str:
+    v = header["versions"]
+    engines = list(SHORT)
     lines = [
         "# propgeo validate: built-in suite",
         "",
-        f"propgeo_occ {header['version']}, {header['date']}. Tolerance: relative {header['tolerance']:.0e} "
-        "on volume, area, centroid (per bounding-box diagonal) and inertia (per largest entry).",
-        "Each cell: RIM vs the closed form (|difference|, relative) / the RIM's own error estimate.",
+        f"{header['date']}; propgeo_occ {v['propgeo_occ']}, OCP {v['cadquery-ocp']}, build123d {v['build123d']}, "
+        f"cadquery {v['cadquery']}, numpy {v['numpy']}, Python {v['python']}.",
         "",
-        "| case | operation | faces | volume | area | centroid | inertia | estimate holds | time ms | verdict |",
-        "|---|---|---:|---|---|---|---|---|---:|---|",
+        f"Each case is built as our native trimmed-NURBS solid and as a build123d twin (and a cadquery twin, "
+        f"which must agree with it to {header['twin_tolerance']:.0e}). Errors are relative to the closed form: "
+        "volume and area to themselves, centroid components to the bounding-box diagonal, inertia entries "
+        f"(about the centroid) to the largest entry. The RIM must be within {header['tolerance']:.0e} with an "
+        f"error estimate that holds; OCCT's adaptive mode ran with eps = {header['eps']:g}.",
+        "",
+        "Engines: " + "; ".join(f"**{SHORT[k]}**: {d}" for k, d in header["engines"].items()) + ".",
+        "",
+        "## Summary (worst relative error over all quantities)",
+        "",
+        "| case | faces | " + " | ".join(SHORT[k] for k in engines) + " | b123d vs cq | RIM ms | OCCT default ms | OCCT adaptive (NURBS) ms | verdict |",
+        "|---|---:|" + "---|" * len(engines) + "---|---:|---:|---:|---|",
     ]
     for r in rows:
-        if "error" in r:
-            lines.append(f"| {r['name']} | {r.get('operation', '')} | | | | | | | | FAILED: {r['error']} |")
+        if "errors" not in r:
+            lines.append(f"| {r['name']} | | " + " | " * len(engines) + f" | | | | ERROR: {r.get('error', '')} |")
             continue
-        cells = [f"{_fmt(r['diff'][q])} / {_fmt(r['estimate'][q])}" for q in ("volume", "area", "centroid", "inertia")]
+        worst = [_e(max(r["errors"][k].values())) for k in engines]
+        eng = r["engines"]
         lines.append(
-            f"| {r['name']} | {r['operation']} | {r['faces']} | " + " | ".join(cells)
-            + f" | {'yes' if r['estimate_holds'] else 'NO'} | {r['time_ms']:.1f} | {r['verdict']} |"
+            f"| {r['name']} | {r['faces']} | " + " | ".join(worst)
+            + f" | {_e(max(r['twin_agreement'].values()))} | {1e3 * eng['rim']['seconds']:.1f} | "
+            f"{1e3 * eng['occt_default']['seconds']:.1f} | {1e3 * eng['occt_nurbs_adaptive']['seconds']:.1f} | **{r['verdict']}** |"
         )
     n_pass = sum(1 for r in rows if r.get("verdict") == "pass")
     lines += ["", f"**{n_pass} of {len(rows)} cases pass.**", ""]
+    lines += ["## Every case and quantity", ""]
+    for r in rows:
+        if "errors" not in r:
+            continue
+        lines += [f"### {r['name']}: {r['description']}", "", f"{r['operation']}; reference: {r['reference']}.", ""]
+        lines.append("| quantity | closed form | " + " | ".join(f"{SHORT[k]} | err" for k in engines) + " | RIM pass |")
+        lines.append("|---|---:|" + "---:|---:|" * len(engines) + "---|")
+        for q, ref in r["closed_form"].items():
+            cells = []
+            for k in engines:
+                cells += [f"{r['engines'][k]['values'][q]:.12g}", _e(r["errors"][k][q])]
+            ok = "yes" if r["errors"]["rim"][q] <= r["tolerance"] else "NO"
+            lines.append(f"| {q} | {ref:.15g} | " + " | ".join(cells) + f" | {ok} |")
+        lines.append("")
     return "\n".join(lines)

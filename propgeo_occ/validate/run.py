@@ -1,63 +1,146 @@
-"""Running the built-in suite: build every case, compute its RIM properties, compare them with
-the closed form, and write the report."""
+"""The main job: every built-in case built both ways (native NURBS and OCCT twins), its
+properties computed by the RIM, OCCT default and OCCT adaptive, compared with the closed form,
+and written to a report a person can read (``report.md``) and a program can read
+(``report.json``), plus the STEP files of the native solid and of the twin."""
 
 from __future__ import annotations
 
 import datetime as _dt
-import time
+import platform
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
 from ..errors import PropgeoError
-from ..properties import mass_properties
+from ..properties import MassProperties
 from .cases import Case, builtin_cases
 from .compare import compare
+from .engines import ENGINES, relative_differences, run_engines
 from .report import markdown_report, write_atomic, write_json
 
-TOLERANCE = 1e-13
+TOLERANCE = 1e-13  # RIM vs closed form, every quantity
+TWIN_TOLERANCE = 1e-12  # build123d twin vs cadquery twin
+DEFAULT_EPS = 1e-9
+
+QUANTITIES = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
+_INERTIA_INDEX = {"Ixx": (0, 0), "Iyy": (1, 1), "Izz": (2, 2), "Ixy": (0, 1), "Iyz": (1, 2), "Ixz": (0, 2)}
 
 
-def run_case(case: Case, tolerance: float = TOLERANCE) -> dict:
-    """One case as a report row (a failure is recorded in the row, never raised)."""
-    row = {"name": case.name, "description": case.description, "operation": case.describe_operation()}
+def quantity_values(volume, area, centroid, inertia) -> dict:
+    out = {"volume": float(volume), "area": float(area)}
+    for k, axis in enumerate("xyz"):
+        out[f"centroid_{axis}"] = float(centroid[k])
+    for name, (i, j) in _INERTIA_INDEX.items():
+        out[name] = float(inertia[i][j])
+    return out
+
+
+def quantity_errors(values: dict, ref: dict, size: float, inertia_scale: float) -> dict:
+    """Relative error per quantity: volume and area against themselves, centroid components
+    against the solid's size, inertia entries against the tensor's largest entry."""
+    out = {}
+    for q in QUANTITIES:
+        if q in ("volume", "area"):
+            scale = abs(ref[q])
+        elif q.startswith("centroid"):
+            scale = size
+        else:
+            scale = inertia_scale
+        out[q] = abs(values[q] - ref[q]) / scale
+    return out
+
+
+def versions() -> dict:
+    """Provenance: the versions of everything that produced the numbers."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"propgeo_occ": __version__, "python": platform.python_version(), "numpy": np.__version__}
+    for pkg in ("cadquery-ocp", "build123d", "cadquery"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    from ..occ import occt_version
+
+    out["OCCT"] = occt_version()
+    return out
+
+
+def _engine_entry(props: MassProperties, seconds: float) -> dict:
+    return {
+        "values": quantity_values(props.volume, props.area, props.centroid, props.inertia),
+        "principal_moments": props.principal_moments.tolist(),
+        "error_estimate": props.error.to_dict(),
+        "seconds": seconds,
+    }
+
+
+def run_case(case: Case, *, eps: float = DEFAULT_EPS, step_dir: Path | None = None, tolerance: float = TOLERANCE) -> dict:
+    """One case as a report entry; a failure is recorded in the entry, never raised."""
+    entry = {"name": case.name, "description": case.description, "operation": case.describe_operation(),
+             "section": case.section.to_dict()}
     try:
-        t0 = time.perf_counter()
-        solid = case.solid()
-        props = mass_properties(solid)
-        elapsed = time.perf_counter() - t0
+        run = run_engines(case, eps)
         exact = case.exact()
     except PropgeoError as exc:
-        row["error"] = str(exc)
-        row["verdict"] = "error"
-        return row
+        entry.update(error=str(exc), verdict="error")
+        return entry
+    solid = case.solid()
     box = solid.control_box()
     size = float(np.linalg.norm(box[1] - box[0]))
-    cmp = compare(props, exact, size)
-    row.update(
+    ref = quantity_values(exact.volume, exact.area, exact.centroid, exact.inertia)
+    inertia_scale = float(np.abs(exact.inertia).max())
+    engines = {k: _engine_entry(r.props, r.seconds) for k, r in run.engines.items()}
+    errors = {k: quantity_errors(e["values"], ref, size, inertia_scale) for k, e in engines.items()}
+    rim_cmp = compare(run.engines["rim"].props, exact, size)
+    rim_ok = max(errors["rim"].values()) <= tolerance and rim_cmp.estimate_holds()
+    twin_ok = max(run.twin_agreement.values()) <= TWIN_TOLERANCE
+    entry.update(
         faces=len(solid.faces),
-        time_ms=1e3 * elapsed,
-        closed_form_source=case.closed_form_source,
-        closed_form=exact.as_dict(),
-        rim=props.to_dict(),
-        diff=cmp.diff,
-        estimate=cmp.estimate,
-        estimate_holds=cmp.estimate_holds(),
-        verdict="pass" if cmp.worst() <= tolerance and cmp.estimate_holds() else "fail",
+        reference="closed form: " + case.closed_form_source,
+        closed_form=ref,
+        engines=engines,
+        errors=errors,
+        rim_estimate_holds=rim_cmp.estimate_holds(),
+        twin_agreement=run.twin_agreement,
+        tolerance=tolerance,
+        verdict="pass" if rim_ok and twin_ok else "fail",
     )
-    return row
+    if step_dir is not None:
+        entry["step_files"] = export_case_step(case, run, step_dir)
+    return entry
 
 
-def run_suite(out_dir: Path | None, tolerance: float = TOLERANCE, cases: list[Case] | None = None) -> list[dict]:
-    """Run every case; write ``report.md`` and ``report.json`` into ``out_dir`` (atomically)."""
-    rows = [run_case(c, tolerance) for c in (cases or builtin_cases())]
-    if out_dir is not None:
+def export_case_step(case: Case, run, step_dir: Path) -> list[str]:
+    """The native NURBS solid and the build123d twin as STEP, each carrying the RIM's volume,
+    area and centroid as validation properties."""
+    from ..occ.step_io import ValidationProperties, write_step
+
+    rim = run.engines["rim"].props
+    props = ValidationProperties(rim.volume, rim.area, rim.centroid)
+    native = write_step(run.native_shape, Path(step_dir) / f"{case.name}.step", name=case.name, props=props)
+    twin = write_step(run.twin_shape, Path(step_dir) / f"{case.name}_twin.step", name=f"{case.name} (build123d twin)", props=props)
+    return [native.name, twin.name]
+
+
+def run_suite(
+    report_dir: Path | None,
+    *,
+    eps: float = DEFAULT_EPS,
+    tolerance: float = TOLERANCE,
+    cases: list[Case] | None = None,
+    export_step: bool = True,
+) -> list[dict]:
+    """Run every case; write ``report.md``, ``report.json`` and ``step/`` into ``report_dir``."""
+    step_dir = Path(report_dir) / "step" if report_dir is not None and export_step else None
+    rows = [run_case(c, eps=eps, step_dir=step_dir, tolerance=tolerance) for c in (cases or builtin_cases())]
+    if report_dir is not None:
         header = {
-            "version": __version__,
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "tolerance": tolerance,
+            "versions": versions(), "eps": eps, "tolerance": tolerance, "twin_tolerance": TWIN_TOLERANCE,
+            "engines": ENGINES,
         }
-        write_json(Path(out_dir) / "report.json", {"header": header, "cases": rows})
-        write_atomic(Path(out_dir) / "report.md", markdown_report(rows, header))
+        write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows})
+        write_atomic(Path(report_dir) / "report.md", markdown_report(rows, header))
     return rows

@@ -1,0 +1,79 @@
+"""OCCT's mass properties (``BRepGProp``) in our result type, at OCCT's default settings (what
+build123d's ``.volume`` and cadquery's ``.Volume()`` return) and in adaptive mode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..properties.mass import MassErrors, MassProperties, principal_frame
+
+DEFAULT_EPS = 1e-9
+
+
+def _gprops(shape, eps: float | None):
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    vol, surf = GProp_GProps(), GProp_GProps()
+    if eps is None:
+        BRepGProp.VolumeProperties_s(shape, vol)
+        BRepGProp.SurfaceProperties_s(shape, surf)
+        return vol, surf, math.nan, math.nan
+    ev = BRepGProp.VolumeProperties_s(shape, vol, eps)
+    es = BRepGProp.SurfaceProperties_s(shape, surf, eps)
+    return vol, surf, ev, es
+
+
+def _matrix(m) -> np.ndarray:
+    return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+def _bbox_diagonal(shape) -> float:
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(shape, box)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return math.dist((x0, y0, z0), (x1, y1, z1))
+
+
+def occ_mass_properties(shape, *, eps: float | None = None, density: float = 1.0) -> MassProperties:
+    """``BRepGProp`` volume and surface properties of ``shape`` (a ``TopoDS_Shape`` or a
+    build123d/cadquery object).
+
+    ``eps=None`` is OCCT's default, non-adaptive rule: it reports no error estimate (the error
+    fields are NaN: not estimated). With ``eps`` (< 1e-3) the adaptive rule runs and OCCT returns
+    the relative error it reached on volume and area; centroid and inertia errors are that
+    relative error times the box diagonal and the largest inertia entry (OCCT estimates no more).
+    """
+    shape = getattr(shape, "wrapped", shape)
+    vol, surf, ev, es = _gprops(shape, eps)
+    v = vol.Mass()
+    c = vol.CentreOfMass()
+    centroid = np.array([c.X(), c.Y(), c.Z()])
+    inertia = density * _matrix(vol.MatrixOfInertia())
+    shift = density * v * (centroid @ centroid * np.eye(3) - np.outer(centroid, centroid))
+    vals, axes = principal_frame(inertia)
+    size = _bbox_diagonal(shape)
+    imax = float(np.abs(inertia).max())
+    errors = MassErrors(
+        volume=abs(ev * v), area=abs(es * surf.Mass()), mass=abs(ev * v * density),
+        centroid=_frozen(np.full(3, ev * size)), inertia=_frozen(np.full((3, 3), ev * imax)),
+        principal_moments=_frozen(np.full(3, ev * imax)),
+    )
+    return MassProperties(
+        volume=v, area=surf.Mass(), mass=density * v, centroid=_frozen(centroid),
+        inertia=_frozen(inertia), inertia_origin=_frozen(inertia + shift),
+        principal_moments=_frozen(vals), principal_axes=_frozen(axes),
+        radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0) / (density * v))) if v > 0 else _frozen(np.full(3, math.nan)),
+        density=density, error=errors,
+    )

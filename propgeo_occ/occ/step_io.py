@@ -1,0 +1,221 @@
+"""STEP export with CAx-IF geometric validation properties, and a plain re-import.
+
+OCCT writes the validation properties from ``XCAFDoc_Volume`` / ``XCAFDoc_Area`` /
+``XCAFDoc_Centroid`` attributes on the shape's label (it computes none itself). Two OCCT 7.9
+behaviours are handled here:
+
+* Volume and area are written with explicit millimetre-based units, whatever the file's length
+  unit, so they are passed in mm³ and mm².
+* The centroid is written into the model's geometric context, whose length unit is the file's
+  (``write.step.unit``), but without conversion: OCCT writes the mm value as if it were in file
+  units. We therefore hand OCCT the centroid divided by the file unit's size in mm, so that the
+  file states the right point (in inches for an inch file).
+
+Every write goes to a temporary file in the target folder and is renamed into place, so an
+existing file is never left half-written.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PropgeoError
+
+UNIT_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
+_OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH"}
+
+
+class StepWriteError(PropgeoError):
+    """OCCT could not transfer or write a shape to STEP."""
+
+
+class StepReadError(PropgeoError):
+    """A STEP file could not be read (missing, unreadable, truncated, no shape)."""
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationProperties:
+    """Geometric validation properties, in mm-based units: volume mm³, area mm², centroid mm."""
+
+    volume: float
+    area: float
+    centroid: np.ndarray
+
+    def scaled(self, factor: float) -> "ValidationProperties":
+        """The same properties for a model whose lengths are multiplied by ``factor``."""
+        return ValidationProperties(self.volume * factor**3, self.area * factor**2, np.asarray(self.centroid) * factor)
+
+
+def unit_factor(unit: str) -> float:
+    """Size of ``unit`` in millimetres."""
+    try:
+        return UNIT_MM[unit.lower()]
+    except KeyError:
+        raise StepWriteError(f"unknown length unit {unit!r}; use one of mm, cm, m, in") from None
+
+
+@contextlib.contextmanager
+def quiet_occt():
+    """Silence OCCT's console messages (transfer banners) for the duration."""
+    from OCP.Message import Message, Message_Gravity
+
+    printers = list(Message.DefaultMessenger_s().Printers())
+    levels = [p.GetTraceLevel() for p in printers]
+    for p in printers:
+        p.SetTraceLevel(Message_Gravity.Message_Fail)
+    try:
+        yield
+    finally:
+        for p, lvl in zip(printers, levels):
+            p.SetTraceLevel(lvl)
+
+
+@contextlib.contextmanager
+def _static(name: str, value: str):
+    """Set an OCCT interface parameter for the duration (after the STEP controller that
+    declares it is initialised: before that, setting it silently does nothing)."""
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_Controller
+
+    STEPControl_Controller.Init_s()
+    old = Interface_Static.CVal_s(name)
+    if not Interface_Static.SetCVal_s(name, value) or Interface_Static.CVal_s(name) != value:
+        raise StepWriteError(f"OCCT refused the setting {name} = {value}")
+    try:
+        yield
+    finally:
+        Interface_Static.SetCVal_s(name, old)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _atomic_target(path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".step", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def write_step(
+    shape,
+    path: str | Path,
+    *,
+    name: str = "propgeo solid",
+    props: ValidationProperties | None = None,
+    unit: str = "mm",
+) -> Path:
+    """Write ``shape`` (model coordinates in mm) to ``path`` as AP214 STEP in ``unit``,
+    with ``props`` (mm-based) as geometric validation properties on the shape's product."""
+    from OCP.gp import gp_Pnt
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_AsIs
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFApp import XCAFApp_Application
+    from OCP.XCAFDoc import XCAFDoc_Area, XCAFDoc_Centroid, XCAFDoc_DocumentTool, XCAFDoc_Volume
+
+    shape = getattr(shape, "wrapped", shape)
+    path = Path(path)
+    factor = unit_factor(unit)
+    doc = TDocStd_Document(TCollection_ExtendedString("MDTV-XCAF"))
+    XCAFApp_Application.GetApplication_s().InitDocument(doc)
+    label = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main()).AddShape(shape, False)
+    TDataStd_Name.Set_s(label, TCollection_ExtendedString(name))
+    if props is not None:
+        XCAFDoc_Volume.Set_s(label, float(props.volume))
+        XCAFDoc_Area.Set_s(label, float(props.area))
+        c = np.asarray(props.centroid, dtype=float) / factor  # OCCT writes it unconverted
+        XCAFDoc_Centroid.Set_s(label, gp_Pnt(*c))
+    tmp = _atomic_target(path)
+    try:
+        with quiet_occt(), _static("write.step.unit", _OCCT_UNIT[unit.lower()]), _static("write.step.schema", "AP214IS"):
+            writer = STEPCAFControl_Writer()
+            writer.SetPropsMode(props is not None)
+            writer.SetNameMode(True)
+            if not writer.Transfer(doc, STEPControl_AsIs):
+                raise StepWriteError(f"OCCT could not transfer {name!r} to STEP")
+            if writer.Write(str(tmp)) != IFSelect_RetDone:
+                raise StepWriteError(f"OCCT could not write {path}")
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+@dataclass(frozen=True, slots=True)
+class StepContents:
+    """A STEP file read by OCCT: the shape (in mm) and, per free shape label, the validation
+    properties OCCT's own reader found (mm-based; see issue notes for its limits)."""
+
+    shape: object
+    properties: tuple[ValidationProperties | None, ...]
+
+
+def read_step(path: str | Path) -> StepContents:
+    """Read a STEP file with OCCT's XCAF reader (validation properties on)."""
+    from OCP.gp import gp_Pnt
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDF import TDF_LabelSequence
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFApp import XCAFApp_Application
+    from OCP.XCAFDoc import XCAFDoc_Area, XCAFDoc_Centroid, XCAFDoc_DocumentTool, XCAFDoc_Volume
+
+    path = Path(path)
+    if not path.is_file():
+        raise StepReadError(f"{path}: no such file")
+    doc = TDocStd_Document(TCollection_ExtendedString("MDTV-XCAF"))
+    XCAFApp_Application.GetApplication_s().InitDocument(doc)
+    with quiet_occt():
+        reader = STEPCAFControl_Reader()
+        reader.SetPropsMode(True)
+        reader.SetNameMode(True)
+        if reader.ReadFile(str(path)) != IFSelect_RetDone:
+            raise StepReadError(f"{path}: OCCT cannot read this file as STEP")
+        if not reader.Transfer(doc):
+            raise StepReadError(f"{path}: OCCT read the file but transferred no shape")
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    labels = TDF_LabelSequence()
+    tool.GetFreeShapes(labels)
+    shapes, props = [], []
+    for i in range(1, labels.Length() + 1):
+        lab = labels.Value(i)
+        shapes.append(tool.GetShape_s(lab))
+        # Test IsAttribute before FindAttribute: a missing attribute has crashed OCCT here.
+        if not lab.IsAttribute(XCAFDoc_Volume.GetID_s()):
+            props.append(None)
+            continue
+        vol, area, cen = XCAFDoc_Volume(), XCAFDoc_Area(), XCAFDoc_Centroid()
+        lab.FindAttribute(XCAFDoc_Volume.GetID_s(), vol)
+        a = lab.FindAttribute(XCAFDoc_Area.GetID_s(), area) if lab.IsAttribute(XCAFDoc_Area.GetID_s()) else False
+        c = lab.FindAttribute(XCAFDoc_Centroid.GetID_s(), cen) if lab.IsAttribute(XCAFDoc_Centroid.GetID_s()) else False
+        p = cen.Get() if c else gp_Pnt(np.nan, np.nan, np.nan)
+        props.append(ValidationProperties(vol.Get(), area.Get() if a else np.nan, np.array([p.X(), p.Y(), p.Z()])))
+    if not shapes:
+        raise StepReadError(f"{path}: the file holds no shape")
+    shape = shapes[0]
+    if len(shapes) > 1:
+        from OCP.BRep import BRep_Builder
+        from OCP.TopoDS import TopoDS_Compound
+
+        shape = TopoDS_Compound()
+        b = BRep_Builder()
+        b.MakeCompound(shape)
+        for s in shapes:
+            b.Add(shape, s)
+    return StepContents(shape, tuple(props))
