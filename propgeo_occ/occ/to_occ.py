@@ -45,38 +45,23 @@ def bspline_surface(s: NurbsSurface):
     return Geom_BSplineSurface(poles, weights, uk, vk, um, vm, s.degree_u, s.degree_v, False, False)
 
 
-def bspline_curve_2d(c: NurbsCurve):
-    """``Geom2d_BSplineCurve`` for a 2D (u, v) trimming curve."""
-    from OCP.Geom2d import Geom2d_BSplineCurve
-    from OCP.gp import gp_Pnt2d
-    from OCP.TColgp import TColgp_Array1OfPnt2d
+def bspline_curve(c: NurbsCurve):
+    """``Geom2d_BSplineCurve`` for a 2D (u, v) trimming curve, ``Geom_BSplineCurve`` for a 3D one."""
+    from OCP import Geom, Geom2d, gp, TColgp
     from OCP.TColStd import TColStd_Array1OfReal
 
+    planar = c.dim == 2
+    point = gp.gp_Pnt2d if planar else gp.gp_Pnt
+    array = TColgp.TColgp_Array1OfPnt2d if planar else TColgp.TColgp_Array1OfPnt
+    make = Geom2d.Geom2d_BSplineCurve if planar else Geom.Geom_BSplineCurve
     n = len(c.weights)
-    poles = TColgp_Array1OfPnt2d(1, n)
+    poles = array(1, n)
     weights = TColStd_Array1OfReal(1, n)
     for i, (p, w) in enumerate(zip(c.ctrl.tolist(), c.weights.tolist()), start=1):
-        poles.SetValue(i, gp_Pnt2d(*p))
+        poles.SetValue(i, point(*p))
         weights.SetValue(i, w)
     k, m = _knots_mults(c.knots)
-    return Geom2d_BSplineCurve(poles, weights, k, m, c.degree, False)
-
-
-def bspline_curve_3d(c: NurbsCurve):
-    """``Geom_BSplineCurve`` for a 3D NURBS curve."""
-    from OCP.Geom import Geom_BSplineCurve
-    from OCP.gp import gp_Pnt
-    from OCP.TColgp import TColgp_Array1OfPnt
-    from OCP.TColStd import TColStd_Array1OfReal
-
-    n = len(c.weights)
-    poles = TColgp_Array1OfPnt(1, n)
-    weights = TColStd_Array1OfReal(1, n)
-    for i, (p, w) in enumerate(zip(c.ctrl.tolist(), c.weights.tolist()), start=1):
-        poles.SetValue(i, gp_Pnt(*p))
-        weights.SetValue(i, w)
-    k, m = _knots_mults(c.knots)
-    return Geom_BSplineCurve(poles, weights, k, m, c.degree, False)
+    return make(poles, weights, k, m, c.degree, False)
 
 
 def affine_image(surface: NurbsSurface, c: NurbsCurve) -> NurbsCurve | None:
@@ -103,10 +88,10 @@ def _wire_on_surface(loop, surface: NurbsSurface, occ_surface, tol: float):
     mw = BRepBuilderAPI_MakeWire()
     builder = BRep_Builder()
     for c in loop:
-        edge = BRepBuilderAPI_MakeEdge(bspline_curve_2d(c), occ_surface).Edge()
+        edge = BRepBuilderAPI_MakeEdge(bspline_curve(c), occ_surface).Edge()
         image = affine_image(surface, c)
         if image is not None:
-            builder.UpdateEdge(edge, bspline_curve_3d(image), tol)  # exact 3D curve
+            builder.UpdateEdge(edge, bspline_curve(image), tol)  # exact 3D curve
         else:
             BRepLib.BuildCurves3d_s(edge, tol)
         mw.Add(edge)
