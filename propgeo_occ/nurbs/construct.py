@@ -13,6 +13,11 @@ from .curve import NurbsCurve
 MAX_SPAN_DEG = 90.0
 
 
+def arc_span_count(sweep: float) -> int:
+    """Number of equal spans (each at most 90°) an arc of ``sweep`` radians is split into."""
+    return max(1, math.ceil(abs(math.degrees(sweep)) / MAX_SPAN_DEG - 1e-9))
+
+
 def make_line(start: np.ndarray, end: np.ndarray) -> NurbsCurve:
     """The segment ``start -> end`` as a degree-1 NURBS on [0, 1] (2D or 3D)."""
     ctrl = np.array([start, end], dtype=np.float64)
@@ -46,11 +51,11 @@ def make_arc(
     dim = center.size
     if not (radius > 0 and math.isfinite(radius)):
         raise NurbsError(f"arc radius must be positive and finite, got {radius}")
-    if not (0 < abs(sweep) <= 2 * math.pi * (1 + 1e-12)):
+    if not (0 < abs(sweep) <= 2 * math.pi * (1 + 1e-9)):
         raise NurbsError(f"arc sweep must be in (0, 360] degrees, got {math.degrees(sweep)}")
     ex = np.eye(dim)[0] if x_axis is None else np.asarray(x_axis, dtype=np.float64)
     ey = np.eye(dim)[1] if y_axis is None else np.asarray(y_axis, dtype=np.float64)
-    n_spans = max(1, math.ceil(abs(math.degrees(sweep)) / MAX_SPAN_DEG - 1e-9))
+    n_spans = arc_span_count(sweep)
     delta = sweep / n_spans
     half = 0.5 * delta
     angles = start_angle + half * np.arange(2 * n_spans + 1)  # ends and mid (tangent) points

@@ -21,7 +21,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..nurbs import NurbsCurve, NurbsSurface, curve_derivatives, surface_derivatives, surface_grid_derivatives
+from ..nurbs import NurbsCurve, NurbsSurface, curve_derivatives, surface_grid_derivatives
 from ..solids import TrimmedFace
 from .rules import gauss_legendre, span_grid, subdivide
 
@@ -175,14 +175,13 @@ def uv_origin(face: TrimmedFace) -> np.ndarray:
     """Centre of the trimming loops' control box, clipped into the surface's domain."""
     pts = np.concatenate([c.ctrl for loop in face.loops for c in loop])
     o = 0.5 * (pts.min(0) + pts.max(0))
-    (u0, u1), (v0, v1) = face.surface.domain
+    (u0, u1), (v0, v1) = face.trim_domain()
     return np.clip(o, [u0, v0], [u1, v1])
 
 
 def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
-    s = face.surface
     curves = [c for loop in face.loops for c in loop]
-    ku, kv = s.breakpoints_u()[1:-1], s.breakpoints_v()[1:-1]
+    ku, kv = face.trim_knots()
     q, dq, wq = boundary_grid(curves, rule.a, rule.pieces, ku, kv)
     o = uv_origin(face)
     p = q - o
@@ -195,8 +194,7 @@ def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
     t = (t0 + h * x).reshape(len(p), -1)  # (m, pieces·n_rad)
     wt = (h * w).reshape(len(p), -1)
     uv = o + t[..., None] * p[:, None, :]  # (m, k, 2)
-    pts, su, sv = surface_derivatives(s, uv[..., 0].ravel(), uv[..., 1].ravel())
-    normal = face.sign * np.cross(su, sv)
+    pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel())
     vals = terms(pts - origin, normal)  # (rows, m·k)
     weight = ((wq * jac)[:, None] * t * wt).ravel()
     contrib = vals * weight

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GeometryError
-from ..nurbs import NurbsCurve, NurbsSurface
+from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -23,12 +23,19 @@ class TrimmedFace:
         clockwise, in parameter space). Empty: the face is the whole, untrimmed surface.
     reversed : False when ``S_u × S_v`` points out of the solid, True when it points in.
     name : where the face came from, for messages ("side of segment 12", "face 7 of solid 1").
+    param_map : for faces of analytic surfaces read from CAD files, the trimming loops live in
+        the surface's angle parameters; ``param_map[k]`` maps trim direction k (0 = u, 1 = v)
+        exactly to the NURBS parameter (None: identity).
+    approximated : the surface is an approximation (an offset or other non-NURBS surface), with
+        the stated tolerance; 0.0 for exact faces.
     """
 
     surface: NurbsSurface
     loops: tuple[tuple[NurbsCurve, ...], ...] = ()
     reversed: bool = False
     name: str = ""
+    param_map: tuple[ArcParamMap | None, ArcParamMap | None] = (None, None)
+    approximated: float = 0.0
 
     def __post_init__(self) -> None:
         for k, loop in enumerate(self.loops):
@@ -39,6 +46,36 @@ class TrimmedFace:
     @property
     def is_trimmed(self) -> bool:
         return bool(self.loops)
+
+    def trim_domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The surface's domain in the trimming loops' parameters."""
+        out = []
+        for k, (lo, hi) in enumerate(self.surface.domain):
+            m = self.param_map[k]
+            out.append((lo, hi) if m is None else (m.theta0, m.theta0 + m.sweep))
+        return out[0], out[1]
+
+    def trim_knots(self) -> tuple[np.ndarray, np.ndarray]:
+        """Interior knot lines of the surface, in the trimming loops' parameters."""
+        out = []
+        for k, bp in enumerate((self.surface.breakpoints_u(), self.surface.breakpoints_v())):
+            inner = bp[1:-1]
+            m = self.param_map[k]
+            out.append(inner if m is None else m.inverse(inner))
+        return out[0], out[1]
+
+    def evaluate(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points (n, 3) and oriented normals ``S_u × S_v`` (n, 3) at trim-space parameters,
+        through the parameter maps (chain rule) and the face orientation."""
+        jac = self.sign
+        if self.param_map[0] is not None:
+            u, du = self.param_map[0].forward(u)
+            jac = jac * du
+        if self.param_map[1] is not None:
+            v, dv = self.param_map[1].forward(v)
+            jac = jac * dv
+        pts, su, sv = self.surface.derivatives(u, v)
+        return pts, np.cross(su, sv) * np.reshape(jac, (-1, 1))
 
     @property
     def sign(self) -> float:
@@ -64,7 +101,8 @@ class Solid:
         if np.linalg.det(matrix) <= 0:
             raise GeometryError("a solid can only be transformed by an orientation-preserving map")
         faces = tuple(
-            TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name) for f in self.faces
+            TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name, f.param_map, f.approximated)
+            for f in self.faces
         )
         return Solid(faces, self.name)
 

@@ -1,0 +1,262 @@
+"""OCCT faces as our trimmed NURBS faces, exactly.
+
+The surface becomes a NURBS surface: B-spline and Bézier surfaces as they are; planes,
+cylinders, cones, spheres, tori, surfaces of revolution and of linear extrusion by our exact
+constructions (rational quadratic arcs). Where OCCT parametrises by angle, the trimming loops
+stay in that angle space and the face carries an exact :class:`ArcParamMap` to the NURBS
+parameter. Offset and other surfaces are approximated by a B-spline to a stated tolerance and
+flagged. The trimming loops are the edges' p-curves (converted exactly to 2D NURBS), walked in
+wire order with their orientation, on the FORWARD face so the face's region is on their left;
+seam edges give their two p-curves, degenerated edges their p-curve on the pole line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import GeometryError
+from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface, make_arc, make_line
+from ..solids import TrimmedFace
+from ..solids.revolve import revolved_surface
+
+APPROX_TOL = 1e-9  # relative to the face's size, for surfaces with no exact NURBS form
+ANGLE_SLACK = 1e-9
+
+
+def _pnt(p) -> np.ndarray:
+    return np.array([p.X(), p.Y(), p.Z()])
+
+
+def _frame(ax3):
+    """Origin, X, Y of a gp_Ax3 (Y as stored: an indirect frame keeps its handedness)."""
+    return _pnt(ax3.Location()), _pnt(ax3.XDirection()), _pnt(ax3.YDirection()), _pnt(ax3.Direction())
+
+
+def _knots_from(occ_knots, occ_mults) -> np.ndarray:
+    k = [occ_knots.Value(i) for i in range(occ_knots.Lower(), occ_knots.Upper() + 1)]
+    m = [occ_mults.Value(i) for i in range(occ_mults.Lower(), occ_mults.Upper() + 1)]
+    return np.repeat(np.array(k), np.array(m))
+
+
+def nurbs_from_bspline_surface(bs) -> NurbsSurface:
+    """Our NurbsSurface from a Geom_BSplineSurface (a non-periodic copy: same parametrisation)."""
+    bs = bs.Copy()
+    if bs.IsUPeriodic():
+        bs.SetUNotPeriodic()
+    if bs.IsVPeriodic():
+        bs.SetVNotPeriodic()
+    nu, nv = bs.NbUPoles(), bs.NbVPoles()
+    poles = bs.Poles()
+    ctrl = np.array([[_pnt(poles.Value(i, j)) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    if bs.IsURational() or bs.IsVRational():
+        w = bs.Weights()
+        weights = np.array([[w.Value(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    else:
+        weights = np.ones((nu, nv))
+    ku = _knots_from(bs.UKnots(), bs.UMultiplicities())
+    kv = _knots_from(bs.VKnots(), bs.VMultiplicities())
+    return NurbsSurface(bs.UDegree(), bs.VDegree(), ku, kv, ctrl, weights)
+
+
+def nurbs_from_bspline_curve(bc, dim: int) -> NurbsCurve:
+    bc = bc.Copy()
+    if bc.IsPeriodic():
+        bc.SetNotPeriodic()
+    n = bc.NbPoles()
+    poles = bc.Poles()
+    pts = [poles.Value(i) for i in range(1, n + 1)]
+    ctrl = np.array([[p.X(), p.Y()] for p in pts]) if dim == 2 else np.array([_pnt(p) for p in pts])
+    if bc.IsRational():
+        w = bc.Weights()
+        weights = np.array([w.Value(i) for i in range(1, n + 1)])
+    else:
+        weights = np.ones(n)
+    return NurbsCurve(bc.Degree(), _knots_from(bc.Knots(), bc.Multiplicities()), ctrl, weights)
+
+
+# --- 3D curves (basis curves of revolution and extrusion surfaces) -----------------------------
+def curve_as_nurbs(curve, t0: float, t1: float, size: float):
+    """A Geom_Curve on [t0, t1] as (NurbsCurve, ArcParamMap or None, approximation tolerance)."""
+    from OCP.Geom import (Geom_BezierCurve, Geom_BSplineCurve, Geom_Circle, Geom_Ellipse, Geom_Line,
+                          Geom_TrimmedCurve)
+    from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxCurve
+    from OCP.GeomAbs import GeomAbs_C2
+
+    while isinstance(curve, Geom_TrimmedCurve):
+        curve = curve.BasisCurve()
+    if isinstance(curve, Geom_Line):
+        p, d = _pnt(curve.Position().Location()), _pnt(curve.Position().Direction())
+        line = make_line(p + t0 * d, p + t1 * d)
+        return NurbsCurve(1, np.array([t0, t0, t1, t1]), line.ctrl, line.weights), None, 0.0
+    if isinstance(curve, (Geom_Circle, Geom_Ellipse)):
+        ax = curve.Position()
+        o, x, y, _ = _pnt(ax.Location()), _pnt(ax.XDirection()), _pnt(ax.YDirection()), None
+        if isinstance(curve, Geom_Circle):
+            rx = ry = curve.Radius()
+        else:
+            rx, ry = curve.MajorRadius(), curve.MinorRadius()
+        arc = make_arc(o, 1.0, t0, t1 - t0, x_axis=rx * x, y_axis=ry * y)
+        return arc, ArcParamMap(t0, t1 - t0), 0.0
+    if isinstance(curve, Geom_BSplineCurve):
+        return nurbs_from_bspline_curve(curve, 3), None, 0.0
+    if isinstance(curve, Geom_BezierCurve):
+        return nurbs_from_bspline_curve(GeomConvert.CurveToBSplineCurve_s(curve), 3), None, 0.0
+    tol = APPROX_TOL * size
+    approx = GeomConvert_ApproxCurve(Geom_TrimmedCurve(curve, t0, t1), tol, GeomAbs_C2, 200, 14)
+    if not approx.HasResult():
+        raise GeometryError(f"cannot represent a {type(curve).__name__} as NURBS")
+    return nurbs_from_bspline_curve(approx.Curve(), 3), None, max(approx.MaxError(), tol)
+
+
+def _transpose(s: NurbsSurface) -> NurbsSurface:
+    return NurbsSurface(s.degree_v, s.degree_u, s.knots_v, s.knots_u, s.ctrl.transpose(1, 0, 2), s.weights.T)
+
+
+def _revolution(profile: NurbsCurve, origin, x, y, u0: float, u1: float) -> NurbsSurface:
+    """Revolve ``profile`` (drawn at angle 0, i.e. in the half-plane of ``x``) from angle u0 to u1
+    in the rotation that takes x towards y, as a surface with parameters (angle, profile)."""
+    axis = np.cross(x, y)
+    axis /= np.linalg.norm(axis)
+    from ..solids.revolve import rotation_matrix
+
+    rot = rotation_matrix(axis, u0)
+    start = NurbsCurve(profile.degree, profile.knots, (profile.ctrl - origin) @ rot.T + origin, profile.weights)
+    return _transpose(revolved_surface(start, origin, axis, u1 - u0))
+
+
+def surface_as_nurbs(surface, bounds, size: float):
+    """A Geom_Surface over the face's UV ``bounds`` as (NurbsSurface, (map_u, map_v), tolerance)."""
+    from OCP.Geom import (Geom_BezierSurface, Geom_BSplineSurface, Geom_ConicalSurface, Geom_CylindricalSurface,
+                          Geom_Plane, Geom_RectangularTrimmedSurface, Geom_SphericalSurface,
+                          Geom_SurfaceOfLinearExtrusion, Geom_SurfaceOfRevolution, Geom_ToroidalSurface)
+    from OCP.GeomAbs import GeomAbs_C2
+    from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxSurface
+
+    u0, u1, v0, v1 = bounds
+    while isinstance(surface, Geom_RectangularTrimmedSurface):
+        surface = surface.BasisSurface()
+    ident = (None, None)
+    if isinstance(surface, Geom_Plane):
+        o, x, y, _ = _frame(surface.Position())
+        corners = np.array([[o + u * x + v * y for v in (v0, v1)] for u in (u0, u1)])
+        return NurbsSurface(1, 1, [u0, u0, u1, u1], [v0, v0, v1, v1], corners, np.ones((2, 2))), ident, 0.0
+    if isinstance(surface, (Geom_CylindricalSurface, Geom_ConicalSurface)):
+        o, x, y, z = _frame(surface.Position())
+        if isinstance(surface, Geom_CylindricalSurface):
+            r0, sa = surface.Radius(), 0.0
+        else:
+            r0, sa = surface.RefRadius(), surface.SemiAngle()
+        # profile at angle 0: O + (r0 + v sin a) X + v cos a Z (Z along OCCT's main direction)
+        pts = [o + (r0 + v * math.sin(sa)) * x + v * math.cos(sa) * z for v in (v0, v1)]
+        profile = NurbsCurve(1, np.array([v0, v0, v1, v1]), np.array(pts), np.ones(2))
+        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), None), 0.0
+    if isinstance(surface, (Geom_SphericalSurface, Geom_ToroidalSurface)):
+        o, x, y, z = _frame(surface.Position())
+        if isinstance(surface, Geom_SphericalSurface):
+            big, small = 0.0, surface.Radius()
+        else:
+            big, small = surface.MajorRadius(), surface.MinorRadius()
+        profile = make_arc(o + big * x, 1.0, v0, v1 - v0, x_axis=small * x, y_axis=small * z)
+        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), ArcParamMap(v0, v1 - v0)), 0.0
+    if isinstance(surface, Geom_SurfaceOfRevolution):
+        ax = surface.Axis()
+        o, d = _pnt(ax.Location()), _pnt(ax.Direction())
+        profile, vmap, tol = curve_as_nurbs(surface.BasisCurve(), v0, v1, size)
+        # any x ⟂ d; the basis curve already sits at angle 0
+        x = np.cross(d, [1.0, 0, 0]) if abs(d[0]) < 0.9 else np.cross(d, [0, 1.0, 0])
+        x /= np.linalg.norm(x)
+        y = np.cross(d, x)
+        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), vmap), tol
+    if isinstance(surface, Geom_SurfaceOfLinearExtrusion):
+        d = _pnt(surface.Direction())
+        curve, umap, tol = curve_as_nurbs(surface.BasisCurve(), u0, u1, size)
+        ctrl = np.stack([curve.ctrl + v0 * d, curve.ctrl + v1 * d], axis=1)
+        w = np.repeat(curve.weights[:, None], 2, axis=1)
+        return NurbsSurface(curve.degree, 1, curve.knots, [v0, v0, v1, v1], ctrl, w), (umap, None), tol
+    if isinstance(surface, Geom_BSplineSurface):
+        return nurbs_from_bspline_surface(surface), ident, 0.0
+    if isinstance(surface, Geom_BezierSurface):
+        return nurbs_from_bspline_surface(GeomConvert.SurfaceToBSplineSurface_s(surface)), ident, 0.0
+    tol = APPROX_TOL * size
+    trimmed = Geom_RectangularTrimmedSurface(surface, u0, u1, v0, v1)
+    approx = GeomConvert_ApproxSurface(trimmed, tol, GeomAbs_C2, GeomAbs_C2, 14, 14, 400, 0)
+    if not approx.HasResult():
+        raise GeometryError(f"cannot represent a {type(surface).__name__} as NURBS")
+    return nurbs_from_bspline_surface(approx.Surface()), ident, max(approx.MaxError(), tol)
+
+
+# --- p-curves ----------------------------------------------------------------------------------
+def pcurve_as_nurbs(curve2d, first: float, last: float, reverse: bool, size: float) -> NurbsCurve:
+    from OCP.Geom2d import Geom2d_TrimmedCurve
+    from OCP.Geom2dConvert import Geom2dConvert, Geom2dConvert_ApproxCurve
+    from OCP.GeomAbs import GeomAbs_C2
+
+    trimmed = Geom2d_TrimmedCurve(curve2d, first, last)
+    try:
+        bs = Geom2dConvert.CurveToBSplineCurve_s(trimmed)
+    except Exception:  # offset and other curves: approximate (the region, not the surface)
+        approx = Geom2dConvert_ApproxCurve(trimmed, 1e-10 * size, GeomAbs_C2, 200, 14)
+        if not approx.HasResult():
+            raise GeometryError("a p-curve cannot be represented as NURBS") from None
+        bs = approx.Curve()
+    c = nurbs_from_bspline_curve(bs, 2)
+    return c.reversed() if reverse else c
+
+
+def _wire_loops(face_fwd, size: float, where: str):
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.ShapeFix import ShapeFix_Edge
+    from OCP.TopAbs import TopAbs_REVERSED, TopAbs_WIRE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    loops = []
+    exp = TopExp_Explorer(face_fwd, TopAbs_WIRE)
+    while exp.More():
+        wire = TopoDS.Wire_s(exp.Current())
+        we = BRepTools_WireExplorer(wire, face_fwd)
+        curves = []
+        while we.More():
+            edge = TopoDS.Edge_s(we.Current())
+            c2d = BRep_Tool.CurveOnSurface_s(edge, face_fwd, 0.0, 0.0)
+            if c2d is None:
+                ShapeFix_Edge().FixAddPCurve(edge, face_fwd, False, 1e-7 * size)
+                c2d = BRep_Tool.CurveOnSurface_s(edge, face_fwd, 0.0, 0.0)
+                if c2d is None:
+                    raise GeometryError(f"{where}: an edge has no p-curve and none can be rebuilt")
+            first, last = BRep_Tool.Range_s(edge, face_fwd)
+            if abs(last - first) > 0:
+                curves.append(pcurve_as_nurbs(c2d, first, last, edge.Orientation() == TopAbs_REVERSED, size))
+            we.Next()
+        if curves:
+            loops.append(tuple(curves))
+        exp.Next()
+    return tuple(loops)
+
+
+def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
+    """An OCCT face (any orientation, any location) as a TrimmedFace."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepTools import BRepTools
+    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
+    from OCP.TopoDS import TopoDS
+
+    fwd = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+    surface = BRep_Tool.Surface_s(fwd)  # a located copy when the face has a location
+    if surface is None:
+        raise GeometryError(f"{name}: the face has no surface (a tessellated-only face?)")
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(fwd)
+    if not all(map(math.isfinite, (u0, u1, v0, v1))) or u1 <= u0 or v1 <= v0:
+        raise GeometryError(f"{name}: empty or unbounded parameter range")
+    nurbs, maps, tol = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
+    for m in maps:
+        if m is not None and abs(m.sweep) > 2 * math.pi * (1 + ANGLE_SLACK):
+            raise GeometryError(f"{name}: its p-curves span more than one period ({math.degrees(m.sweep):.1f}°)")
+    loops = _wire_loops(fwd, size, name)
+    if not loops:
+        loops = ((make_line(np.array([u0, v0]), np.array([u1, v0])), make_line(np.array([u1, v0]), np.array([u1, v1])),
+                  make_line(np.array([u1, v1]), np.array([u0, v1])), make_line(np.array([u0, v1]), np.array([u0, v0]))),)
+    return TrimmedFace(nurbs, loops, face.Orientation() == TopAbs_REVERSED, name, maps, tol)
