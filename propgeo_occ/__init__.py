@@ -12,7 +12,15 @@ from .solids import Solid, TrimmedFace, extrude, revolve
 
 __version__ = "0.1.0"
 
+
+def load_step(path, units=None):
+    """Read a STEP file as our trimmed-NURBS solids (see :func:`propgeo_occ.occ.load.load_step`);
+    ``load_step(p).solids()`` are ready for :func:`mass_properties`. Imports OCCT on first use."""
+    from .occ.load import load_step as _load
+
+    return _load(path, units)
+
 __all__ = [
     "GeometryError", "IntegralResult", "MassProperties", "NurbsError", "PropgeoError", "Section",
-    "SectionError", "Solid", "TrimmedFace", "extrude", "integrate", "mass_properties", "revolve",
+    "SectionError", "Solid", "TrimmedFace", "extrude", "integrate", "load_step", "mass_properties", "revolve",
 ]

@@ -90,6 +90,60 @@ def _validate_command(args) -> int:
     return EXIT_OK if n_pass == len(rows) else EXIT_FAIL
 
 
+def _props_command(args) -> int:
+    from .validate.step_props import analyse_step
+
+    reports, failures = [], []
+    for path in args.files:  # one failure never stops the others
+        try:
+            reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine))
+        except Exception as exc:  # noqa: BLE001 - each file gets a result or a one-line diagnostic
+            from .errors import PropgeoError
+
+            msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
+            failures.append(msg)
+    if args.json:
+        print(json.dumps(reports[0] if len(args.files) == 1 and reports else reports, indent=1))
+    else:
+        for rep in reports:
+            print(_props_report_text(rep))
+    for msg in failures:
+        print(f"propgeo: error: {msg}", file=sys.stderr)
+    return EXIT_BAD_INPUT if failures else EXIT_OK
+
+
+def _props_report_text(rep: dict) -> str:
+    u = rep["unit"]
+    lines = [f"{rep['file']}  (file unit {rep['file_unit']}, values in {u})"]
+    lines.append(f"  {'body':40s} {'status':10s} {'volume':>16s} {'area':>16s}  centroid")
+    for s in rep["solids"]:
+        src = s.get("rim") or s.get("rim_surface") or (s.get("occt") or {}).get("occt_adaptive")
+        if src is None:
+            lines.append(f"  {s['name'][:40]:40s} {s.get('status', ''):10s} " + "; ".join(s.get("diagnostics", []))[:200])
+            continue
+        vol = f"{src['volume']:16.10g}" if "volume" in src else f"{'(open)':>16s}"
+        c = ", ".join(f"{x:.6g}" for x in src["centroid"])
+        lines.append(f"  {s['name'][:40]:40s} {s.get('status', ''):10s} {vol} {src['area']:16.10g}  ({c})")
+        for d in s.get("diagnostics", []):
+            lines.append(f"      note: {d}")
+        if "comparison" in s:
+            cmp = s["comparison"]["occt_adaptive"]
+            lines.append("      RIM vs OCCT adaptive: " + ", ".join(f"{k} {v:.1e}" for k, v in cmp.items()))
+    if rep["total"]:
+        t = rep["total"]
+        lines.append(f"  {'total':40s} {'':10s} {t['volume']:16.10g} {t['area']:16.10g}  ("
+                     + ", ".join(f"{x:.6g}" for x in t["centroid"]) + ")")
+    if rep["validation_properties"]:
+        lines.append("  validation properties in the file (file value / ours / OCCT adaptive, relative differences):")
+        for v in rep["validation_properties"]:
+            fv = v["file_value"]
+            fv = ", ".join(f"{x:.6g}" for x in fv) if isinstance(fv, list) else f"{fv:.10g}"
+            ours = f"RIM diff {v['rim_rel_diff']:.1e}" if "rim_rel_diff" in v else "not matched to a body"
+            occ = f", OCCT diff {v['occt_rel_diff']:.1e}" if "occt_rel_diff" in v else ""
+            lines.append(f"    {v['kind']:8s} of {v['target'][:40]!r} ({v['attached_to']}): {fv}; {ours}{occ}")
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="propgeo", description="Exact geometric properties of NURBS solids (RIM), validated against OCCT.")
     p.add_argument("--debug", action="store_true", help="show a traceback on internal errors")
@@ -111,6 +165,12 @@ def build_parser() -> argparse.ArgumentParser:
     solid_opts(r)
     r.add_argument("--axis", type=float, nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"))
     r.add_argument("--angle", type=float, default=360.0, help="degrees (default 360)")
+    pr = sub.add_parser("props", help="properties of the solids in STEP files (RIM, OCCT, the file's own values)")
+    pr.add_argument("files", nargs="+", metavar="PART.step")
+    pr.add_argument("--json", action="store_true")
+    pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all")
+    pr.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
+    pr.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="unit of the results (default: the file's)")
     v = sub.add_parser("validate", help="run the built-in suite (RIM, OCCT, closed forms) and write a report")
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
                    help="report folder (default ./propgeo-report)")
@@ -129,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command in ("extrude", "revolve"):
             return _solid_command(args)
+        if args.command == "props":
+            return _props_command(args)
         return _validate_command(args)
     except PropgeoError as exc:
         print(f"propgeo: error: {exc}", file=sys.stderr)

@@ -130,9 +130,11 @@ def surface_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> 
     iu = su[:, None] - pu + np.arange(pu + 1)[None, :]
     iv = sv[:, None] - pv + np.arange(pv + 1)[None, :]
     net = _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]  # (n, pu+1, pv+1, 4)
-    h = np.einsum("ni,nj,nijc->nc", bu[0], bv[0], net)
-    hu = np.einsum("ni,nj,nijc->nc", bu[1], bv[0], net)
-    hv = np.einsum("ni,nj,nijc->nc", bu[0], bv[1], net)
+    # contract v first (value and derivative), then u: two passes over the gathered nets
+    along_v = np.matmul(bv[:, :, None, None, :], net[None])[:, :, :, 0, :]  # (2, n, pu+1, 4)
+    h = np.matmul(bu[0][:, None, :], along_v[0])[:, 0]
+    hu = np.matmul(bu[1][:, None, :], along_v[0])[:, 0]
+    hv = np.matmul(bu[0][:, None, :], along_v[1])[:, 0]
     return np.stack(_divide(h, hu, hv))
 
 

@@ -142,10 +142,10 @@ def solid_origin(solid: Solid) -> np.ndarray:
     return 0.5 * (box[0] + box[1])
 
 
-def check_closed(solid: Solid, sums: SolidSums) -> None:
+def check_closed(solid: Solid, sums: SolidSums, closure_tol: float = CLOSURE_TOL) -> None:
     gap = float(np.linalg.norm(sums.value[11:14]))
     area = float(sums.value[0])
-    if not area > 0 or gap > CLOSURE_TOL * area + sums.error[11:14].sum():
+    if not area > 0 or gap > closure_tol * area + sums.error[11:14].sum():
         raise GeometryError(
             f"{solid.name or 'solid'} is not closed: its faces leave a vector-area gap of "
             f"{gap:.3g} against a surface area of {area:.6g}"
@@ -163,6 +163,7 @@ def mass_properties(
     *,
     gauss_points: int | None = None,
     rtol: float = 1e-15,
+    closure_tol: float = CLOSURE_TOL,
 ) -> MassProperties:
     """Volume, area, centroid and inertia of ``solid`` by the 3D RIM (paper eq. 42-47).
 
@@ -172,6 +173,8 @@ def mass_properties(
     gauss_points : force this many Gauss points per span in every direction (the paper used 6);
         by default the order is chosen per face from the integrand's degree and rationality and
         spans are bisected until the a-posteriori estimate is below ``rtol`` of the totals.
+    closure_tol : largest |∮ n dS| / area accepted as a closed surface (default 1e-9); beyond
+        it the solid is reported as not closed instead of given a volume.
 
     The polynomial moment integrands are exact for polynomial faces at the default orders;
     rational faces converge geometrically and are checked by a second, higher-order rule,
@@ -184,7 +187,7 @@ def mass_properties(
         raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
     origin = solid_origin(solid)
     sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol)
-    check_closed(solid, sums)
+    check_closed(solid, sums, closure_tol)
     d = _derived(sums.value, origin, density)
     e = _propagate(sums.value, sums.error, origin, density)
     vals, axes = principal_frame(d["inertia"])
@@ -201,4 +204,45 @@ def mass_properties(
         principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
         density=density, error=errors,
+    )
+
+
+def scaled(props: MassProperties, factor: float) -> MassProperties:
+    """The same properties with every length multiplied by ``factor`` (a change of unit)."""
+    f = float(factor)
+    e = props.error
+    err = MassErrors(e.volume * f**3, e.area * f**2, e.mass * f**3, _frozen(e.centroid * f),
+                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5))
+    return MassProperties(
+        volume=props.volume * f**3, area=props.area * f**2, mass=props.mass * f**3,
+        centroid=_frozen(props.centroid * f), inertia=_frozen(props.inertia * f**5),
+        inertia_origin=_frozen(props.inertia_origin * f**5),
+        principal_moments=_frozen(props.principal_moments * f**5), principal_axes=props.principal_axes,
+        radii_of_gyration=_frozen(props.radii_of_gyration * f), density=props.density, error=err,
+    )
+
+
+def combined(parts: list[MassProperties]) -> MassProperties:
+    """Properties of several bodies taken together (volumes add; the inertia about the common
+    centroid by the parallel-axis theorem; errors add)."""
+    if not parts:
+        raise GeometryError("nothing to combine")
+    mass = sum(p.mass for p in parts)
+    vol = sum(p.volume for p in parts)
+    c = sum(p.mass * p.centroid for p in parts) / mass
+    inertia = np.zeros((3, 3))
+    for p in parts:
+        d = p.centroid - c
+        inertia += p.inertia + p.mass * (d @ d * np.eye(3) - np.outer(d, d))
+    vals, axes = principal_frame(inertia)
+    err = MassErrors(
+        sum(p.error.volume for p in parts), sum(p.error.area for p in parts), sum(p.error.mass for p in parts),
+        _frozen(sum(p.error.centroid for p in parts)), _frozen(sum(p.error.inertia for p in parts)),
+        _frozen(sum(p.error.principal_moments for p in parts)),
+    )
+    shift = mass * (c @ c * np.eye(3) - np.outer(c, c))
+    return MassProperties(
+        volume=vol, area=sum(p.area for p in parts), mass=mass, centroid=_frozen(c), inertia=_frozen(inertia),
+        inertia_origin=_frozen(inertia + shift), principal_moments=_frozen(vals), principal_axes=_frozen(axes),
+        radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0) / mass)), density=parts[0].density, error=err,
     )

@@ -190,12 +190,15 @@ def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
     if rule.pieces > 1:
         br = np.sort(np.concatenate([br, (br[:, :-1, None] + np.diff(br, axis=1)[..., None] * (np.arange(1, rule.pieces) / rule.pieces)).reshape(len(br), -1)], axis=1), axis=1)
     x, w = gauss_legendre(rule.b)
-    t0, h = br[:, :-1, None], np.diff(br, axis=1)[..., None]
-    t = (t0 + h * x).reshape(len(p), -1)  # (m, pieces·n_rad)
-    wt = (h * w).reshape(len(p), -1)
-    uv = o + t[..., None] * p[:, None, :]  # (m, k, 2)
+    h_all = np.diff(br, axis=1)
+    keep = h_all > 0  # only the pieces a radial line really has (the padding has length 0)
+    line = np.nonzero(keep)[0]
+    t0, h = br[:, :-1][keep][:, None], h_all[keep][:, None]
+    t = t0 + h * x  # (pieces, n_rad)
+    wt = h * w
+    uv = o + t[..., None] * p[line][:, None, :]
     pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel())
-    vals = terms(pts - origin, normal)  # (rows, m·k)
-    weight = ((wq * jac)[:, None] * t * wt).ravel()
+    vals = terms(pts - origin, normal)  # (rows, pieces·n_rad)
+    weight = ((wq * jac)[line][:, None] * t * wt).ravel()
     contrib = vals * weight
     return contrib.sum(axis=1), np.abs(contrib).sum(axis=1)

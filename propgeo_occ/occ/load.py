@@ -1,0 +1,57 @@
+"""``load_step``: a STEP file as our trimmed-NURBS solids and faces, in a declared unit."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..solids import Solid
+from ..stepfile import FileProperty, Part21Error, length_unit, read_part21, validation_properties
+from .step_io import StepReadError, unit_factor
+from .step_read import Body, read_bodies
+
+
+@dataclass(frozen=True)
+class StepModel:
+    """A STEP file read for analysis.
+
+    file_unit / unit: (name, mm per unit) of the file and of the numbers we compute; bodies keep
+    OCCT's shapes (mm); ``solids()`` gives our solids in ``unit``.
+    """
+
+    path: str
+    file_unit: tuple[str, float]
+    unit: tuple[str, float]
+    bodies: tuple[Body, ...]
+    validation: tuple[FileProperty, ...]
+
+    def solids(self) -> list[Solid]:
+        """Our trimmed-NURBS solids (solids and closed shells that were read completely), in
+        ``unit``."""
+        f = 1.0 / self.unit[1]
+        out = []
+        for b in self.bodies:
+            if b.has_volume and b.faces and not b.diagnostics:
+                s = Solid(b.faces, b.name)
+                out.append(s if f == 1.0 else s.transformed(f * np.eye(3)))
+        return out
+
+
+def load_step(path: str | Path, units: str | None = None) -> StepModel:
+    """Read ``path``: its bodies (every face converted to a trimmed NURBS face), its length unit
+    and its geometric validation properties. ``units`` (mm, cm, m, in) is the unit of the
+    numbers we compute; default the file's own. Raises :class:`StepReadError` for a file that
+    is missing, not STEP, truncated or without geometry."""
+    path = Path(path)
+    try:
+        p21 = read_part21(path)
+    except Part21Error as exc:
+        raise StepReadError(str(exc)) from None
+    file_unit = length_unit(p21)
+    unit = file_unit if units is None else (units, unit_factor(units))
+    bodies = read_bodies(path)
+    if not bodies:
+        raise StepReadError(f"{path}: the file holds no geometry")
+    return StepModel(str(path), file_unit, unit, tuple(bodies), tuple(validation_properties(p21)))

@@ -1,0 +1,45 @@
+"""Area properties of faces that bound no volume (open shells, free faces): area and area
+centroid, with an error estimate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GeometryError
+from ..quadrature.solid import integrate_faces
+from ..solids import Solid, TrimmedFace
+
+
+@dataclass(frozen=True, slots=True)
+class SurfaceProperties:
+    """``area``, area ``centroid`` (3,), and their estimated absolute errors."""
+
+    area: float
+    centroid: np.ndarray
+    area_error: float
+    centroid_error: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"area": self.area, "centroid": self.centroid.tolist(),
+                "error": {"area": self.area_error, "centroid": self.centroid_error.tolist()}}
+
+
+def _area_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    da = np.linalg.norm(normal, axis=1)
+    return np.vstack([da, x.T * da])
+
+
+def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: int | None = None) -> SurfaceProperties:
+    """Area and area centroid of a set of faces (no closure needed)."""
+    solid = faces if isinstance(faces, Solid) else Solid(tuple(faces), "faces")
+    box = solid.control_box()
+    origin = 0.5 * (box[0] + box[1])
+    sums = integrate_faces(solid, origin, _area_terms, gauss_points=gauss_points)
+    area = float(sums.value[0])
+    if not area > 0:
+        raise GeometryError("the faces have no area")
+    c = origin + sums.value[1:4] / area
+    c_err = sums.error[1:4] / area + np.abs(sums.value[1:4]) * sums.error[0] / area**2
+    return SurfaceProperties(area, c, float(sums.error[0]), c_err)
