@@ -113,6 +113,7 @@ def write_step(
     name: str = "propgeo solid",
     props: ValidationProperties | None = None,
     unit: str = "mm",
+    _retry: bool = False,
 ) -> Path:
     """Write ``shape`` (model coordinates in mm) to ``path`` as AP214 STEP in ``unit``,
     with ``props`` (mm-based) as geometric validation properties on the shape's product."""
@@ -148,12 +149,27 @@ def write_step(
                 raise StepWriteError(f"OCCT could not transfer {name!r} to STEP")
             if writer.Write(str(tmp)) != IFSelect_RetDone:
                 raise StepWriteError(f"OCCT could not write {path}")
+        if "FACE(" not in tmp.read_text(encoding="latin-1"):
+            # OCCT 7.9 silently writes nothing for a face without wires (build123d's one-face
+            # torus has none); let ShapeFix give it its boundary (same geometry) and retry.
+            if not _retry:
+                tmp.unlink()
+                return write_step(_with_wires(shape), path, name=name, props=props, unit=unit, _retry=True)
+            raise StepWriteError(f"OCCT wrote no geometry for {name!r}")
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def _with_wires(shape):
+    from OCP.ShapeFix import ShapeFix_Shape
+
+    fix = ShapeFix_Shape(shape)
+    fix.Perform()
+    return fix.Shape()
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,7 +204,7 @@ def read_step(path: str | Path) -> StepContents:
         if reader.ReadFile(str(path)) != IFSelect_RetDone:
             raise StepReadError(f"{path}: OCCT cannot read this file as STEP")
         if not reader.Transfer(doc):
-            raise StepReadError(f"{path}: OCCT read the file but transferred no shape")
+            raise StepReadError(f"{path}: the file holds no geometry (OCCT found no shape to transfer)")
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
     labels = TDF_LabelSequence()
     tool.GetFreeShapes(labels)

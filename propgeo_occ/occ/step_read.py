@@ -172,7 +172,7 @@ def read_bodies(path: str | Path) -> list[Body]:
         except Exception as exc:
             raise StepReadError(f"{path}: OCCT failed while transferring the shapes ({exc})") from None
         if not ok:
-            raise StepReadError(f"{path}: OCCT read the file but transferred no shape")
+            raise StepReadError(f"{path}: the file holds no geometry (OCCT found no shape to transfer)")
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
     labels = TDF_LabelSequence()
     tool.GetFreeShapes(labels)

@@ -30,6 +30,7 @@ Terms = Callable[[np.ndarray, np.ndarray], np.ndarray]
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
 # second moments of 90° rational arcs reach round-off at 14-16 points per span.
 RATIONAL_ORDER = 16
+MAX_DEFAULT_ORDER = 24  # beyond this, high-degree faces are left to the a-posteriori check
 MOMENT_DEGREE = 2  # highest monomial degree among the moments (second moments)
 
 
@@ -60,7 +61,8 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
 
     For a moment of degree k the integrand x^k (x · (S_u × S_v)) has degree (k+3)p − 1 in a
     polynomial direction of degree p; a rational direction (or a curved one, for the area
-    element) gets at least ``rational_order`` points.
+    element) gets at least ``rational_order`` points. Orders are capped at
+    ``MAX_DEFAULT_ORDER`` (high-degree CAD surfaces): the a-posteriori check then decides.
     """
     s = face.surface
     k3 = moment_degree + 3
@@ -70,7 +72,7 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
             n = _poly_order(k3 * p - 1)
             if s.rational_in(d) or p >= 2:
                 n = max(n, rational_order)
-            out.append(n)
+            out.append(min(n, max(MAX_DEFAULT_ORDER, rational_order)))
         return FaceRule(out[0], out[1])
     pq = s.degree_u + s.degree_v
     n_rad = _poly_order(k3 * pq - 2 + 1)
@@ -81,7 +83,8 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
     n_bnd = _poly_order(p_c * k3 * pq - 1)
     if rational_trim or s.is_rational:
         n_bnd = max(n_bnd, rational_order)
-    return FaceRule(min(n_bnd, 64), n_rad)
+    cap = max(MAX_DEFAULT_ORDER, rational_order)
+    return FaceRule(min(n_bnd, cap), min(n_rad, cap))
 
 
 def fixed_rule(n: int) -> FaceRule:

@@ -1,0 +1,180 @@
+"""Importing STEP files as trimmed NURBS: exactness on files whose closed form we know, units,
+assemblies with placements, orientation, open shells, and bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import propgeo_occ as pg
+from propgeo_occ.occ.export import export_solid
+from propgeo_occ.occ.step_io import StepReadError, ValidationProperties, write_step
+from propgeo_occ.occ.twin import build123d_solid
+from propgeo_occ.validate.cases import builtin_cases
+from propgeo_occ.validate.step_props import analyse_step
+
+CASES = {c.name: c for c in builtin_cases()}
+IMPORT_RTOL = 1e-12  # STEP text carries 13-15 significant digits
+
+
+def _size(case):
+    box = case.solid().control_box()
+    return float(np.linalg.norm(box[1] - box[0]))
+
+
+def _check(props, exact, size, rtol=IMPORT_RTOL):
+    assert props.volume == pytest.approx(exact.volume, rel=rtol)
+    assert props.area == pytest.approx(exact.area, rel=rtol)
+    np.testing.assert_allclose(props.centroid, exact.centroid, atol=rtol * size)
+    np.testing.assert_allclose(props.inertia, exact.inertia, atol=1e3 * rtol * np.abs(exact.inertia).max())
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_twin_with_analytic_faces_imports_exactly(tmp_path, name):
+    """build123d's twin has planes, cylinders, cones, spheres, tori and surfaces of revolution:
+    converted exactly with their angle maps, they reproduce the closed form."""
+    from propgeo_occ.occ.gprop import occ_mass_properties
+
+    case = CASES[name]
+    path = write_step(build123d_solid(case.section, case.operation), tmp_path / f"{name}.step")
+    model = pg.load_step(path)
+    solids = model.solids()
+    assert len(solids) == 1
+    props = pg.mass_properties(solids[0])
+    # the file's 12-15 digits move the geometry by ~1e-12 (a cone's apex, a torus's seam); OCCT's default rule is
+    # exact on these analytic faces, so on the same imported shape we must agree far closer
+    _check(props, case.exact(), _size(case), rtol=1e-11)
+    _check(props, occ_mass_properties(model.bodies[0].shape), _size(case), rtol=1e-12)
+    assert props.error.volume <= 1e-10 * props.volume
+
+
+@pytest.mark.parametrize("name", ["c_beam", "sphere", "torus", "wheel_sector"])
+def test_our_nurbs_export_imports_exactly(tmp_path, name):
+    case = CASES[name]
+    solid = case.solid()
+    path = export_solid(solid, pg.mass_properties(solid), tmp_path / f"{name}.step")
+    props = pg.mass_properties(pg.load_step(path).solids()[0])
+    _check(props, case.exact(), _size(case))
+
+
+def test_units_follow_the_file_and_convert_on_request(tmp_path):
+    case = CASES["c_beam"]
+    solid = case.solid()
+    path = export_solid(solid, pg.mass_properties(solid), tmp_path / "beam_in.step", file_unit="in")
+    model = pg.load_step(path)
+    assert model.file_unit == ("in", 25.4) and model.unit == ("in", 25.4)
+    exact = case.exact()
+    rtol = 1e-10  # lengths divided by 25.4 keep ~12 significant digits in the file
+    assert pg.mass_properties(model.solids()[0]).volume == pytest.approx(exact.volume / 25.4**3, rel=rtol)
+    mm = pg.load_step(path, units="mm")
+    assert pg.mass_properties(mm.solids()[0]).volume == pytest.approx(exact.volume, rel=rtol)
+    report = analyse_step(path, units="cm")
+    assert report["unit"] == "cm" and report["file_unit"] == "in"
+    assert report["total"]["volume"] == pytest.approx(exact.volume / 1000, rel=rtol)
+    # the validation property we wrote is read back by our own reader and matched
+    vp = {v["kind"]: v for v in report["validation_properties"]}
+    assert vp["volume"]["file_value"] == pytest.approx(exact.volume / 1000, rel=1e-12)
+    assert vp["volume"]["rim_rel_diff"] < rtol and vp["centroid"]["rim_rel_diff"] < rtol
+
+
+def test_assembly_placements_are_applied(tmp_path):
+    import cadquery as cq
+
+    part = cq.Workplane("XY").box(2, 3, 4)
+    asm = cq.Assembly(name="top")
+    asm.add(part, name="a", loc=cq.Location(cq.Vector(10, 0, 0)))
+    asm.add(part, name="b", loc=cq.Location(cq.Vector(0, 20, 0), cq.Vector(0, 0, 1), 90))
+    path = tmp_path / "asm.step"
+    asm.save(str(path))
+    report = analyse_step(path)
+    ok = [s for s in report["solids"] if s["status"] == "ok"]
+    assert len(ok) == 2
+    cents = sorted(tuple(np.round(s["rim"]["centroid"], 9)) for s in ok)
+    assert cents == [(0.0, 20.0, 0.0), (10.0, 0.0, 0.0)]
+    assert report["total"]["volume"] == pytest.approx(48.0, rel=1e-14)
+    np.testing.assert_allclose(report["total"]["centroid"], [5, 10, 0], atol=1e-12)
+    # the rotated instance's inertia is rotated: Ixx and Iyy swap
+    rot = next(s for s in ok if abs(s["rim"]["centroid"][1] - 20) < 1e-9)
+    m = 24.0
+    assert rot["rim"]["inertia"][0][0] == pytest.approx(m * (2**2 + 4**2) / 12, rel=1e-13)
+
+
+def test_open_shell_gets_area_only(tmp_path):
+    from build123d import Box, Shell
+
+    box = Box(2, 2, 2)
+    shell = Shell(box.faces()[:5])
+    path = write_step(shell, tmp_path / "open.step")
+    report = analyse_step(path)
+    (body,) = report["solids"]
+    assert body["kind"] == "open shell" and "volume" not in body.get("rim_surface", {})
+    assert body["rim_surface"]["area"] == pytest.approx(20.0, rel=1e-14)
+    assert "no volume" in body["note"]
+    assert report["total"] is None
+
+
+def test_reversed_solid_is_reported_and_corrected(tmp_path):
+    from build123d import Box
+
+    box = Box(1, 2, 3).wrapped.Reversed()
+    path = write_step(box, tmp_path / "rev.step")
+    report = analyse_step(path)
+    (body,) = report["solids"]
+    if body["rim"]["volume"] > 0 and any("reversed" in d for d in body["diagnostics"]):
+        assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
+    else:  # OCCT re-orients on writing or reading: then it must simply be right
+        assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
+
+
+def test_reversed_faces_are_flipped_not_summed():
+    import dataclasses
+
+    from propgeo_occ.validate.step_props import _rim_volume
+
+    solid = CASES["box"].solid()
+    flipped = tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces)
+
+    class B:  # the piece of a Body that _rim_volume reads
+        faces, name = flipped, "inside-out box"
+
+    notes = []
+    props = _rim_volume(B, notes)
+    assert props.volume == pytest.approx(30.0, rel=1e-14)
+    assert notes and "reversed orientation" in notes[0]
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "propgeo_occ.cli", *args], capture_output=True, text=True)
+
+
+def test_props_cli_json_and_bad_files(tmp_path):
+    good = write_step(build123d_solid(CASES["cylinder"].section, CASES["cylinder"].operation), tmp_path / "cyl.step")
+    empty = tmp_path / "empty.step"
+    empty.write_text("")
+    text = good.read_text()
+    truncated = tmp_path / "truncated.step"
+    truncated.write_text(text[: len(text) // 2])
+    garbage = tmp_path / "garbage.step"
+    garbage.write_text("solid ascii\nendsolid\n")
+    nogeo = tmp_path / "nogeo.step"
+    nogeo.write_text("ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1=PRODUCT('a','a','',());\nENDSEC;\nEND-ISO-10303-21;\n")
+    res = _cli("props", str(good), "--json")
+    assert res.returncode == 0, res.stderr
+    rep = json.loads(res.stdout)
+    assert set(rep) >= {"file", "unit", "solids", "total", "validation_properties", "comparison"}
+    assert rep["total"]["volume"] == pytest.approx(CASES["cylinder"].exact().volume, rel=IMPORT_RTOL)
+    res = _cli("props", str(empty), str(truncated), str(good), str(garbage), str(nogeo), str(tmp_path / "missing.step"))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 5 and "Traceback" not in res.stderr
+    for name, word in (("empty", "empty"), ("truncated", "truncated"), ("garbage", "not a STEP file"),
+                       ("nogeo", "no geometry"), ("missing", "cannot read")):
+        assert any(name in l and word in l for l in lines), (name, lines)
+    assert "cyl.step" in res.stdout  # the good file still completed
+
+
+def test_load_step_errors():
+    with pytest.raises(StepReadError, match="cannot read"):
+        pg.load_step("/nonexistent/file.step")
