@@ -256,7 +256,34 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
         if m is not None and abs(m.sweep) > 2 * math.pi * (1 + ANGLE_SLACK):
             raise GeometryError(f"{name}: its p-curves span more than one period ({math.degrees(m.sweep):.1f}°)")
     loops = _wire_loops(fwd, size, name)
-    if not loops:
-        loops = ((make_line(np.array([u0, v0]), np.array([u1, v0])), make_line(np.array([u1, v0]), np.array([u1, v1])),
-                  make_line(np.array([u1, v1]), np.array([u0, v1])), make_line(np.array([u0, v1]), np.array([u0, v0]))),)
-    return TrimmedFace(nurbs, loops, face.Orientation() == TopAbs_REVERSED, name, maps, tol)
+    reversed_ = face.Orientation() == TopAbs_REVERSED
+    if not loops or _is_natural_rectangle(loops, (u0, u1, v0, v1)):
+        # The face is the whole parameter rectangle (the surface was built over exactly these
+        # bounds): an untrimmed face, integrated span by span, with no parameter map needed.
+        return TrimmedFace(nurbs, (), reversed_, name, (None, None), tol)
+    return TrimmedFace(nurbs, loops, reversed_, name, maps, tol)
+
+
+def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:
+    """True when the trim is one loop of straight iso-parametric pieces on the boundary of the
+    rectangle ``bounds`` enclosing all of it (seams and degenerated edges included)."""
+    if len(loops) != 1:
+        return False
+    u0, u1, v0, v1 = bounds
+    du, dv = u1 - u0, v1 - v0
+    pts = []
+    for c in loops[0]:
+        p = c.ctrl
+        d = p[-1] - p[0]
+        if np.linalg.norm(d) > 0:
+            off = np.abs((p - p[0]) @ np.array([-d[1], d[0]])) / np.linalg.norm(d)
+            if off.max() > rel * max(du, dv):
+                return False
+        on_u = np.minimum(np.abs(p[:, 0] - u0), np.abs(p[:, 0] - u1)) <= rel * du
+        on_v = np.minimum(np.abs(p[:, 1] - v0), np.abs(p[:, 1] - v1)) <= rel * dv
+        if not np.all(on_u | on_v):
+            return False
+        pts.append(p[0])
+    poly = np.array(pts)
+    area = 0.5 * float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
+    return abs(area - du * dv) <= 1e-9 * du * dv

@@ -135,6 +135,20 @@ def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float
     return err
 
 
+def closure_error(solid: Solid, sums: SolidSums) -> np.ndarray:
+    """Moment errors including what a closure gap g = |∮ n dS| can cost: moving the RIM origin
+    by d changes the volume by d·∮n dS / 3 (first moments /4, second /5, times the size's
+    powers), so a surface closed only to a file's tolerance gets an honest, larger error."""
+    box = solid.control_box()
+    size = float(np.linalg.norm(box[1] - box[0]))
+    gap = float(np.linalg.norm(sums.value[11:14]))
+    dm = sums.error.copy()
+    dm[1] += gap * size / 3
+    dm[2:5] += gap * size**2 / 4
+    dm[5:11] += gap * size**3 / 5
+    return dm
+
+
 def solid_origin(solid: Solid) -> np.ndarray:
     """The RIM reference point: the centre of the solid's control box (keeps the moment sums
     well conditioned for solids far from the global origin)."""
@@ -189,7 +203,7 @@ def mass_properties(
     sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol)
     check_closed(solid, sums, closure_tol)
     d = _derived(sums.value, origin, density)
-    e = _propagate(sums.value, sums.error, origin, density)
+    e = _propagate(sums.value, closure_error(solid, sums), origin, density)
     vals, axes = principal_frame(d["inertia"])
     # Weyl: eigenvalues move no more than the matrix norm of the perturbation.
     pm_err = np.maximum(e["principal_moments"], np.linalg.norm(e["inertia"]))

@@ -27,13 +27,16 @@ def _row_scales(solid: Solid, total: np.ndarray, abs_total: np.ndarray) -> np.nd
 
     For the moment rows (area, volume, first and second moments, vector area) these are
     area, volume, volume·L and volume·L² with L the solid's size, so a moment that vanishes
-    by symmetry is judged against the size of the solid, not against its own round-off. Rows
-    of any other integrand use their absolute sums.
+    by symmetry is judged against the size of the solid, not against its own round-off; for
+    the area rows (area and its first moments) area and area·L. Rows of any other integrand
+    use their absolute sums.
     """
-    if total.size != 14:
-        return np.maximum(abs_total, np.finfo(float).tiny)
     box = solid.control_box()
     size = float(np.linalg.norm(box[1] - box[0]))
+    if total.size == 4:  # area and its first moments
+        return np.array([abs(total[0])] + [abs(total[0]) * size] * 3)
+    if total.size != 14:
+        return np.maximum(abs_total, np.finfo(float).tiny)
     area, vol = abs(total[0]), abs(total[1])
     return np.array([area, vol] + [vol * size] * 3 + [vol * size**2] * 6 + [area] * 3)
 
