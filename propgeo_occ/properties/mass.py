@@ -32,12 +32,13 @@ class MassErrors:
     centroid: np.ndarray
     inertia: np.ndarray
     principal_moments: np.ndarray
+    closure: float = 0.0  # |∮ n dS| / area: how far the faces are from closing (0 for OCCT)
 
     def to_dict(self) -> dict:
         return {
             "volume": self.volume, "area": self.area, "mass": self.mass,
             "centroid": self.centroid.tolist(), "inertia": self.inertia.tolist(),
-            "principal_moments": self.principal_moments.tolist(),
+            "principal_moments": self.principal_moments.tolist(), "closure": self.closure,
         }
 
 
@@ -140,8 +141,10 @@ def closure_error(solid: Solid, sums: SolidSums) -> np.ndarray:
     by d changes the volume by d·∮n dS / 3 (first moments /4, second /5, times the size's
     powers), so a surface closed only to a file's tolerance gets an honest, larger error."""
     box = solid.control_box()
-    size = float(np.linalg.norm(box[1] - box[0]))
-    gap = float(np.linalg.norm(sums.value[11:14]))
+    g = sums.value[11:14]
+    gap = float(np.linalg.norm(g))
+    # the origin can sit anywhere in the box: half its extent along the gap's direction
+    size = 0.5 * float(np.abs(box[1] - box[0]) @ np.abs(g)) / gap if gap > 0 else 0.0
     dm = sums.error.copy()
     dm[1] += gap * size / 3
     dm[2:5] += gap * size**2 / 4
@@ -210,6 +213,7 @@ def mass_properties(
     errors = MassErrors(
         float(e["volume"]), float(e["area"]), float(e["mass"]),
         _frozen(e["centroid"]), _frozen(e["inertia"]), _frozen(pm_err),
+        float(np.linalg.norm(sums.value[11:14]) / sums.value[0]),
     )
     return MassProperties(
         volume=float(d["volume"]), area=float(d["area"]), mass=float(d["mass"]),
@@ -226,7 +230,7 @@ def scaled(props: MassProperties, factor: float) -> MassProperties:
     f = float(factor)
     e = props.error
     err = MassErrors(e.volume * f**3, e.area * f**2, e.mass * f**3, _frozen(e.centroid * f),
-                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5))
+                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5), e.closure)
     return MassProperties(
         volume=props.volume * f**3, area=props.area * f**2, mass=props.mass * f**3,
         centroid=_frozen(props.centroid * f), inertia=_frozen(props.inertia * f**5),
@@ -252,7 +256,7 @@ def combined(parts: list[MassProperties]) -> MassProperties:
     err = MassErrors(
         sum(p.error.volume for p in parts), sum(p.error.area for p in parts), sum(p.error.mass for p in parts),
         _frozen(sum(p.error.centroid for p in parts)), _frozen(sum(p.error.inertia for p in parts)),
-        _frozen(sum(p.error.principal_moments for p in parts)),
+        _frozen(sum(p.error.principal_moments for p in parts)), max(p.error.closure for p in parts),
     )
     shift = mass * (c @ c * np.eye(3) - np.outer(c, c))
     return MassProperties(

@@ -17,25 +17,7 @@ from .engines import relative_differences
 TOLERANCE_DOMINATED = 1e-5  # largest edge/vertex tolerance per box diagonal beyond which we say so
 CLOSURE_TOL = 1e-7  # imported faces meet within the file's tolerance, not to round-off
 LOOSE_CLOSURE_TOL = 1e-3  # beyond CLOSURE_TOL: computed, with the gap in the error estimate
-
-
-def _shape_checks(shape) -> tuple[list[str], float]:
-    from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
-
-    from ..occ.step_read import _shape_size
-
-    notes = []
-    size = _shape_size(shape)
-    if not BRepCheck_Analyzer(shape).IsValid():
-        notes.append("OCCT's BRepCheck finds the shape invalid")
-    tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1)
-    if tol > TOLERANCE_DOMINATED * size:
-        notes.append(
-            f"tolerance-dominated: edge/vertex tolerance {tol:.3g} is {tol / size:.1e} of the box diagonal; "
-            "p-curves (which we and BRepGProp follow) and 3D edges may disagree"
-        )
-    return notes, size
+CLOSED_TO_ROUND_OFF = 1e-9  # |∮ n dS| / area below which a solid counts as closed to round-off
 
 
 def _flip(faces):
@@ -101,7 +83,9 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
         entry["status"] = "unreadable"
         entry["diagnostics"].append("no B-rep face could be read (tessellated-only or unsupported geometry)")
         return entry, None
-    checks, size = _shape_checks(body.shape)
+    from ..occ.checks import shape_checks
+
+    checks, size = shape_checks(body.shape, TOLERANCE_DOMINATED)
     entry["diagnostics"] += checks
     if body.diagnostics:
         entry["status"] = "incomplete"
@@ -121,6 +105,10 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
         if rim is not None:
             entry["status"] = "ok"
             entry["rim"] = _mass_dict(rim, f)
+            if CLOSED_TO_ROUND_OFF < rim.error.closure <= CLOSURE_TOL:
+                entry["diagnostics"].append(
+                    f"closed only to {rim.error.closure:.1e} of its area (the file's precision): the volume "
+                    f"depends on that gap by up to {rim.error.volume / rim.volume:.1e} relative (in the error estimate)")
         if "occt" in engines:
             occ, times = _occ_volume(body.shape, eps)
             entry["occt"] = {k: _mass_dict(v, f) for k, v in occ.items()}
@@ -135,13 +123,10 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
     entry["rim_surface"] = {"area": sp.area * f**2, "centroid": (sp.centroid * f).tolist(),
                             "error": {"area": sp.area_error * f**2, "centroid": (sp.centroid_error * f).tolist()}}
     if "occt" in engines:
-        from OCP.BRepGProp import BRepGProp
-        from OCP.GProp import GProp_GProps
+        from ..occ.checks import occ_surface_properties
 
-        g = GProp_GProps()
-        BRepGProp.SurfaceProperties_s(body.shape, g, eps)
-        c = g.CentreOfMass()
-        entry["occt_surface"] = {"area": g.Mass() * f**2, "centroid": [c.X() * f, c.Y() * f, c.Z() * f]}
+        area, c = occ_surface_properties(body.shape, eps)
+        entry["occt_surface"] = {"area": area * f**2, "centroid": [x * f for x in c]}
     return entry, None
 
 
