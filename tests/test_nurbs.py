@@ -122,7 +122,7 @@ def test_surface_knot_insertion_keeps_geometry(u, direction):
     a = s.derivatives(uu.ravel(), vv.ravel())
     b = r.derivatives(uu.ravel(), vv.ravel())
     for x, y in zip(a, b):
-        np.testing.assert_allclose(x, y, atol=1e-13 * np.abs(x).max())
+        np.testing.assert_allclose(x, y, atol=1e-12 * np.abs(x).max())  # insertion next to a knot: tiny alphas
 
 
 def test_grid_and_scattered_surface_evaluation_agree():

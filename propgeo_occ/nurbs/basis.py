@@ -101,3 +101,19 @@ def design_matrix(
     for k in range(n_ders + 1):
         out[k, rows, cols] = ders[k]
     return out
+
+
+def sparse_design_matrices(knots: np.ndarray, degree: int, u: np.ndarray, n_ders: int = 1) -> list:
+    """The matrices of :func:`design_matrix` as scipy CSR matrices (each row holds only its
+    p + 1 non-zeros), for products with a control net at O(n·p) cost."""
+    from scipy.sparse import csr_matrix
+
+    from .knots import find_spans
+
+    u = np.asarray(u, dtype=np.float64).ravel()
+    n_ctrl = knots.size - degree - 1
+    spans = find_spans(knots, degree, u)
+    ders = ders_basis_funs(knots, degree, spans, u, n_ders)
+    cols = (spans[:, None] - degree + np.arange(degree + 1)[None, :]).ravel()
+    rows = np.repeat(np.arange(u.size), degree + 1)
+    return [csr_matrix((ders[k].ravel(), (rows, cols)), shape=(u.size, n_ctrl)) for k in range(n_ders + 1)]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import NurbsError
-from .basis import ders_basis_funs, design_matrix
+from .basis import ders_basis_funs, sparse_design_matrices
 from .curve import _frozen
 from .knots import breakpoints, find_spans, validate_knots
 
@@ -139,15 +139,20 @@ def surface_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> 
 
 
 def surface_grid_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray):
-    """Point and first partials on the tensor grid ``u × v`` through design matrices.
+    """Point and first partials on the tensor grid ``u × v`` through (sparse) design matrices:
+    ``S^w = B_u · P^w · B_vᵀ``, contracted one direction at a time (splipy's form).
 
     Returns three (nu, nv, 3) arrays: ``S``, ``S_u``, ``S_v``.
     """
-    bu = design_matrix(surface.knots_u, surface.degree_u, u, 1)  # (2, nu, n_ctrl_u)
-    bv = design_matrix(surface.knots_v, surface.degree_v, v, 1)
-    net = _homogeneous(surface)
-    left = np.tensordot(bu, net, axes=([2], [0]))  # (2, nu, n_ctrl_v, 4)
-    h = np.einsum("ick,jc->ijk", left[0], bv[0])
-    hu = np.einsum("ick,jc->ijk", left[1], bv[0])
-    hv = np.einsum("ick,jc->ijk", left[0], bv[1])
-    return _divide(h, hu, hv)
+    bu = sparse_design_matrices(surface.knots_u, surface.degree_u, u, 1)
+    bv = sparse_design_matrices(surface.knots_v, surface.degree_v, v, 1)
+    net = _homogeneous(surface)  # (ncu, ncv, 4)
+    ncu, ncv, _ = net.shape
+    nu, nv = len(u), len(v)
+    flat = net.reshape(ncu, ncv * 4)
+    left = [(b @ flat).reshape(nu, ncv, 4).transpose(1, 0, 2).reshape(ncv, nu * 4) for b in bu]  # (ncv, nu·4)
+
+    def along_v(b, m):
+        return (b @ m).reshape(nv, nu, 4).transpose(1, 0, 2)
+
+    return _divide(along_v(bv[0], left[0]), along_v(bv[0], left[1]), along_v(bv[1], left[0]))

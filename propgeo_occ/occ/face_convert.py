@@ -257,11 +257,13 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
             raise GeometryError(f"{name}: its p-curves span more than one period ({math.degrees(m.sweep):.1f}°)")
     loops = _wire_loops(fwd, size, name)
     reversed_ = face.Orientation() == TopAbs_REVERSED
-    if not loops or _is_natural_rectangle(loops, (u0, u1, v0, v1)):
+    face_obj = TrimmedFace(nurbs, loops or ((),), reversed_, name, maps, tol) if loops else None
+    (du0, du1), (dv0, dv1) = (face_obj.trim_domain() if face_obj else nurbs.domain)
+    if not loops or _is_natural_rectangle(loops, (du0, du1, dv0, dv1)):
         # The face is the whole parameter rectangle (the surface was built over exactly these
         # bounds): an untrimmed face, integrated span by span, with no parameter map needed.
         return TrimmedFace(nurbs, (), reversed_, name, (None, None), tol)
-    return TrimmedFace(nurbs, loops, reversed_, name, maps, tol)
+    return face_obj
 
 
 def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:
