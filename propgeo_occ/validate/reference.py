@@ -38,13 +38,14 @@ def load_reference(folder: Path, case: str) -> dict:
 def check_against_reference(ref: dict, fresh: dict) -> list[str]:
     """Messages for every engine value of ``fresh`` (a run_case entry) that differs from the
     stored ``ref`` beyond :data:`RTOL`, relative to the quantity's scale (the closed form's
-    volume, area, box-size-free centroid scale and largest inertia entry)."""
+    volume, area, a length of the solid for the centroid, and the largest inertia entry)."""
     name = ref["case"]
     cf = ref["closed_form"]
     scale = {
         "volume": abs(cf["volume"]),
         "area": abs(cf["area"]),
-        "centroid": max(abs(cf[f"centroid_{a}"]) for a in "xyz") or 1.0,
+        # a length of the solid, so a centroid on a symmetry plane is judged against the size
+        "centroid": max(max(abs(cf[f"centroid_{a}"]) for a in "xyz"), abs(cf["area"]) ** 0.5),
         "inertia": max(abs(cf[q]) for q in ("Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")),
     }
     out = []
