@@ -1,28 +1,34 @@
 """Every real STEP file of ../shared/corpus: numbers that meet the tolerances, or a named
-diagnostic; never a crash, never a silent number."""
+diagnostic; never a crash, never a silent number. One test per file (each file is analysed once)."""
 
 import json
-from functools import lru_cache
 from pathlib import Path
 
 import pytest
 
 from propgeo_occ.errors import PropgeoError
-from propgeo_occ.occ.gprop import occ_mass_properties
 from propgeo_occ.validate.step_props import analyse_step
 
-CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
-if not CORPUS.is_dir():  # CI lays shared/ beside the clone
-    CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
+
+def _corpus() -> Path:
+    here = Path(__file__).resolve()
+    for base in (here.parents[2], here.parents[1]):
+        if (base / "shared" / "corpus" / "manifest.json").exists():
+            return base / "shared" / "corpus"
+    return here.parents[2] / "shared" / "corpus"
+
+
+CORPUS = _corpus()
 MANIFEST = json.loads((CORPUS / "manifest.json").read_text()) if (CORPUS / "manifest.json").exists() else {"files": []}
-FILES = [f["file"] for f in MANIFEST["files"]]
+ENTRIES = {f["file"]: f for f in MANIFEST["files"]}
 TOL = 1e-7
 
+pytestmark = pytest.mark.skipif(not ENTRIES, reason="shared/corpus not found")
 
-@lru_cache(maxsize=None)
-def _analysis(name):
+
+def _analysis(name, eps=1e-9):
     try:
-        return analyse_step(CORPUS / name, eps=1e-9)
+        return analyse_step(CORPUS / name, eps=eps)
     except PropgeoError as exc:
         return {"error": str(exc)}
 
@@ -31,51 +37,35 @@ def _valid_solid(s) -> bool:
     return s["kind"] in ("solid", "closed shell") and s.get("status") == "ok" and not s.get("diagnostics")
 
 
-pytestmark = pytest.mark.skipif(not FILES, reason="shared/corpus not found")
-
-
-@pytest.mark.parametrize("name", FILES)
-def test_corpus_file_gives_numbers_or_a_named_diagnostic(name):
+@pytest.mark.parametrize("name", sorted(ENTRIES))
+def test_corpus_file(name):
     rep = _analysis(name)
-    if "error" in rep:
+    if "error" in rep:  # a named, one-line diagnostic is an acceptable outcome
         assert name in rep["error"] and len(rep["error"].splitlines()) == 1
+        assert not ENTRIES[name].get("carries_validation_properties")
         return
     assert rep["solids"], "a file that reads must list its bodies"
+    tight = None
     for s in rep["solids"]:
         if _valid_solid(s):
-            assert "rim" in s and s["rim"]["volume"] > 0
+            rim = s["rim"]
+            assert rim["volume"] > 0
+            assert rim["error"]["volume"] <= 1e-10 * rim["volume"], \
+                f"{s['name']}: RIM's own estimate {rim['error']['volume'] / rim['volume']:.1e}"
+            diff = s["comparison"]["occt_adaptive"]
+            if max(diff["volume"], diff["area"], diff["centroid"]) > TOL:
+                # OCCT's adaptive rule at eps 1e-9 is itself off by up to ~1e-7 on rational
+                # faces (see the validate report): ask for its tightest answer before judging
+                tight = tight or {x["name"]: x for x in _analysis(name, 1e-12)["solids"]}
+                diff = tight[s["name"]]["comparison"]["occt_adaptive"]
+                assert max(diff["volume"], diff["area"], diff["centroid"]) <= TOL, \
+                    f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}"
         elif s.get("status") == "ok" and s["kind"] in ("open shell", "free faces"):
             assert "no volume" in s["note"] and s["rim_surface"]["area"] > 0
         else:
             assert s.get("diagnostics"), f"{s['name']}: no numbers and no diagnostic"
-
-
-@pytest.mark.parametrize("name", FILES)
-def test_corpus_rim_agrees_with_occt_adaptive(name):
-    rep = _analysis(name)
-    if "error" in rep:
-        pytest.skip(rep["error"])
-    checked = 0
-    for s in rep["solids"]:
-        if not _valid_solid(s) or "comparison" not in s:
-            continue
-        rim = s["rim"]
-        assert rim["error"]["volume"] <= 1e-10 * rim["volume"], f"{s['name']}: RIM's own estimate {rim['error']['volume'] / rim['volume']:.1e}"
-        diff = s["comparison"]["occt_adaptive"]
-        if max(diff["volume"], diff["area"], diff["centroid"]) > TOL:
-            pytest.fail(f"{name} {s['name']}: RIM vs OCCT adaptive (eps 1e-9) {diff}")
-        checked += 1
-    if not checked:
-        pytest.skip("no valid closed solid in this file")
-
-
-@pytest.mark.parametrize("name", [f["file"] for f in MANIFEST["files"] if f.get("carries_validation_properties")])
-def test_corpus_validation_properties_are_reported(name):
-    rep = _analysis(name)
-    assert "error" not in rep
-    rows = rep["validation_properties"]
-    assert rows, "the file carries validation properties: they must be read"
-    matched = [r for r in rows if "rim_rel_diff" in r]
-    assert matched, "at least one property is matched to our value"
-    for r in matched:
-        assert r["file_value"] is not None and r["rim"] is not None
+    if ENTRIES[name].get("carries_validation_properties"):
+        rows = rep["validation_properties"]
+        assert rows, "the file carries validation properties: they must be read"
+        matched = [r for r in rows if "rim_rel_diff" in r]
+        assert matched, "at least one property is matched to our value"

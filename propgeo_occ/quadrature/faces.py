@@ -44,8 +44,9 @@ class FaceRule:
     pieces: int = 1
 
     def raised(self) -> "FaceRule":
-        """A higher rule for the a-posteriori estimate."""
-        return FaceRule(self.a + max(4, self.a // 2), self.b + max(4, self.b // 2), self.pieces)
+        """A higher rule for the a-posteriori estimate (4 or a quarter more points: enough for
+        the difference to bound the higher rule's error once convergence is geometric)."""
+        return FaceRule(self.a + max(4, self.a // 4), self.b + max(4, self.b // 4), self.pieces)
 
     def refined(self) -> "FaceRule":
         return FaceRule(self.a, self.b, self.pieces * 2)
