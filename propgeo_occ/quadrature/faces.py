@@ -30,7 +30,9 @@ Terms = Callable[[np.ndarray, np.ndarray], np.ndarray]
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
 # second moments of 90° rational arcs reach round-off at 14-16 points per span.
 RATIONAL_ORDER = 16
-MAX_DEFAULT_ORDER = 24  # beyond this, high-degree faces are left to the a-posteriori check
+MAX_DEFAULT_ORDER = 24
+CHUNK_POINTS = 1 << 18  # surface evaluations per batch (memory bound: ~100 MB)
+MAX_FACE_POINTS = 6_000_000  # evaluations one trimmed face may use (time bound: a few seconds)  # beyond this, high-degree faces are left to the a-posteriori check
 MOMENT_DEGREE = 2  # highest monomial degree among the moments (second moments)
 
 
@@ -193,16 +195,27 @@ def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
     br = radial_breaks(o, p, ku, kv)
     if rule.pieces > 1:
         br = np.sort(np.concatenate([br, (br[:, :-1, None] + np.diff(br, axis=1)[..., None] * (np.arange(1, rule.pieces) / rule.pieces)).reshape(len(br), -1)], axis=1), axis=1)
-    x, w = gauss_legendre(rule.b)
     h_all = np.diff(br, axis=1)
+    n_pieces = int(np.count_nonzero(h_all > 0))
+    if n_pieces * rule.b > MAX_FACE_POINTS and rule.a > 4:
+        # Dense trims on a many-knot surface: a lighter rule (the a-posteriori estimate shows
+        # what it costs in accuracy) instead of an unbounded one.
+        f = (MAX_FACE_POINTS / (n_pieces * rule.b)) ** 0.5
+        return _trimmed_sums(face, origin, terms, FaceRule(max(4, int(rule.a * f)), max(4, int(rule.b * f)), rule.pieces))
+    x, w = gauss_legendre(rule.b)
     keep = h_all > 0  # only the pieces a radial line really has (the padding has length 0)
     line = np.nonzero(keep)[0]
-    t0, h = br[:, :-1][keep][:, None], h_all[keep][:, None]
-    t = t0 + h * x  # (pieces, n_rad)
-    wt = h * w
-    uv = o + t[..., None] * p[line][:, None, :]
-    pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel())
-    vals = terms(pts - origin, normal)  # (rows, pieces·n_rad)
-    weight = ((wq * jac)[line][:, None] * t * wt).ravel()
-    contrib = vals * weight
-    return contrib.sum(axis=1), np.abs(contrib).sum(axis=1)
+    t0_all, h_all = br[:, :-1][keep], h_all[keep]
+    total, total_abs = 0.0, 0.0
+    step = max(1, CHUNK_POINTS // rule.b)
+    for k in range(0, line.size, step):  # chunks of radial pieces bound the memory, not a point loop
+        sl = slice(k, k + step)
+        t = t0_all[sl, None] + h_all[sl, None] * x  # (pieces, n_rad)
+        wt = h_all[sl, None] * w
+        uv = o + t[..., None] * p[line[sl]][:, None, :]
+        pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel())
+        vals = terms(pts - origin, normal)  # (rows, pieces·n_rad)
+        contrib = vals * ((wq * jac)[line[sl]][:, None] * t * wt).ravel()
+        total = total + contrib.sum(axis=1)
+        total_abs = total_abs + np.abs(contrib).sum(axis=1)
+    return total, total_abs

@@ -79,7 +79,9 @@ def integrate_faces(
         scale = _row_scales(solid, hi.sum(axis=0), ab.sum(axis=0))
         for _ in range(max_refine):
             bad = np.flatnonzero(np.any(np.abs(hi - lo) > np.maximum(rtol * scale, 4 * ROUNDOFF_FACTOR * EPS * ab), axis=1))
-            if bad.size == 0:
+            # a face already at the point budget is not refined further (its estimate says so)
+            bad = [f for f in bad if rules[f].pieces < 16]
+            if not bad:
                 break
             for f in bad:
                 rules[f] = rules[f].refined()

@@ -17,7 +17,7 @@ from .engines import relative_differences
 TOLERANCE_DOMINATED = 1e-5  # largest edge/vertex tolerance per box diagonal beyond which we say so
 CLOSURE_TOL = 1e-7  # imported faces meet within the file's tolerance, not to round-off
 LOOSE_CLOSURE_TOL = 1e-3  # beyond CLOSURE_TOL: computed, with the gap in the error estimate
-CLOSED_TO_ROUND_OFF = 1e-9  # |∮ n dS| / area below which a solid counts as closed to round-off
+CLOSED_TO_ROUND_OFF = 1e-11  # |∮ n dS| / area below which a solid counts as closed to round-off
 
 
 def _flip(faces):
@@ -87,6 +87,7 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
 
     checks, size = shape_checks(body.shape, TOLERANCE_DOMINATED)
     entry["diagnostics"] += checks
+    entry["size"] = size * f  # bounding-box diagonal, the scale of centroid differences
     if body.diagnostics:
         entry["status"] = "incomplete"
         entry["diagnostics"].append("faces are missing, so no volume or area is given (it would be wrong)")
@@ -105,6 +106,10 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
         if rim is not None:
             entry["status"] = "ok"
             entry["rim"] = _mass_dict(rim, f)
+            if rim.error.volume > 1e-10 * rim.volume and rim.error.closure <= CLOSED_TO_ROUND_OFF:
+                entry["diagnostics"].append(
+                    f"quadrature error estimate {rim.error.volume / rim.volume:.1e} relative: faces with dense "
+                    "trims on many-knot surfaces met the point budget (MAX_FACE_POINTS)")
             if CLOSED_TO_ROUND_OFF < rim.error.closure <= CLOSURE_TOL:
                 entry["diagnostics"].append(
                     f"closed only to {rim.error.closure:.1e} of its area (the file's precision): the volume "
