@@ -115,17 +115,13 @@ def test_open_shell_gets_area_only(tmp_path):
     assert report["total"] is None
 
 
-def test_reversed_solid_is_reported_and_corrected(tmp_path):
+def test_reversed_solid_in_a_file_gives_a_positive_volume(tmp_path):
     from build123d import Box
 
-    box = Box(1, 2, 3).wrapped.Reversed()
-    path = write_step(box, tmp_path / "rev.step")
-    report = analyse_step(path)
-    (body,) = report["solids"]
-    if body["rim"]["volume"] > 0 and any("reversed" in d for d in body["diagnostics"]):
-        assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
-    else:  # OCCT re-orients on writing or reading: then it must simply be right
-        assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
+    path = write_step(Box(1, 2, 3).wrapped.Reversed(), tmp_path / "rev.step")
+    (body,) = analyse_step(path)["solids"]
+    # whether OCCT keeps the reversal through STEP or not, we never report -6
+    assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
 
 
 def test_reversed_faces_are_flipped_not_summed():
