@@ -13,7 +13,7 @@ EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, status 2
-        self.exit(EXIT_BAD_INPUT, f"propgeo: error: {message} (see 'propgeo {self.prog.split()[-1]} --help')\n" if " " in self.prog else f"propgeo: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def _props_table(props, title: str) -> str:

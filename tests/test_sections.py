@@ -1,6 +1,5 @@
 """Sections: parsing, loops, nesting, orientation, and every SectionError case."""
 
-import copy
 import json
 import math
 

@@ -92,7 +92,7 @@ def curve_as_nurbs(curve, t0: float, t1: float, size: float):
         return NurbsCurve(1, np.array([t0, t0, t1, t1]), line.ctrl, line.weights), None, 0.0
     if isinstance(curve, (Geom_Circle, Geom_Ellipse)):
         ax = curve.Position()
-        o, x, y, _ = _pnt(ax.Location()), _pnt(ax.XDirection()), _pnt(ax.YDirection()), None
+        o, x, y = _pnt(ax.Location()), _pnt(ax.XDirection()), _pnt(ax.YDirection())
         if isinstance(curve, Geom_Circle):
             rx = ry = curve.Radius()
         else:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..properties.mass import MassErrors, MassProperties, principal_frame
+from ..properties.mass import MassErrors, MassProperties, _frozen, principal_frame
 
 DEFAULT_EPS = 1e-9
 
@@ -28,12 +28,6 @@ def _gprops(shape, eps: float | None):
 
 def _matrix(m) -> np.ndarray:
     return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
-
-
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.flags.writeable = False
-    return a
 
 
 def _bbox_diagonal(shape) -> float:

@@ -29,15 +29,22 @@ class Comparison:
         return all(self.diff[q] <= self.estimate[q] + slack for q in QUANTITIES)
 
 
+def relative_differences(a, b, size: float) -> dict:
+    """Relative differences of ``a`` from the reference ``b`` (anything with volume, area,
+    centroid and inertia): volume and area to themselves, centroid per ``size`` (a length of the
+    solid, its box diagonal), inertia per the reference's largest entry."""
+    return {
+        "volume": abs(a.volume - b.volume) / abs(b.volume),
+        "area": abs(a.area - b.area) / abs(b.area),
+        "centroid": float(np.abs(np.asarray(a.centroid) - b.centroid).max()) / size,
+        "inertia": float(np.abs(np.asarray(a.inertia) - b.inertia).max()) / float(np.abs(b.inertia).max()),
+    }
+
+
 def compare(props: MassProperties, ref: ClosedForm, size: float) -> Comparison:
     """``size``: a length scale of the solid (its bounding-box diagonal)."""
     inorm = float(np.abs(ref.inertia).max())
-    diff = {
-        "volume": abs(props.volume - ref.volume) / abs(ref.volume),
-        "area": abs(props.area - ref.area) / abs(ref.area),
-        "centroid": float(np.abs(props.centroid - ref.centroid).max()) / size,
-        "inertia": float(np.abs(props.inertia - ref.inertia).max()) / inorm,
-    }
+    diff = relative_differences(props, ref, size)
     e = props.error
     estimate = {
         "volume": e.volume / abs(ref.volume),

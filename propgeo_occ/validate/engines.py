@@ -11,6 +11,7 @@ import numpy as np
 
 from ..properties import MassProperties, mass_properties
 from .cases import Case
+from .compare import relative_differences
 
 ENGINES = {
     "rim": "RIM (ours) on the native NURBS solid",
@@ -31,6 +32,7 @@ class EngineRun:
 class CaseRun:
     """Everything computed for one case."""
 
+    solid: object  # our native NURBS solid
     engines: dict
     twin_agreement: dict  # build123d vs cadquery twin, relative differences (OCCT default)
     native_shape: object  # OCCT solid of our NURBS solid
@@ -44,16 +46,6 @@ def _timed(fn, repeat: int = 1):
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return out, best
-
-
-def relative_differences(a: MassProperties, b: MassProperties, size: float) -> dict:
-    """Relative differences of volume, area, centroid (per ``size``) and inertia (per largest entry)."""
-    return {
-        "volume": abs(a.volume - b.volume) / abs(b.volume),
-        "area": abs(a.area - b.area) / abs(b.area),
-        "centroid": float(np.abs(a.centroid - b.centroid).max()) / size,
-        "inertia": float(np.abs(a.inertia - b.inertia).max()) / float(np.abs(b.inertia).max()),
-    }
 
 
 def run_engines(case: Case, eps: float) -> CaseRun:
@@ -75,4 +67,4 @@ def run_engines(case: Case, eps: float) -> CaseRun:
     box = solid.control_box()
     size = float(np.linalg.norm(box[1] - box[0]))
     twin_agreement = relative_differences(occ_mass_properties(cq_twin.wrapped), engines["occt_default"].props, size)
-    return CaseRun(engines, twin_agreement, native, twin)
+    return CaseRun(solid, engines, twin_agreement, native, twin)

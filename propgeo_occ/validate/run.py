@@ -16,7 +16,7 @@ from ..errors import PropgeoError
 from ..properties import MassProperties
 from .cases import Case, builtin_cases
 from .compare import compare
-from .engines import ENGINES, relative_differences, run_engines
+from .engines import ENGINES, run_engines
 from .report import markdown_report, write_atomic, write_json
 
 TOLERANCE = 1e-13  # RIM vs closed form, every quantity
@@ -86,7 +86,7 @@ def run_case(case: Case, *, eps: float = DEFAULT_EPS, step_dir: Path | None = No
     except PropgeoError as exc:
         entry.update(error=str(exc), verdict="error")
         return entry
-    solid = case.solid()
+    solid = run.solid
     box = solid.control_box()
     size = float(np.linalg.norm(box[1] - box[0]))
     ref = quantity_values(exact.volume, exact.area, exact.centroid, exact.inertia)

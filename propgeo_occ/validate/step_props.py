@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import GeometryError, PropgeoError
 from ..properties import combined, mass_properties, scaled, surface_properties
 from ..solids import Solid
-from .engines import relative_differences
+from .compare import relative_differences
 
 TOLERANCE_DOMINATED = 1e-5  # largest edge/vertex tolerance per box diagonal beyond which we say so
 CLOSURE_TOL = 1e-7  # imported faces meet within the file's tolerance, not to round-off
@@ -163,11 +163,11 @@ def _match_validation(props, bodies_rim: list, total, f: float) -> list[dict]:
         row = {"kind": p.kind, "file_value": _scale_value(p.kind, p.value, f), "attached_to": p.attached_to,
                "target": p.target, "entity": p.entity, "matched": matched, "note": p.note}
         if ours is not None:
-            mine = {"volume": ours.volume, "area": ours.area, "centroid": ours.centroid}[p.kind] if not isinstance(ours, dict) else None
+            mine = {"volume": ours.volume, "area": ours.area, "centroid": ours.centroid}[p.kind]
             row["rim"] = _scale_value(p.kind, mine, f)
             row["rim_rel_diff"] = _rel(p.kind, mine, p.value, ours)
         if occ is not None:
-            row["occt_adaptive"] = _unscaled_from(occ, p.kind)
+            row["occt_adaptive"] = occ[p.kind]  # already in the output unit
             row["occt_rel_diff"] = _rel(p.kind, np.array(row["occt_adaptive"]) / _power(p.kind, f), p.value, ours)
         out.append(row)
     return out
@@ -181,11 +181,6 @@ def _scale_value(kind, v, f):
     if kind == "centroid":
         return [float(c) * f for c in v]
     return float(v) * _power(kind, f)
-
-
-def _unscaled_from(occ_entry: dict, kind: str):
-    key = {"volume": "volume", "area": "area", "centroid": "centroid"}[kind]
-    return occ_entry[key]
 
 
 def _rel(kind, mine, file_value, ours) -> float:
