@@ -62,6 +62,56 @@ def _solid_command(args) -> int:
     return EXIT_OK
 
 
+SECTION_ROWS = (
+    ("area", "area"), ("perimeter", "perimeter (outer)"), ("boundary_length", "boundary length (all loops)"),
+    ("qx", "first moment qx = ∫y dA"), ("qy", "first moment qy = ∫x dA"), ("cx", "centroid x"), ("cy", "centroid y"),
+    ("ixx_g", "ixx_g = ∫y² dA"), ("iyy_g", "iyy_g = ∫x² dA"), ("ixy_g", "ixy_g = ∫xy dA"),
+    ("ixx_c", "ixx_c (centroidal)"), ("iyy_c", "iyy_c"), ("ixy_c", "ixy_c"), ("ip_c", "polar ip_c"),
+    ("i11_c", "i11_c (principal, major)"), ("i22_c", "i22_c (principal, minor)"), ("phi", "phi [deg]"),
+    ("rx_c", "rx_c"), ("ry_c", "ry_c"), ("r11_c", "r11_c"), ("r22_c", "r22_c"),
+    ("zxx_plus", "zxx+"), ("zxx_minus", "zxx-"), ("zyy_plus", "zyy+"), ("zyy_minus", "zyy-"),
+    ("z11_plus", "z11+"), ("z11_minus", "z11-"), ("z22_plus", "z22+"), ("z22_minus", "z22-"),
+    ("sxx", "plastic sxx"), ("syy", "plastic syy"), ("s11", "plastic s11"), ("s22", "plastic s22"),
+    ("y_pc", "x-axis PNA at y ="), ("x_pc", "y-axis PNA at x ="), ("pna_11", "11 PNA offset (along 2)"),
+    ("pna_22", "22 PNA offset (along 1)"),
+)
+
+
+def _section_command(args) -> int:
+    from .sections.inputs import load_figure
+    from .sections.properties import section_properties
+
+    figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
+    props = section_properties(figure)
+    plot = None
+    if args.plot:
+        from .sections.plot import plot_section
+
+        plot = plot_section(figure, props, args.plot, title=f"{Path(args.file).name}")
+    if args.json:
+        d = props.as_dict()
+        d["source"] = figure.source
+        if figure.frame is not None:
+            d["frame"] = {k: list(map(float, v)) for k, v in zip(("origin", "x_axis", "y_axis"), figure.frame)}
+        if plot:
+            d["plot"] = str(plot)
+        print(json.dumps(d, indent=1))
+        return EXIT_OK
+    unit = f" (lengths in {props.units})" if props.units else ""
+    holes = sum(l.is_hole for l in figure.loops)
+    print(f"{figure.source}: {len(figure.loops)} loop(s), {holes} hole(s){unit}")
+    if figure.frame is not None:
+        o, ex, ey = (", ".join(f"{x:.6g}" for x in v) for v in figure.frame)
+        print(f"  plane frame: origin ({o}), x ({ex}), y ({ey})")
+    for key, label in SECTION_ROWS:
+        print(f"  {label:28s} {getattr(props, key): .15g}   (± {props.errors[key]:.1e})")
+    if props.note:
+        print(f"  note: {props.note}")
+    if plot:
+        print(f"  plot: {plot}")
+    return EXIT_OK
+
+
 def _validate_command(args) -> int:
     from .errors import PropgeoError
     from .validate.run import run_suite
@@ -171,6 +221,14 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all")
     pr.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
     pr.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="unit of the results (default: the file's)")
+    sc = sub.add_parser("section", help="exact section properties of a plane figure (JSON, DXF or a planar STEP face)")
+    sc.add_argument("file", metavar="FILE", help="section .json, .dxf, or .step/.stp with --face N")
+    sc.add_argument("--face", type=int, default=None, help="STEP: the planar face to analyse (1-based)")
+    sc.add_argument("--tol", type=float, default=None,
+                    help="DXF: absolute tolerance for joining curve ends (default 1e-6 of the drawing's size)")
+    sc.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="STEP: unit of the results")
+    sc.add_argument("--json", action="store_true")
+    sc.add_argument("--plot", metavar="OUT.png", help="draw the section with its axes and fibres")
     v = sub.add_parser("validate", help="run the built-in suite (RIM, OCCT, closed forms) and write a report")
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
                    help="report folder (default ./propgeo-report)")
@@ -191,6 +249,8 @@ def main(argv: list[str] | None = None) -> int:
             return _solid_command(args)
         if args.command == "props":
             return _props_command(args)
+        if args.command == "section":
+            return _section_command(args)
         return _validate_command(args)
     except PropgeoError as exc:
         print(f"propgeo: error: {exc}", file=sys.stderr)

@@ -11,7 +11,7 @@ from .surface import NurbsSurface
 
 
 def insert_knot_homogeneous(
-    knots: np.ndarray, degree: int, pw: np.ndarray, u: float, times: int = 1
+    knots: np.ndarray, degree: int, pw: np.ndarray, u: float, times: int = 1, *, allow_ends: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """Insert ``u`` ``times`` times into a homogeneous control array (A5.1).
 
@@ -19,6 +19,7 @@ def insert_knot_homogeneous(
     ----------
     pw : (n, m) float, homogeneous control points along the insertion direction; the m columns
         are carried along together (all coordinates of a curve, or all columns of a surface net).
+    allow_ends : accept ``u`` at an end of the parameter range (to clamp an unclamped vector).
     Returns
     -------
     new knots (n + times + degree + 1,), new control array (n + times, m)
@@ -26,9 +27,13 @@ def insert_knot_homogeneous(
     p = degree
     n = pw.shape[0]
     lo, hi = knots[p], knots[n]
-    if not lo < u < hi:
+    inside = lo <= u <= hi if allow_ends else lo < u < hi
+    if not inside:
         raise NurbsError(f"knot {u} lies outside the open parameter range ({lo}, {hi})")
-    k = int(find_spans(knots, p, np.array([u]))[0])
+    if allow_ends:  # the span with knots[k] <= u < knots[k+1], without clipping to the range
+        k = int(np.searchsorted(knots, u, side="right")) - 1
+    else:
+        k = int(find_spans(knots, p, np.array([u]))[0])
     s = int(np.sum(knots == u))
     if times < 1 or s + times > p:
         raise NurbsError(f"inserting {u} {times} time(s) would exceed multiplicity {p} (has {s})")

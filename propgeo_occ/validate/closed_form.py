@@ -103,6 +103,46 @@ def section_moment(section: Section, a: int, b: int) -> float:
     return section_monomial(_pieces(section), a, b)
 
 
+def _clip_upper(seg: _Piece) -> list[_Piece]:
+    """The parts of a piece with y > 0 (exact crossing points of lines and arcs with y = 0)."""
+    if seg.is_arc:
+        c, r = seg.center, seg.radius
+        ratio = -c[1] / r
+        cuts = []
+        if -1 < ratio < 1:
+            for th in (math.asin(ratio), math.pi - math.asin(ratio)):
+                f = ((th - seg.start_angle) * math.copysign(1, seg.sweep)) % (2 * math.pi) / abs(seg.sweep)
+                if 0 < f < 1:
+                    cuts.append(f)
+        fr = [0.0, *sorted(cuts), 1.0]
+        out = []
+        for f0, f1 in zip(fr[:-1], fr[1:]):
+            # a generic interior point (not the middle: that is where a tangent touches)
+            th_mid = seg.start_angle + (f0 + (f1 - f0) / math.pi) * seg.sweep
+            if c[1] + r * math.sin(th_mid) > 0:
+                a0, a1 = seg.start_angle + f0 * seg.sweep, seg.start_angle + f1 * seg.sweep
+                p0 = c + r * np.array([math.cos(a0), math.sin(a0)])
+                p1 = c + r * np.array([math.cos(a1), math.sin(a1)])
+                out.append(_Piece(p0, p1, c, r, a0, (f1 - f0) * seg.sweep))
+        return out
+    (x0, y0), (x1, y1) = seg.start, seg.end
+    if y0 >= 0 and y1 >= 0:
+        return [seg]
+    if y0 <= 0 and y1 <= 0:
+        return []
+    t = y0 / (y0 - y1)
+    mid = seg.start + t * (seg.end - seg.start)
+    return [_Piece(mid, seg.end)] if y1 > 0 else [_Piece(seg.start, mid)]
+
+
+def clipped_moment(section: Section, a: int, b: int, origin=(0.0, 0.0), direction=(1.0, 0.0)) -> float:
+    """∫∫ x'^a y'^b dA over the part of ``section`` with y' > 0, in the frame whose x' axis runs
+    along ``direction`` from ``origin`` (exact). The clipping line y' = 0 adds nothing to the
+    ∮ x^(a+1) y^b dy form, so only the clipped boundary pieces are summed."""
+    pieces = [q for s in _pieces(section, origin, direction) for q in _clip_upper(s)]
+    return section_monomial(pieces, a, b)
+
+
 def perimeter(section: Section) -> float:
     return math.fsum(s.length for loop in section.loops for s in loop.segments)
 

@@ -1,0 +1,206 @@
+"""Bezier form of NURBS curves and batched Bernstein-polynomial tools.
+
+A NURBS curve of degree p is, span by span, a rational Bezier curve. Extracting those pieces
+(knot insertion to multiplicity p, A5.1: exact affine combinations) turns every question about
+the curve into one about Bernstein polynomials on [0, 1]: evaluation for quadrature, and roots
+(where the curve meets a line, where it is extreme in a direction) found exactly, up to round-off,
+instead of by sampling.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from math import comb
+
+import numpy as np
+
+from .curve import NurbsCurve
+from .insert import insert_knot_homogeneous
+
+
+def _homogeneous(curve: NurbsCurve) -> np.ndarray:
+    return np.column_stack([curve.ctrl * curve.weights[:, None], curve.weights])
+
+
+def _clamp(knots: np.ndarray, p: int, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The same curve with end knots of multiplicity p + 1 (unclamped vectors, e.g. periodic
+    DXF splines, are clamped by inserting the end parameters; the parts outside the
+    parameter range are dropped)."""
+    n = pw.shape[0]
+    lo, hi = knots[p], knots[n]
+    mult = int(np.sum(knots == lo))
+    if knots[0] < lo and mult < p:
+        knots, pw = insert_knot_homogeneous(knots, p, pw, lo, p - mult, allow_ends=True)
+    first = int(np.searchsorted(knots, lo, side="left"))  # knots[first:first+p] == lo
+    knots, pw = np.concatenate([[lo], knots[first:]]), pw[max(first - 1, 0) :]
+    n = pw.shape[0]
+    mult = int(np.sum(knots == hi))
+    if knots[-1] > hi and mult < p:
+        knots, pw = insert_knot_homogeneous(knots, p, pw, hi, p - mult, allow_ends=True)
+    last = int(np.searchsorted(knots, hi, side="right"))  # knots[last-p:last] == hi
+    n_keep = last - p
+    return np.concatenate([knots[:last], [hi]]), pw[:n_keep]
+
+
+def bezier_segments(curve: NurbsCurve) -> tuple[np.ndarray, np.ndarray]:
+    """The curve's rational Bezier pieces.
+
+    Returns
+    -------
+    pw : (m, p+1, dim+1) homogeneous control points ``(w x, w y[, w z], w)`` of the m pieces
+    params : (m + 1,) the curve parameter at the piece boundaries (the breakpoints)
+    """
+    p = curve.degree
+    knots, pw = curve.knots, _homogeneous(curve)
+    if not (np.all(knots[: p + 1] == knots[0]) and np.all(knots[-p - 1 :] == knots[-1])):
+        knots, pw = _clamp(knots, p, pw)
+    breaks = np.unique(knots[p : knots.size - p])
+    for u in breaks[1:-1]:  # a loop over distinct knots (each raised to multiplicity p)
+        have = int(np.sum(knots == u))
+        if have < p:
+            knots, pw = insert_knot_homogeneous(knots, p, pw, float(u), p - have)
+    m = breaks.size - 1
+    idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
+    return pw[idx], breaks
+
+
+@lru_cache(maxsize=64)
+def _binomials(p: int) -> np.ndarray:
+    return np.array([comb(p, i) for i in range(p + 1)], dtype=np.float64)
+
+
+def bernstein(p: int, t: np.ndarray) -> np.ndarray:
+    """Bernstein basis ``B_{i,p}(t)``: t (...) → (..., p+1)."""
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    i = np.arange(p + 1)
+    return _binomials(p) * t**i * (1.0 - t) ** (p - i)
+
+
+def bernstein_eval(coef: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Values of Bernstein polynomials with coefficients ``coef`` (m, p+1[, d]) at ``t`` (m, n)
+    (one row of parameters per polynomial): → (m, n[, d])."""
+    b = bernstein(coef.shape[1] - 1, t)  # (m, n, p+1)
+    if coef.ndim == 2:
+        return np.einsum("mnp,mp->mn", b, coef)
+    return np.einsum("mnp,mpd->mnd", b, coef)
+
+
+def bernstein_derivative(coef: np.ndarray) -> np.ndarray:
+    """Coefficients (degree p - 1) of d/dt of Bernstein polynomials (m, p+1[, d])."""
+    p = coef.shape[1] - 1
+    return p * (coef[:, 1:] - coef[:, :-1])
+
+
+@lru_cache(maxsize=64)
+def _product_tensor(p: int, q: int) -> np.ndarray:
+    t = np.zeros((p + 1, q + 1, p + q + 1))
+    for i in range(p + 1):  # over polynomial degrees, not data
+        for j in range(q + 1):
+            t[i, j, i + j] = comb(p, i) * comb(q, j) / comb(p + q, i + j)
+    return t
+
+
+def bernstein_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Coefficients of the products of Bernstein polynomials a (m, p+1) and b (m, q+1)."""
+    return np.einsum("mi,mj,ijk->mk", a, b, _product_tensor(a.shape[1] - 1, b.shape[1] - 1))
+
+
+@lru_cache(maxsize=64)
+def _to_power(p: int) -> np.ndarray:
+    """Matrix M with power coefficients (ascending) = M @ Bernstein coefficients."""
+    m = np.zeros((p + 1, p + 1))
+    for i in range(p + 1):
+        for k in range(i, p + 1):
+            m[k, i] = comb(p, i) * comb(p - i, k - i) * (-1) ** (k - i)
+    return m
+
+
+def _polish(coef: np.ndarray, rows: np.ndarray, t: np.ndarray, steps: int = 3) -> np.ndarray:
+    d = bernstein_derivative(coef[rows])
+    for _ in range(steps):
+        f = bernstein_eval(coef[rows], t[:, None])[:, 0]
+        df = bernstein_eval(d, t[:, None])[:, 0]
+        ok = np.abs(df) > 0
+        step = np.where(ok, f / np.where(ok, df, 1.0), 0.0)
+        t = np.clip(t - step, 0.0, 1.0)
+    return t
+
+
+def bernstein_roots(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Roots in the open interval (0, 1) of Bernstein polynomials ``coef`` (m, k+1).
+
+    A polynomial whose coefficients all have one strict sign has no root there (convex hull);
+    the rest are solved exactly: in closed form for k <= 2, by the companion matrix for higher k,
+    then polished by Newton steps.
+
+    Returns
+    -------
+    rows : (r,) int, which polynomial each root belongs to; t : (r,) float; sorted by (row, t).
+    """
+    coef = np.asarray(coef, dtype=np.float64)
+    k = coef.shape[1] - 1
+    if k == 0:
+        return np.zeros(0, int), np.zeros(0)
+    scale = np.max(np.abs(coef), axis=1)
+    lo, hi = coef.min(axis=1), coef.max(axis=1)
+    cand = np.flatnonzero((lo < 0) & (hi > 0) & (scale > 0))
+    if cand.size == 0:
+        return np.zeros(0, int), np.zeros(0)
+    c = coef[cand] / scale[cand, None]
+    rows_out, t_out = [], []
+    if k == 1:
+        rows_out.append(cand)
+        t_out.append(c[:, 0] / (c[:, 0] - c[:, 1]))
+    elif k == 2:
+        a2 = c[:, 0] - 2 * c[:, 1] + c[:, 2]
+        a1 = 2 * (c[:, 1] - c[:, 0])
+        a0 = c[:, 0]
+        disc = a1 * a1 - 4 * a2 * a0
+        real = disc >= 0
+        sq = np.sqrt(np.where(real, disc, 0.0))
+        q = -0.5 * (a1 + np.copysign(sq, a1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r1 = np.where(q != 0, a0 / q, np.nan)
+            r2 = np.where(a2 != 0, q / a2, np.where(a1 != 0, -a0 / a1, np.nan))
+        for r in (r1, r2):
+            rows_out.append(cand[real])
+            t_out.append(r[real])
+    else:
+        to_power = _to_power(k)
+        for j, row in enumerate(cand):  # only polynomials that straddle zero (few)
+            power = to_power @ c[j]
+            nz = np.flatnonzero(np.abs(power) > 1e-14 * np.abs(power).max())
+            r = np.roots(power[: nz[-1] + 1][::-1]) if nz.size and nz[-1] > 0 else np.zeros(0)
+            r = r[np.abs(r.imag) <= 1e-7].real
+            rows_out.append(np.full(r.size, row))
+            t_out.append(r)
+    rows = np.concatenate(rows_out).astype(int)
+    t = np.concatenate(t_out)
+    keep = np.isfinite(t) & (t > -1e-9) & (t < 1 + 1e-9)
+    rows, t = rows[keep], np.clip(t[keep], 0.0, 1.0)
+    if rows.size:
+        t = _polish(coef, rows, t)
+    keep = (t > 0.0) & (t < 1.0)
+    rows, t = rows[keep], t[keep]
+    order = np.lexsort((t, rows))
+    rows, t = rows[order], t[order]
+    if rows.size > 1:  # drop double roots found twice
+        dup = (np.diff(rows) == 0) & (np.diff(t) <= 1e-12)
+        keep = np.concatenate([[True], ~dup])
+        rows, t = rows[keep], t[keep]
+    return rows, t
+
+
+def split_bezier(pw: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """de Casteljau split of Bezier pieces pw (m, p+1, d) at ``t``: left and right halves."""
+    p = pw.shape[1] - 1
+    left = np.empty_like(pw)
+    right = np.empty_like(pw)
+    work = pw.copy()
+    left[:, 0] = work[:, 0]
+    right[:, p] = work[:, p]
+    for r in range(1, p + 1):  # over the degree
+        work = (1 - t) * work[:, :-1] + t * work[:, 1:]
+        left[:, r] = work[:, 0]
+        right[:, p - r] = work[:, -1]
+    return left, right

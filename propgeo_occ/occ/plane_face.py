@@ -1,0 +1,93 @@
+"""Planar faces (of a STEP file, or the cap of any OCCT shape) as plane figures.
+
+The face goes through the STEP-import face conversion; a plane is the affine patch
+``S(u, v) = o + u X + v Y``, so its trimming p-curves, mapped by the 2×2 matrix ``[ex ey]ᵀ A``
+into an orthonormal frame of the plane, are the figure's boundary exactly (an affine map acts on
+control points and leaves the weights alone).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import GeometryError, SectionError
+from ..nurbs import NurbsCurve, make_line
+from ..sections.figure import PlaneFigure
+from ..solids import TrimmedFace
+from .face_convert import face_as_trimmed
+
+
+def _affine(face: TrimmedFace):
+    """(o, A) with S(u, v) = o + A @ (u, v) when the face's surface is a plane patch, else None."""
+    s = face.surface
+    if s.degree_u != 1 or s.degree_v != 1 or s.ctrl.shape[:2] != (2, 2) or s.is_rational:
+        return None
+    (u0, u1), (v0, v1) = s.domain
+    p = s.ctrl
+    a_u = (p[1, 0] - p[0, 0]) / (u1 - u0)
+    a_v = (p[0, 1] - p[0, 0]) / (v1 - v0)
+    if np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) > 1e-12 * np.linalg.norm(p[1, 1] - p[0, 0]):
+        return None  # a twisted bilinear patch is not a plane
+    o = p[0, 0] - u0 * a_u - v0 * a_v
+    return o, np.column_stack([a_u, a_v])
+
+
+def _scaled(face: TrimmedFace, f: float) -> TrimmedFace:
+    """The face with lengths multiplied by ``f`` (the trims live in (u, v) and stay)."""
+    if f == 1.0:
+        return face
+    return TrimmedFace(face.surface.transformed(f * np.eye(3), np.zeros(3)), face.loops,
+                       face.reversed, face.name, face.param_map, face.approximated)
+
+
+def figure_from_face(face: TrimmedFace, *, source: str = "", units: str | None = None) -> PlaneFigure:
+    """The plane figure of a planar trimmed face, in an orthonormal frame of its plane
+    (origin: the plane's origin; x: its u direction); ``frame`` records that frame in 3D."""
+    aff = _affine(face)
+    if aff is None:
+        raise SectionError(f"{face.name} is not planar (its surface is not a plane)")
+    o, a = aff
+    ex = a[:, 0] / np.linalg.norm(a[:, 0])
+    ey = a[:, 1] - (a[:, 1] @ ex) * ex
+    ey /= np.linalg.norm(ey)
+    lin = np.array([ex, ey]) @ a  # (2, 2): (u, v) -> frame coordinates
+    loops = face.loops
+    if not loops:  # the whole parameter rectangle
+        (u0, u1), (v0, v1) = face.surface.domain
+        c = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
+        loops = (tuple(make_line(c[i], c[(i + 1) % 4]) for i in range(4)),)
+    mapped = [[NurbsCurve(c.degree, c.knots, c.ctrl @ lin.T, c.weights) for c in loop] for loop in loops]
+    labels = [[f"{face.name} loop {i + 1} edge {j + 1}" for j in range(len(l))] for i, l in enumerate(loops)]
+    return PlaneFigure.from_loops(mapped, labels, units=units, source=source, frame=(o, ex, ey))
+
+
+def figure_from_occ_face(occ_face, *, name: str = "face", scale: float = 1.0, units: str | None = None) -> PlaneFigure:
+    """A planar OCCT face (TopoDS_Face, e.g. a cap of a build123d solid) as a plane figure;
+    ``scale`` multiplies lengths (mm → the unit of the result)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(occ_face, box)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    size = float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0]))
+    try:
+        face = face_as_trimmed(occ_face, name=name, size=size)
+    except GeometryError as exc:
+        raise SectionError(str(exc)) from None
+    return figure_from_face(_scaled(face, scale), source=name, units=units)
+
+
+def step_face_figure(path: str | Path, number: int, units: str | None = None) -> PlaneFigure:
+    """Face ``number`` (1-based, counted over the file's bodies in reading order) of a STEP
+    file as a plane figure, in ``units`` (default the file's)."""
+    from .load import load_step
+
+    model = load_step(path, units)
+    faces = [f for b in model.bodies for f in b.faces]
+    if not 1 <= number <= len(faces):
+        raise SectionError(f"{path}: no face {number} (the file has {len(faces)} faces)")
+    face = faces[number - 1]
+    return figure_from_face(_scaled(face, 1.0 / model.unit[1]), source=f"{path} face {number}", units=model.unit[0])
