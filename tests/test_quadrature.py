@@ -51,7 +51,7 @@ def test_trimmed_piecewise_surface_is_exact():
 
 
 def test_without_boundary_split_the_error_is_visible(monkeypatch):
-    monkeypatch.setattr(faces, "knot_crossings", lambda c, ku, kv: np.empty(0))
+    monkeypatch.setattr(faces, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
     assert abs(_area(_face()) - _reference()) / _reference() > 1e-8
 
 

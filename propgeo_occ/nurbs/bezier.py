@@ -52,6 +52,10 @@ def bezier_segments(curve: NurbsCurve) -> tuple[np.ndarray, np.ndarray]:
     """
     p = curve.degree
     knots, pw = curve.knots, _homogeneous(curve)
+    if _is_bezier_form(knots, p):
+        m = (pw.shape[0] - 1) // p
+        idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
+        return pw[idx], knots[p::p][: m + 1]
     if not (np.all(knots[: p + 1] == knots[0]) and np.all(knots[-p - 1 :] == knots[-1])):
         knots, pw = _clamp(knots, p, pw)
     breaks = np.unique(knots[p : knots.size - p])
@@ -62,6 +66,33 @@ def bezier_segments(curve: NurbsCurve) -> tuple[np.ndarray, np.ndarray]:
     m = breaks.size - 1
     idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
     return pw[idx], breaks
+
+
+def evaluate_patches(pw: np.ndarray, bu: np.ndarray, bv: np.ndarray, u: np.ndarray, v: np.ndarray):
+    """Points and first derivatives (n, 3) each of a surface given by its Bezier patches
+    (:func:`bezier_patches`) at scattered parameters: each point is evaluated on its own patch."""
+    iu = np.clip(np.searchsorted(bu, u, side="right") - 1, 0, bu.size - 2)
+    iv = np.clip(np.searchsorted(bv, v, side="right") - 1, 0, bv.size - 2)
+    hu, hv = bu[iu + 1] - bu[iu], bv[iv + 1] - bv[iv]
+    s, t = (u - bu[iu]) / hu, (v - bv[iv]) / hv
+    pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
+    b_u, b_v = bernstein(pu, s), bernstein(pv, t)
+    db_u = pu * (np.pad(bernstein(pu - 1, s), ((0, 0), (1, 0))) - np.pad(bernstein(pu - 1, s), ((0, 0), (0, 1))))
+    db_v = pv * (np.pad(bernstein(pv - 1, t), ((0, 0), (1, 0))) - np.pad(bernstein(pv - 1, t), ((0, 0), (0, 1))))
+    n, k = u.size, (pu + 1) * (pv + 1)
+    basis = np.stack([(b_u[:, :, None] * b_v[:, None, :]).reshape(n, k),
+                      (db_u[:, :, None] * b_v[:, None, :]).reshape(n, k),
+                      (b_u[:, :, None] * db_v[:, None, :]).reshape(n, k)], axis=1)  # (n, 3, k)
+    if pw.shape[0] == 1:  # one patch (planes, most analytic faces): a single matrix product
+        hh = basis @ pw[0].reshape(k, 4)
+    else:
+        hh = np.matmul(basis, pw.reshape(-1, k, 4)[iu * (bv.size - 1) + iv])
+    h, h_u, h_v = hh[:, 0], hh[:, 1], hh[:, 2]
+    w = h[:, 3:]
+    x = h[:, :3] / w
+    xu = (h_u[:, :3] - x * h_u[:, 3:]) / (w * hu[:, None])
+    xv = (h_v[:, :3] - x * h_v[:, 3:]) / (w * hv[:, None])
+    return x, xu, xv
 
 
 @lru_cache(maxsize=64)
@@ -105,14 +136,26 @@ def bernstein_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("mi,mj,ijk->mk", a, b, _product_tensor(a.shape[1] - 1, b.shape[1] - 1))
 
 
-@lru_cache(maxsize=64)
-def _to_power(p: int) -> np.ndarray:
-    """Matrix M with power coefficients (ascending) = M @ Bernstein coefficients."""
-    m = np.zeros((p + 1, p + 1))
-    for i in range(p + 1):
-        for k in range(i, p + 1):
-            m[k, i] = comb(p, i) * comb(p - i, k - i) * (-1) ** (k - i)
-    return m
+ROOT_SAMPLES = 32  # sign-change search per polynomial for degree >= 3
+
+
+def _bracketed_roots(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Roots of degree >= 3 Bernstein polynomials (m, k+1), all at once: sign changes on a
+    sample, then bisection to round-off. A double root (a touch without a sign change) is not
+    a crossing and is not reported."""
+    grid = np.linspace(0.0, 1.0, ROOT_SAMPLES + 1)
+    f = bernstein(c.shape[1] - 1, grid) @ c.T  # (samples, m)
+    j, rows = np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    exact = np.nonzero(f[1:-1] == 0.0)  # a sample that is itself a root
+    lo, hi = grid[j], grid[j + 1]
+    flo = f[j, rows]
+    for _ in range(55):  # bisection over all brackets together
+        mid = 0.5 * (lo + hi)
+        fm = bernstein_eval(c[rows], mid[:, None])[:, 0]
+        left = np.sign(fm) == np.sign(flo)
+        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+        flo = np.where(left, fm, flo)
+    return np.concatenate([rows, exact[1]]), np.concatenate([0.5 * (lo + hi), grid[1:-1][exact[0]]])
 
 
 def _polish(coef: np.ndarray, rows: np.ndarray, t: np.ndarray, steps: int = 3) -> np.ndarray:
@@ -166,14 +209,9 @@ def bernstein_roots(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             rows_out.append(cand[real])
             t_out.append(r[real])
     else:
-        to_power = _to_power(k)
-        for j, row in enumerate(cand):  # only polynomials that straddle zero (few)
-            power = to_power @ c[j]
-            nz = np.flatnonzero(np.abs(power) > 1e-14 * np.abs(power).max())
-            r = np.roots(power[: nz[-1] + 1][::-1]) if nz.size and nz[-1] > 0 else np.zeros(0)
-            r = r[np.abs(r.imag) <= 1e-7].real
-            rows_out.append(np.full(r.size, row))
-            t_out.append(r)
+        r, t = _bracketed_roots(c)
+        rows_out.append(cand[r])
+        t_out.append(t)
     rows = np.concatenate(rows_out).astype(int)
     t = np.concatenate(t_out)
     keep = np.isfinite(t) & (t > -1e-9) & (t < 1 + 1e-9)
@@ -191,6 +229,19 @@ def bernstein_roots(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows, t
 
 
+def split_intervals(m: int, rows: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cut the parameter intervals [0, 1] of m pieces at the points ``t`` of pieces ``rows``:
+    (owner piece, t0, t1) of every non-empty sub-interval, ordered by piece and parameter."""
+    owner = np.concatenate([np.arange(m), rows])
+    starts = np.concatenate([np.zeros(m), t])
+    order = np.lexsort((starts, owner))
+    owner, starts = owner[order], starts[order]
+    ends = np.append(starts[1:], 1.0)
+    ends[np.append(owner[1:] != owner[:-1], True)] = 1.0
+    keep = ends > starts
+    return owner[keep], starts[keep], ends[keep]
+
+
 def split_bezier(pw: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """de Casteljau split of Bezier pieces pw (m, p+1, d) at ``t``: left and right halves."""
     p = pw.shape[1] - 1
@@ -204,3 +255,67 @@ def split_bezier(pw: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndarray
         left[:, r] = work[:, 0]
         right[:, p - r] = work[:, -1]
     return left, right
+
+
+def _is_bezier_form(knots: np.ndarray, p: int) -> bool:
+    """Clamped, with every interior knot of multiplicity p: the control points are already the
+    Bezier pieces' (arcs from make_arc, extrusions and revolutions of them)."""
+    if knots[0] != knots[p] or knots[-1] != knots[-p - 1]:
+        return False
+    inner = knots[p + 1 : knots.size - p - 1]
+    if inner.size == 0:
+        return True
+    if inner.size % p:
+        return False
+    g = inner.reshape(-1, p)
+    firsts = np.concatenate([[knots[0]], g[:, 0], [knots[-1]]])
+    return bool(np.all(g == g[:, :1]) and np.all(np.diff(firsts) > 0))
+
+
+def _bezier_rows(knots: np.ndarray, p: int, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Knot insertion along the first axis of pw (n, cols) to Bezier form: (knots, pw)."""
+    if _is_bezier_form(knots, p):
+        return knots, pw
+    if not (np.all(knots[: p + 1] == knots[0]) and np.all(knots[-p - 1 :] == knots[-1])):
+        knots, pw = _clamp(knots, p, pw)
+    breaks = np.unique(knots[p : knots.size - p])
+    for u in breaks[1:-1]:  # a loop over distinct knots
+        have = int(np.sum(knots == u))
+        if have < p:
+            knots, pw = insert_knot_homogeneous(knots, p, pw, float(u), p - have)
+    return knots, pw
+
+
+def bezier_patches(surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A NURBS surface's rational Bezier patches.
+
+    Returns
+    -------
+    pw : (mu·mv, pu+1, pv+1, 4) homogeneous control points, patch (i, j) at row i·mv + j
+    breaks_u, breaks_v : the knot values bounding the patches
+    """
+    pu, pv = surface.degree_u, surface.degree_v
+    nu, nv = surface.weights.shape
+    w = surface.weights[..., None]
+    net = np.concatenate([surface.ctrl * w, w], axis=2)  # (nu, nv, 4)
+    ku, flat = _bezier_rows(surface.knots_u, pu, net.reshape(nu, nv * 4))
+    net = flat.reshape(-1, nv, 4).transpose(1, 0, 2)  # (nv, nu', 4)
+    nu2 = net.shape[1]
+    kv, flat = _bezier_rows(surface.knots_v, pv, net.reshape(nv, nu2 * 4))
+    net = flat.reshape(-1, nu2, 4).transpose(1, 0, 2)  # (nu', nv', 4)
+    bu = ku[pu::pu][: (net.shape[0] - 1) // pu + 1]
+    bv = kv[pv::pv][: (net.shape[1] - 1) // pv + 1]
+    mu, mv = bu.size - 1, bv.size - 1
+    iu = pu * np.arange(mu)[:, None] + np.arange(pu + 1)
+    iv = pv * np.arange(mv)[:, None] + np.arange(pv + 1)
+    patches = net[iu[:, None, :, None], iv[None, :, None, :]]  # (mu, mv, pu+1, pv+1, 4)
+    return patches.reshape(mu * mv, pu + 1, pv + 1, 4), bu, bv
+
+
+def split_patches(pw: np.ndarray) -> np.ndarray:
+    """Each Bezier patch (m, pu+1, pv+1, d) split in half in both directions: (4m, ...)."""
+    m, a, b, d = pw.shape
+    left, right = split_bezier(pw.reshape(m, a, b * d))
+    halves = np.concatenate([left, right]).reshape(2 * m, a, b, d).transpose(0, 2, 1, 3)
+    lo, hi = split_bezier(halves.reshape(2 * m, b, a * d))
+    return np.concatenate([lo, hi]).reshape(4 * m, b, a, d).transpose(0, 2, 1, 3)

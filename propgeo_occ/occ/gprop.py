@@ -12,7 +12,8 @@ from ..properties.mass import MassErrors, MassProperties, _frozen, principal_fra
 DEFAULT_EPS = 1e-9
 
 
-def _gprops(shape, eps: float | None):
+def run_gprops(shape, eps: float | None):
+    """The raw BRepGProp volume and surface calls (what a user of OCCT pays for)."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
 
@@ -50,7 +51,7 @@ def occ_mass_properties(shape, *, eps: float | None = None, density: float = 1.0
     relative error times the box diagonal and the largest inertia entry (OCCT estimates no more).
     """
     shape = getattr(shape, "wrapped", shape)
-    vol, surf, ev, es = _gprops(shape, eps)
+    vol, surf, ev, es = run_gprops(shape, eps)
     v = vol.Mass()
     c = vol.CentreOfMass()
     centroid = np.array([c.X(), c.Y(), c.Z()])

@@ -203,7 +203,7 @@ def mass_properties(
     if gauss_points is not None and not (isinstance(gauss_points, int) and 1 <= gauss_points <= 200):
         raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
     origin = solid_origin(solid)
-    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol)
+    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol, polynomial=True)
     check_closed(solid, sums, closure_tol)
     d = _derived(sums.value, origin, density)
     e = _propagate(sums.value, closure_error(solid, sums), origin, density)

@@ -36,7 +36,7 @@ def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: 
     solid = faces if isinstance(faces, Solid) else Solid(tuple(faces), "faces")
     box = solid.control_box()
     origin = 0.5 * (box[0] + box[1])
-    sums = integrate_faces(solid, origin, _area_terms, gauss_points=gauss_points)
+    sums = integrate_faces(solid, origin, _area_terms, gauss_points=gauss_points, polynomial=True)
     area = float(sums.value[0])
     if not area > 0:
         raise GeometryError("the faces have no area")

@@ -21,7 +21,11 @@ from typing import Callable
 
 import numpy as np
 
-from ..nurbs import NurbsCurve, NurbsSurface, curve_derivatives, surface_grid_derivatives
+from ..nurbs import NurbsCurve, NurbsSurface, surface_grid_derivatives
+from ..nurbs.bezier import (
+    bernstein_derivative, bernstein_eval, bernstein_roots, bezier_patches, bezier_segments, evaluate_patches,
+    split_intervals,
+)
 from ..solids import TrimmedFace
 from .rules import gauss_legendre, span_grid, subdivide
 
@@ -44,14 +48,26 @@ class FaceRule:
     a: int
     b: int
     pieces: int = 1
+    exact: tuple[bool, bool] = (False, False)  # the rule is exact in that direction
 
     def raised(self) -> "FaceRule":
         """A higher rule for the a-posteriori estimate (4 or a quarter more points: enough for
-        the difference to bound the higher rule's error once convergence is geometric)."""
-        return FaceRule(self.a + max(4, self.a // 4), self.b + max(4, self.b // 4), self.pieces)
+        the difference to bound the higher rule's error once convergence is geometric); a
+        direction where the rule is already exact keeps its points."""
+        a = self.a if self.exact[0] else self.a + max(4, self.a // 4)
+        b = self.b if self.exact[1] else self.b + max(4, self.b // 4)
+        return FaceRule(a, b, self.pieces, self.exact)
+
+    @property
+    def is_exact(self) -> bool:
+        return all(self.exact)
 
     def refined(self) -> "FaceRule":
-        return FaceRule(self.a, self.b, self.pieces * 2)
+        return FaceRule(self.a, self.b, self.pieces * 2, self.exact)
+
+    def inexact(self) -> "FaceRule":
+        """The same orders with no exactness claim (for integrands that are not polynomial)."""
+        return FaceRule(self.a, self.b, self.pieces)
 
 
 def _poly_order(total_degree: int) -> int:
@@ -69,15 +85,23 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
     """
     s = face.surface
     k3 = moment_degree + 3
+    cap = max(MAX_DEFAULT_ORDER, rational_order)
     if not face.is_trimmed:
-        out = []
+        out, exact = [], []
+        w = s.weights
+        tol = 1e-14 * float(w.max())
         for d, p in ((0, s.degree_u), (1, s.degree_v)):
             n = _poly_order(k3 * p - 1)
-            if s.rational_in(d) or p >= 2:
+            rational = float(np.max(np.ptp(w, axis=d))) > tol
+            if rational or p >= 2:
                 n = max(n, rational_order)
-            out.append(min(n, max(MAX_DEFAULT_ORDER, rational_order)))
-        return FaceRule(out[0], out[1])
-    pq = s.degree_u + s.degree_v
+            out.append(min(n, cap))
+            # straight and translational: the moments are polynomial and the area element is
+            # constant along that direction, so the rule is exact there
+            exact.append(p == 1 and not rational and _translational(s, d))
+        return FaceRule(out[0], out[1], exact=tuple(exact))
+    affine = _is_affine(s)
+    pq = 1 if affine else s.degree_u + s.degree_v  # a plane patch is of total degree 1
     n_rad = _poly_order(k3 * pq - 2 + 1)
     if s.is_rational or pq > 2:
         n_rad = max(n_rad, rational_order)
@@ -86,8 +110,25 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
     n_bnd = _poly_order(p_c * k3 * pq - 1)
     if rational_trim or s.is_rational:
         n_bnd = max(n_bnd, rational_order)
-    cap = max(MAX_DEFAULT_ORDER, rational_order)
-    return FaceRule(min(n_bnd, cap), min(n_rad, cap))
+    exact = (affine and not rational_trim and n_bnd <= cap, affine)
+    return FaceRule(min(n_bnd, cap), min(n_rad, cap), exact=exact)
+
+
+def _translational(s: NurbsSurface, direction: int) -> bool:
+    """Whether every span of a degree-1 direction is a translation: consecutive control rows
+    differ by one vector, with equal weights (extrusions, plane patches)."""
+    ctrl = s.ctrl if direction == 1 else s.ctrl.transpose(1, 0, 2)
+    d = ctrl[:, 1:] - ctrl[:, :-1]  # (rows, cols-1, 3); weights are constant (not rational)
+    size = float(np.abs(ctrl).max()) or 1.0
+    return bool(np.abs(d - d[:1]).max() <= 1e-14 * size)
+
+
+def _is_affine(s: NurbsSurface) -> bool:
+    """A plane patch o + u a + v b: one bilinear span, equal weights, a parallelogram net."""
+    if s.degree_u != 1 or s.degree_v != 1 or s.weights.shape != (2, 2) or s.is_rational:
+        return False
+    p = s.ctrl
+    return bool(np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) <= 1e-14 * np.linalg.norm(p[1, 1] - p[0, 0]))
 
 
 def fixed_rule(n: int) -> FaceRule:
@@ -95,14 +136,15 @@ def fixed_rule(n: int) -> FaceRule:
     return FaceRule(n, n)
 
 
-def face_sums(face: TrimmedFace, origin: np.ndarray, terms: Terms, rule: FaceRule) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate ``terms`` over one face.
+def face_sums(face: TrimmedFace, origin: np.ndarray, terms: Terms, rule: FaceRule,
+              plan: "TrimPlan | None" = None) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate ``terms`` over one face (``plan``: its prepared boundary, for trimmed faces).
 
     Returns the integral (rows,) and the sum of absolute contributions (rows,), which bounds the
     round-off.
     """
     if face.is_trimmed:
-        return _trimmed_sums(face, origin, terms, rule)
+        return _trimmed_sums(face, origin, terms, rule, plan or trim_plan(face))
     return _tensor_sums(face.surface, face.sign, origin, terms, rule)
 
 
@@ -117,49 +159,92 @@ def _tensor_sums(s: NurbsSurface, sign: float, origin, terms: Terms, rule: FaceR
     return contrib.sum(axis=1), np.abs(contrib).sum(axis=1)
 
 
-CROSSING_SAMPLES = 32  # sign-change search per span for knot-line crossings
+def piece_crossings(pw: np.ndarray, knots_u: np.ndarray, knots_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where rational Bezier pieces pw (m, p+1, 3) of 2D curves cross the lines u = κ and v = κ:
+    (piece index, local parameter) of every crossing, exact (roots of ``u·w − κ w`` in
+    Bernstein form), for all pieces and lines at once. Tangential touches need no split."""
+    rows_out, t_out = [np.zeros(0, int)], [np.zeros(0)]
+    for axis, levels in ((0, knots_u), (1, knots_v)):
+        if levels.size == 0:
+            continue
+        coord = pw[..., axis] / pw[..., 2]
+        lo, hi = coord.min(axis=1), coord.max(axis=1)
+        i, k = np.nonzero((lo[:, None] < levels[None, :]) & (levels[None, :] < hi[:, None]))
+        if i.size == 0:
+            continue
+        polys = pw[i, :, axis] - levels[k, None] * pw[i, :, 2]
+        rows, t = bernstein_roots(polys)
+        rows_out.append(i[rows])
+        t_out.append(t)
+    return np.concatenate(rows_out), np.concatenate(t_out)
 
 
 def knot_crossings(curve: NurbsCurve, knots_u: np.ndarray, knots_v: np.ndarray) -> np.ndarray:
-    """Parameters where a 2D trimming curve crosses the lines u = κ (κ in ``knots_u``) or
-    v = κ (``knots_v``): sign changes on a sample of every span, then bisection to round-off,
-    all brackets at once. Tangential touches (no sign change) need no split."""
-    if knots_u.size == 0 and knots_v.size == 0:
-        return np.empty(0)
-    bp = curve.breakpoints()
-    grid = (bp[:-1, None] + np.diff(bp)[:, None] * np.linspace(0.0, 1.0, CROSSING_SAMPLES + 1)[None, :]).ravel()
-    pts = curve.points(grid)
-    levels = np.concatenate([knots_u, knots_v])
-    coord = np.concatenate([np.zeros(knots_u.size, int), np.ones(knots_v.size, int)])
-    f = pts[:, coord] - levels  # (samples, levels)
-    k, j = np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
-    if k.size == 0:
-        return np.empty(0)
-    lo, hi = grid[k], grid[k + 1]
-    flo = f[k, j]
-    for _ in range(60):  # bisection over all brackets together
-        mid = 0.5 * (lo + hi)
-        fm = curve.points(mid)[np.arange(mid.size), coord[j]] - levels[j]
-        left = np.sign(fm) == np.sign(flo)
-        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
-        flo = np.where(left, fm, flo)
-    return np.unique(0.5 * (lo + hi))
+    """Curve parameters where a 2D trimming curve crosses the given knot lines (sorted)."""
+    pw, breaks = bezier_segments(curve)
+    rows, t = piece_crossings(pw, np.asarray(knots_u, float), np.asarray(knots_v, float))
+    return np.unique(breaks[rows] + t * np.diff(breaks)[rows])
 
 
-def boundary_grid(curves: list[NurbsCurve], n: int, pieces: int = 1, knots_u=None, knots_v=None):
-    """Gauss points on every span of a set of 2D curves (spans also split at crossings with the
-    given knot lines): points (m, 2), tangents (m, 2), weights (m,)."""
-    q, dq, w = [], [], []
-    ku = np.empty(0) if knots_u is None else knots_u
-    kv = np.empty(0) if knots_v is None else knots_v
-    for c in curves:  # a loop over curves, not over points
-        breaks = np.union1d(c.breakpoints(), knot_crossings(c, ku, kv))
-        t, wt = span_grid(subdivide(breaks, pieces), n)
-        d = curve_derivatives(c, t, 1)
-        q.append(d[0])
-        dq.append(d[1])
-        w.append(wt)
-    return np.concatenate(q), np.concatenate(dq), np.concatenate(w)
+@dataclass(frozen=True, slots=True)
+class TrimPlan:
+    """A trimmed face's boundary prepared once for every rule: per curve degree, rational
+    Bezier pieces (m, p+1, 3) and the sub-intervals [t0, t1] of them (split where the curve
+    crosses a knot line of the surface) with their owning piece; and the RIM origin in (u, v)."""
+
+    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
+    origin: np.ndarray
+    patches: tuple[np.ndarray, np.ndarray, np.ndarray]  # the surface's Bezier patches, breaks
+    affine: tuple[np.ndarray, np.ndarray] | None  # (o, A): S = o + A (u, v) for a plane patch
+
+    def surface_derivatives(self, u: np.ndarray, v: np.ndarray):
+        """Points and first derivatives on the Bezier patches (each point on its own patch);
+        a plane patch is o + A (u, v) with constant derivatives."""
+        if self.affine is not None:
+            o, a = self.affine
+            pts = o + u[:, None] * a[:, 0] + v[:, None] * a[:, 1]
+            return pts, np.broadcast_to(a[:, 0], pts.shape), np.broadcast_to(a[:, 1], pts.shape)
+        return evaluate_patches(*self.patches, u, v)
+
+
+def trim_plan(face: TrimmedFace) -> TrimPlan:
+    ku, kv = face.trim_knots()
+    by_degree: dict[int, list[np.ndarray]] = {}
+    for loop in face.loops:
+        for c in loop:  # a loop over trimming curves: their Bezier extraction
+            by_degree.setdefault(c.degree, []).append(bezier_segments(c)[0])
+    groups = []
+    for p in sorted(by_degree):
+        pw = np.concatenate(by_degree[p])
+        rows, t = piece_crossings(pw, ku, kv)
+        groups.append((pw, *split_intervals(pw.shape[0], rows, t)))
+    affine = None
+    s = face.surface
+    if _is_affine(s) and face.param_map == (None, None):
+        (u0, u1), (v0, v1) = s.domain
+        a = np.column_stack([(s.ctrl[1, 0] - s.ctrl[0, 0]) / (u1 - u0), (s.ctrl[0, 1] - s.ctrl[0, 0]) / (v1 - v0)])
+        affine = (s.ctrl[0, 0] - u0 * a[:, 0] - v0 * a[:, 1], a)
+    return TrimPlan(tuple(groups), uv_origin(face), bezier_patches(s), affine)
+
+
+def boundary_points(plan: TrimPlan, n: int, pieces: int = 1):
+    """Gauss points on the trimming boundary: points (m, 2), tangents (m, 2), weights (m,)."""
+    x, w = gauss_legendre(n)
+    q, dq, wt = [], [], []
+    for pw, owner, t0, t1 in plan.groups:
+        if pieces > 1:
+            f = np.arange(pieces) / pieces
+            h = (t1 - t0)[:, None] / pieces
+            t0, t1 = (t0[:, None] + (t1 - t0)[:, None] * f).ravel(), (t0[:, None] + (t1 - t0)[:, None] * f + h).ravel()
+            owner = np.repeat(owner, pieces)
+        tt = t0[:, None] + (t1 - t0)[:, None] * x
+        hv = bernstein_eval(pw[owner], tt)
+        dh = bernstein_eval(bernstein_derivative(pw)[owner], tt)
+        pt = hv[..., :2] / hv[..., 2:]
+        q.append(pt.reshape(-1, 2))
+        dq.append(((dh[..., :2] - pt * dh[..., 2:]) / hv[..., 2:]).reshape(-1, 2))
+        wt.append(((t1 - t0)[:, None] * w).ravel())
+    return np.concatenate(q), np.concatenate(dq), np.concatenate(wt)
 
 
 def radial_breaks(o: np.ndarray, p: np.ndarray, knots_u: np.ndarray, knots_v: np.ndarray) -> np.ndarray:
@@ -185,11 +270,10 @@ def uv_origin(face: TrimmedFace) -> np.ndarray:
     return np.clip(o, [u0, v0], [u1, v1])
 
 
-def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
-    curves = [c for loop in face.loops for c in loop]
+def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule, plan: TrimPlan):
     ku, kv = face.trim_knots()
-    q, dq, wq = boundary_grid(curves, rule.a, rule.pieces, ku, kv)
-    o = uv_origin(face)
+    q, dq, wq = boundary_points(plan, rule.a, rule.pieces)
+    o = plan.origin
     p = q - o
     jac = p[:, 0] * dq[:, 1] - p[:, 1] * dq[:, 0]
     br = radial_breaks(o, p, ku, kv)
@@ -201,7 +285,7 @@ def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
         # Dense trims on a many-knot surface: a lighter rule (the a-posteriori estimate shows
         # what it costs in accuracy) instead of an unbounded one.
         f = (MAX_FACE_POINTS / (n_pieces * rule.b)) ** 0.5
-        return _trimmed_sums(face, origin, terms, FaceRule(max(4, int(rule.a * f)), max(4, int(rule.b * f)), rule.pieces))
+        return _trimmed_sums(face, origin, terms, FaceRule(max(4, int(rule.a * f)), max(4, int(rule.b * f)), rule.pieces), plan)
     x, w = gauss_legendre(rule.b)
     keep = h_all > 0  # only the pieces a radial line really has (the padding has length 0)
     line = np.nonzero(keep)[0]
@@ -213,7 +297,7 @@ def _trimmed_sums(face: TrimmedFace, origin, terms: Terms, rule: FaceRule):
         t = t0_all[sl, None] + h_all[sl, None] * x  # (pieces, n_rad)
         wt = h_all[sl, None] * w
         uv = o + t[..., None] * p[line[sl]][:, None, :]
-        pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel())
+        pts, normal = face.evaluate(uv[..., 0].ravel(), uv[..., 1].ravel(), plan.surface_derivatives)
         vals = terms(pts - origin, normal)  # (rows, pieces·n_rad)
         contrib = vals * ((wq * jac)[line[sl]][:, None] * t * wt).ravel()
         total = total + contrib.sum(axis=1)

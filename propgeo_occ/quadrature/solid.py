@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..solids import Solid
-from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule
+from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule, trim_plan
+from .patches import patch_sums, refine, stack_faces
 
 EPS = np.finfo(float).eps
 ROUNDOFF_FACTOR = 16.0  # round-off bound: ulps of the sum of |contributions| (evaluation + summation)
@@ -64,31 +65,83 @@ def integrate_faces(
     gauss_points: int | None = None,
     rtol: float = 1e-15,
     max_refine: int = 4,
+    polynomial: bool = False,
 ) -> SolidSums:
-    lo_list, hi_list, abs_list, rules = [], [], [], []
-    for face in solid.faces:  # a loop over faces; every face is integrated in one batch
-        rule = fixed_rule(gauss_points) if gauss_points else default_rule(face)
-        lo, _ = face_sums(face, origin, terms, rule)
-        hi, ab = face_sums(face, origin, terms, rule.raised())
-        lo_list.append(lo)
-        hi_list.append(hi)
-        abs_list.append(ab)
-        rules.append(rule)
-    lo, hi, ab = np.array(lo_list), np.array(hi_list), np.array(abs_list)
+    """``polynomial``: ``terms`` is polynomial in the point times the normal (the moments, the
+    area), so the default rules' exactness claims hold and exact directions are not re-checked."""
+    faces = solid.faces
+    rules = [fixed_rule(gauss_points) if gauss_points else default_rule(f) for f in faces]
+    if not polynomial:
+        rules = [r.inexact() for r in rules]
+    # Untrimmed faces: Bezier patches stacked by (degrees, rule), each stack in one batch.
+    stacks: dict[tuple, list[int]] = {}
+    for f, face in enumerate(faces):
+        if not face.is_trimmed:
+            s = face.surface
+            stacks.setdefault((s.degree_u, s.degree_v, rules[f].a, rules[f].b, rules[f].exact), []).append(f)
+    per_face: dict[int, tuple] = {}
+    stack_data = []
+    for (_, _, a, b, _), ids in stacks.items():
+        st = stack_faces(faces, ids)
+        rule = rules[ids[0]]
+        hi, ab = patch_sums(st, *_raised(rule), origin, terms)
+        lo = hi if rule.is_exact else patch_sums(st, a, b, origin, terms)[0]
+        stack_data.append([st, rule, lo, hi, ab])
+    trimmed = [f for f, face in enumerate(faces) if face.is_trimmed]
+    plans = {f: trim_plan(faces[f]) for f in trimmed}
+    for f in trimmed:
+        per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
+
+    def totals():
+        rows = next(iter(per_face.values()))[0].size if per_face else stack_data[0][2].shape[0]
+        lo, hi, ab = np.zeros((len(faces), rows)), np.zeros((len(faces), rows)), np.zeros((len(faces), rows))
+        for st, _, l, h, a in stack_data:
+            for acc, vals in ((lo, l), (hi, h), (ab, a)):
+                np.add.at(acc, st.owner, vals.T)
+        for f, (l, h, a) in per_face.items():
+            lo[f], hi[f], ab[f] = l, h, a
+        return lo, hi, ab
+
+    lo, hi, ab = totals()
     if not gauss_points:
         scale = _row_scales(solid, hi.sum(axis=0), ab.sum(axis=0))
         for _ in range(max_refine):
-            bad = np.flatnonzero(np.any(np.abs(hi - lo) > np.maximum(rtol * scale, 4 * ROUNDOFF_FACTOR * EPS * ab), axis=1))
-            # a face already at the point budget is not refined further (its estimate says so)
-            bad = [f for f in bad if rules[f].pieces < 16]
-            if not bad:
+            bad = np.any(np.abs(hi - lo) > np.maximum(rtol * scale, 4 * ROUNDOFF_FACTOR * EPS * ab), axis=1)
+            changed = False
+            for item in stack_data:  # refine the patches of bad faces (at most 4 levels)
+                st, rule = item[0], item[1]
+                which = bad[st.owner] & (st.level < 4)
+                if np.any(which):
+                    st = refine(st, which)
+                    item[0] = st
+                    item[3], item[4] = patch_sums(st, *_raised(rule), origin, terms)
+                    item[2] = item[3] if rule.is_exact else patch_sums(st, rule.a, rule.b, origin, terms)[0]
+                    changed = True
+            for f in trimmed:  # a face already at the point budget is not refined further
+                if bad[f] and rules[f].pieces < 16:
+                    rules[f] = rules[f].refined()
+                    per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
+                    changed = True
+            if not changed:
                 break
-            for f in bad:
-                rules[f] = rules[f].refined()
-                lo[f], _ = face_sums(solid.faces[f], origin, terms, rules[f])
-                hi[f], ab[f] = face_sums(solid.faces[f], origin, terms, rules[f].raised())
+            lo, hi, ab = totals()
+        for st, rule, *_ in stack_data:
+            for f in np.unique(st.owner):
+                rules[f] = FaceRule(rule.a, rule.b, 2 ** int(st.level[st.owner == f].max()), rule.exact)
     value = lo.sum(axis=0) if gauss_points else hi.sum(axis=0)
     abs_sum = ab.sum(axis=0)
     factor = 2.0 if gauss_points else 1.0
     error = factor * np.abs(hi - lo).sum(axis=0) + ROUNDOFF_FACTOR * EPS * abs_sum
     return SolidSums(value, error, abs_sum, tuple(rules))
+
+
+def _trimmed_pair(face, origin, terms, rule: FaceRule, plan):
+    """(lo, hi, |hi| sums) of a trimmed face; an exact rule is evaluated once."""
+    hi, ab = face_sums(face, origin, terms, rule.raised(), plan)
+    lo = hi if rule.is_exact else face_sums(face, origin, terms, rule, plan)[0]
+    return lo, hi, ab
+
+
+def _raised(rule: FaceRule) -> tuple[int, int]:
+    r = rule.raised()
+    return r.a, r.b

@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import SectionError
 from ..nurbs.bezier import (
     bernstein, bernstein_derivative, bernstein_eval, bernstein_product, bernstein_roots,
-    bezier_segments, split_bezier,
+    bezier_segments, split_bezier, split_intervals,
 )
 from ..quadrature.rules import gauss_legendre
 from .figure import PlaneFigure
@@ -268,16 +268,10 @@ def _clipped(groups: list[_Pieces], n_dir: np.ndarray, s: float, rules: tuple[in
         w = pw[..., 2]
         u_num = pw[..., :2] @ n_dir - s * w  # u · w as a Bernstein polynomial
         rows, t = bernstein_roots(u_num)
-        m = pw.shape[0]
         # intervals between consecutive roots on each piece, keep those with u > 0
-        starts = np.concatenate([np.zeros(m), t])
-        owner = np.concatenate([np.arange(m), rows])
-        order = np.lexsort((starts, owner))
-        owner, starts = owner[order], starts[order]
-        ends = np.append(starts[1:], 1.0)
-        ends[np.append(owner[1:] != owner[:-1], True)] = 1.0
+        owner, starts, ends = split_intervals(pw.shape[0], rows, t)
         mid = bernstein_eval(u_num[owner], (0.5 * (starts + ends))[:, None])[:, 0]
-        keep = (mid > 0) & (ends > starts)
+        keep = mid > 0
         owner, t0, t1 = owner[keep], starts[keep], ends[keep]
         if owner.size == 0:
             continue

@@ -64,9 +64,10 @@ class TrimmedFace:
             out.append(inner if m is None else m.inverse(inner))
         return out[0], out[1]
 
-    def evaluate(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, u: np.ndarray, v: np.ndarray, derivatives=None) -> tuple[np.ndarray, np.ndarray]:
         """Points (n, 3) and oriented normals ``S_u × S_v`` (n, 3) at trim-space parameters,
-        through the parameter maps (chain rule) and the face orientation."""
+        through the parameter maps (chain rule) and the face orientation. ``derivatives(u, v)``
+        may stand in for the surface's own evaluator (the quadrature's Bezier-patch form)."""
         jac = self.sign
         if self.param_map[0] is not None:
             u, du = self.param_map[0].forward(u)
@@ -74,7 +75,7 @@ class TrimmedFace:
         if self.param_map[1] is not None:
             v, dv = self.param_map[1].forward(v)
             jac = jac * dv
-        pts, su, sv = self.surface.derivatives(u, v)
+        pts, su, sv = (derivatives or self.surface.derivatives)(u, v)
         return pts, np.cross(su, sv) * np.reshape(jac, (-1, 1))
 
     @property

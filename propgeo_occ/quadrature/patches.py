@@ -1,0 +1,96 @@
+"""Untrimmed faces, all at once: every face is cut into rational Bezier patches, patches of
+the same degrees and rule are stacked, and one tensor contraction with the Bernstein tables of
+the Gauss nodes evaluates points and both derivatives of all of them. The integrand is called
+once per stack; sums go back to their faces by patch owner."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..nurbs.bezier import bernstein, bezier_patches, split_patches
+from .rules import gauss_legendre
+
+CHUNK_POINTS = 1 << 18  # evaluations per batch (memory bound)
+
+
+@lru_cache(maxsize=128)
+def _tables(p: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bernstein values and derivatives at the n Gauss nodes, and the weights."""
+    x, w = gauss_legendre(n)
+    b = bernstein(p, x)
+    lower = bernstein(p - 1, x)
+    db = p * (np.pad(lower, ((0, 0), (1, 0))) - np.pad(lower, ((0, 0), (0, 1))))
+    for a in (b, db):
+        a.flags.writeable = False
+    return b, db, w
+
+
+@dataclass(slots=True)
+class PatchStack:
+    """Patches of one degree pair: homogeneous control (m, pu+1, pv+1, 4), the face each
+    belongs to (m,), its orientation sign (m,), and its refinement level (m,)."""
+
+    pw: np.ndarray
+    owner: np.ndarray
+    sign: np.ndarray
+    level: np.ndarray
+
+
+def stack_faces(faces, face_ids) -> PatchStack:
+    pws, owners, signs = [], [], []
+    for f in face_ids:  # a loop over faces: extraction of their Bezier patches
+        pw, _, _ = bezier_patches(faces[f].surface)
+        pws.append(pw)
+        owners.append(np.full(pw.shape[0], f))
+        signs.append(np.full(pw.shape[0], faces[f].sign))
+    owner = np.concatenate(owners)
+    return PatchStack(np.concatenate(pws), owner, np.concatenate(signs), np.zeros(owner.size, int))
+
+
+def _evaluate(pw: np.ndarray, na: int, nb: int):
+    """Points (m, na, nb, 3) and unoriented normals S_u × S_v on the (na × nb) Gauss grid of
+    every patch, in the patch's own [0, 1]² parameters."""
+    bu, dbu, _ = _tables(pw.shape[1] - 1, na)
+    bv, dbv, _ = _tables(pw.shape[2] - 1, nb)
+    t = np.einsum("bj,mijd->mibd", bv, pw)
+    tv = np.einsum("bj,mijd->mibd", dbv, pw)
+    h = np.einsum("ai,mibd->mabd", bu, t)
+    hu = np.einsum("ai,mibd->mabd", dbu, t)
+    hv = np.einsum("ai,mibd->mabd", bu, tv)
+    w = h[..., 3:]
+    x = h[..., :3] / w
+    xu = (hu[..., :3] - x * hu[..., 3:]) / w
+    xv = (hv[..., :3] - x * hv[..., 3:]) / w
+    return x, np.cross(xu, xv)
+
+
+def patch_sums(stack: PatchStack, na: int, nb: int, origin, terms):
+    """Integrals (rows, m) and sums of |contributions| (rows, m) of ``terms`` over each patch."""
+    pw, sign = stack.pw, stack.sign
+    _, _, wa = _tables(pw.shape[1] - 1, na)
+    _, _, wb = _tables(pw.shape[2] - 1, nb)
+    w = np.outer(wa, wb).ravel()
+    per = na * nb
+    step = max(1, CHUNK_POINTS // per)
+    out, out_abs = [], []
+    for k in range(0, pw.shape[0], step):  # chunks of patches bound the memory
+        x, normal = _evaluate(pw[k : k + step], na, nb)
+        m = x.shape[0]
+        normal = normal * sign[k : k + step, None, None, None]
+        vals = terms(x.reshape(-1, 3) - origin, normal.reshape(-1, 3))  # (rows, m·per)
+        contrib = (vals.reshape(vals.shape[0], m, per) * w).astype(float, copy=False)
+        out.append(contrib.sum(axis=2))
+        out_abs.append(np.abs(contrib).sum(axis=2))
+    return np.concatenate(out, axis=1), np.concatenate(out_abs, axis=1)
+
+
+def refine(stack: PatchStack, which: np.ndarray) -> PatchStack:
+    """The stack with patches ``which`` (bool, (m,)) split in four."""
+    keep = ~which
+    rep = lambda a: np.concatenate([a[keep], np.tile(a[which], 4)])  # noqa: E731
+    pw = np.concatenate([stack.pw[keep], split_patches(stack.pw[which])])
+    level = np.concatenate([stack.level[keep], np.tile(stack.level[which] + 1, 4)])
+    return PatchStack(pw, rep(stack.owner), rep(stack.sign), level)
