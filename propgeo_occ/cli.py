@@ -112,12 +112,47 @@ def _section_command(args) -> int:
     return EXIT_OK
 
 
+BAD_STATUSES = ("bad input",)
+FAILED_VERDICTS = ("differs", "error", "crashed", "timed out", "failed", "out of memory")
+
+
+def _batch_command(args) -> int:
+    from .batch.run import run_batch
+
+    summary = run_batch(
+        args.paths, report_dir=args.report, db=args.db, workers=args.workers, timeout=args.timeout,
+        max_memory_mb=args.max_memory, force=args.force, scheduler=args.scheduler, eps=args.eps,
+        units=args.units, mesh=not args.no_mesh, thumbnails=not args.no_thumbnails, progress=not args.quiet,
+    )
+    if args.json:
+        print(json.dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
+                          "statuses": summary.statuses, "verdicts": summary.verdicts,
+                          "report": str(summary.report_dir)}, indent=1))
+    else:
+        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store) in "
+              f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
+        print(f"report: {summary.report_dir / 'report.html'} (and report.md, report.json, report.csv; "
+              f"store {args.db or summary.report_dir / 'results.sqlite'})")
+    for r in summary.rows:  # one line per file that could not be validated
+        if r["status"] != "ok":
+            msg = r["result"].get("error", "")
+            where = "" if msg.startswith(r["path"]) else f"{r['path']}: "
+            print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
+    if any(r["status"] in BAD_STATUSES for r in summary.rows):
+        return EXIT_BAD_INPUT
+    return EXIT_FAIL if any(r["verdict"] in FAILED_VERDICTS for r in summary.rows) else EXIT_OK
+
+
 def _validate_command(args) -> int:
     from .errors import PropgeoError
     from .validate.run import run_suite
 
     if not (0 < args.eps < 1e-3):
         raise PropgeoError("--eps must be in (0, 1e-3): OCCT is not adaptive above that")
+    if args.timeout is not None and not args.timeout > 0:
+        raise PropgeoError("--timeout must be positive (seconds)")
+    if args.paths:
+        return _batch_command(args)
     out = None if args.no_report else Path(args.report)
     rows = run_suite(out, eps=args.eps, tolerance=args.tolerance)
     if args.json:
@@ -136,7 +171,14 @@ def _validate_command(args) -> int:
     n_pass = sum(r["verdict"] == "pass" for r in rows)
     print(f"{n_pass} of {len(rows)} cases: RIM within {args.tolerance:.0e} of the closed form, twins agree")
     if out is not None:
-        print(f"report: {out / 'report.md'} (and report.json, step/)")
+        from .batch.report import suite_table
+        from .batch.run import run_batch
+
+        # the exported STEP files, read back like user files: the same page as a batch run
+        run_batch([out / "step"], report_dir=out, workers=args.workers, timeout=args.timeout,
+                  max_memory_mb=args.max_memory, eps=args.eps, mesh=not args.no_mesh,
+                  thumbnails=not args.no_thumbnails, progress=False, preface=suite_table(rows), batch_name="batch")
+        print(f"report: {out / 'report.html'} (and report.md, report.json, batch.*, step/)")
     return EXIT_OK if n_pass == len(rows) else EXIT_FAIL
 
 
@@ -229,9 +271,20 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="STEP: unit of the results")
     sc.add_argument("--json", action="store_true")
     sc.add_argument("--plot", metavar="OUT.png", help="draw the section with its axes and fibres")
-    v = sub.add_parser("validate", help="run the built-in suite (RIM, OCCT, closed forms) and write a report")
+    v = sub.add_parser("validate", help="validate STEP files and folders (or, with no PATH, the built-in suite) and write a report")
+    v.add_argument("paths", nargs="*", metavar="PATH", help="STEP files or folders (searched recursively for *.step, *.stp)")
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
                    help="report folder (default ./propgeo-report)")
+    v.add_argument("--db", default=None, help="results store (SQLite; default DIR/results.sqlite)")
+    v.add_argument("--workers", type=int, default=None, help="worker processes (default: the number of cores)")
+    v.add_argument("--timeout", type=float, default=900.0, help="seconds per file before its worker is killed (default 900)")
+    v.add_argument("--max-memory", type=int, default=8192, metavar="MB", help="memory limit per worker (default 8192 MB)")
+    v.add_argument("--force", action="store_true", help="recompute files already in the store")
+    v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed cluster (tcp://host:8786)")
+    v.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="unit of the results (default: each file's)")
+    v.add_argument("--no-mesh", action="store_true", help="skip the mesh cross-check")
+    v.add_argument("--no-thumbnails", action="store_true", help="skip the part pictures")
+    v.add_argument("--quiet", action="store_true", help="no progress bar")
     v.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
     v.add_argument("--no-report", action="store_true", help="print only, write no files")
     v.add_argument("--tolerance", type=float, default=1e-13)

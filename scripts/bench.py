@@ -212,7 +212,11 @@ def _corpus_file(args) -> list[dict]:
 def bench_corpus(folder: Path, repeat: int, workers: int) -> list[dict]:
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".step", ".stp"))
     out = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    import multiprocessing
+
+    # spawn, not fork: the parent has OCCT and BLAS threads running, and a forked child can
+    # inherit their locks held
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         for rows in pool.map(_corpus_file, [(str(f), repeat) for f in files]):
             for r in rows:
                 if "skipped" not in r:

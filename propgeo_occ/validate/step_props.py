@@ -190,13 +190,14 @@ def _rel(kind, mine, file_value, ours) -> float:
     return abs(float(mine) - float(file_value)) / abs(float(file_value)) if file_value else math.inf
 
 
-def analyse_step(path, *, units: str | None = None, eps: float = 1e-9, engine: str = "all") -> dict:
+def analyse_step(path, *, units: str | None = None, eps: float = 1e-9, engine: str = "all", model=None) -> dict:
     """Everything ``propgeo props`` reports for one file (JSON-ready). Raises
-    :class:`StepReadError` when the file cannot be read at all."""
+    :class:`StepReadError` when the file cannot be read at all. ``model``: the file already
+    read with :func:`~propgeo_occ.occ.load.load_step`."""
     from ..occ.load import load_step
 
     engines = ("rim", "occt") if engine == "all" else (engine,)
-    model = load_step(path, units)
+    model = model or load_step(path, units)
     f = 1.0 / model.unit[1]
     rows = []
     for body in model.bodies:

@@ -1,0 +1,237 @@
+"""Batch reports from the stored results: ``report.html`` (self-contained: styles, plots and
+thumbnails inlined, no network needed), ``report.md``, ``report.json`` and ``report.csv`` (one
+row per solid). Every file is written atomically."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import math
+from pathlib import Path
+
+from ..validate.report import write_atomic
+
+QUANTITIES = ("volume", "area", "centroid", "inertia")
+
+
+def solid_rows(rows: list[dict]) -> list[dict]:
+    """One flat record per solid (or per file, when the file produced none)."""
+    out = []
+    for r in rows:
+        res = r["result"]
+        path = res.get("path", r["path"])
+        base = {"file": Path(path).name, "path": path, "file_status": r["status"], "file_verdict": r["verdict"],
+                "file_seconds": res.get("seconds"), "file_faces": res.get("faces")}
+        report = res.get("report")
+        if not report or not report.get("solids"):
+            out.append({**base, "solid": "", "verdict": r["verdict"], "reason": res.get("error", "")})
+            continue
+        vps = report.get("validation_properties", [])
+        for s in report["solids"]:
+            row = {**base, "solid": s.get("name", ""), "kind": s.get("kind", ""), "faces": s.get("faces"),
+                   "status": s.get("status", ""), "verdict": s.get("verdict", ""), "reason": s.get("reason", "")}
+            rim = s.get("rim") or s.get("rim_surface")
+            if rim:
+                row["rim_volume"] = rim.get("volume")
+                row["rim_area"] = rim.get("area")
+                row["rim_centroid"] = rim.get("centroid")
+            for k in ("occt_default", "occt_adaptive"):
+                occ = (s.get("occt") or {}).get(k)
+                if occ:
+                    row[f"{k}_volume"] = occ["volume"]
+                    row[f"{k}_area"] = occ["area"]
+            for k, cmp in (s.get("comparison") or {}).items():
+                for q in QUANTITIES:
+                    row[f"rim_vs_{k}_{q}"] = cmp.get(q)
+            mine = [v for v in vps if v.get("matched") == s.get("name") and "rim_rel_diff" in v]
+            if mine:
+                row["file_values"] = "; ".join(f"{v['kind']} {_fmt_value(v['file_value'])}" for v in mine)
+                row["rim_vs_file"] = max(v["rim_rel_diff"] for v in mine)
+            for m in s.get("mesh", []) or []:
+                if "deflection" in m:
+                    tag = f"mesh_{m['deflection']:g}"
+                    row[f"{tag}_volume_diff"] = m.get("volume_rel_diff")
+                    row[f"{tag}_watertight"] = m.get("watertight")
+            row["rim_seconds"] = s.get("rim_seconds")
+            row["diagnostics"] = " | ".join(s.get("diagnostics", []))
+            out.append(row)
+    return out
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, list):
+        return "(" + ", ".join(f"{x:.6g}" for x in v) + ")"
+    return f"{v:.10g}"
+
+
+def _fmt(v) -> str:
+    if v is None or v == "":
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if isinstance(v, float):
+        return f"{v:.3e}" if (v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e7)) else f"{v:.10g}"
+    if isinstance(v, list):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    return str(v)
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def plots(srows: list[dict], rows: list[dict]) -> dict[str, str]:
+    """Histograms of RIM-vs-OCCT and RIM-vs-file differences, and time per file vs faces, as
+    base64 PNGs."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    out = {}
+    for key, title in (("rim_vs_occt_adaptive", "RIM vs OCCT adaptive (worst of volume, area, centroid, inertia)"),
+                       ("rim_vs_file", "RIM vs the file's validation properties")):
+        vals = []
+        for r in srows:
+            v = max((r[f"{key}_{q}"] for q in QUANTITIES if r.get(f"{key}_{q}") is not None), default=None) \
+                if key != "rim_vs_file" else r.get("rim_vs_file")
+            if v is not None:
+                vals.append(math.log10(max(v, 1e-17)))
+        fig, ax = plt.subplots(figsize=(5.5, 3.2))
+        if vals:
+            ax.hist(vals, bins=30, range=(-17, 0), color="#3182bd")
+        else:
+            ax.text(0.5, 0.5, "no data", ha="center", transform=ax.transAxes)
+        ax.set_xlabel("log10 relative difference")
+        ax.set_ylabel("solids")
+        ax.set_title(title, fontsize=9)
+        fig.tight_layout()
+        out[key] = _png(fig)
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5.5, 3.2))
+    pts = [(r["result"].get("faces"), r["result"].get("seconds")) for r in rows
+           if r["result"].get("faces") and r["result"].get("seconds")]
+    if pts:
+        f, t = zip(*pts)
+        ax.loglog(f, t, "o", ms=4, color="#e6550d")
+    ax.set_xlabel("faces in the file")
+    ax.set_ylabel("seconds per file")
+    ax.set_title("time per file vs faces", fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    out["time_vs_faces"] = _png(fig)
+    plt.close(fig)
+    return out
+
+
+COLUMNS = [("file", "file"), ("solid", "solid"), ("faces", "faces"), ("verdict", "verdict"),
+           ("rim_volume", "RIM volume"), ("occt_default_volume", "OCCT default volume"),
+           ("occt_adaptive_volume", "OCCT adaptive volume"), ("rim_area", "RIM area"),
+           ("file_values", "file's validation values"), ("rim_vs_occt_adaptive_volume", "Δ vol RIM/OCCT ad."),
+           ("rim_vs_occt_adaptive_area", "Δ area"), ("rim_vs_occt_adaptive_centroid", "Δ centroid"),
+           ("rim_vs_occt_adaptive_inertia", "Δ inertia"), ("rim_vs_occt_default_volume", "Δ vol RIM/OCCT def."),
+           ("rim_vs_file", "Δ RIM/file"), ("mesh_0.01_volume_diff", "mesh coarse Δ vol"),
+           ("mesh_0.001_volume_diff", "mesh fine Δ vol"), ("mesh_0.001_watertight", "mesh watertight"),
+           ("reason", "reason / diagnostics")]
+
+
+def _summary_items(summary, srows) -> list[tuple[str, str]]:
+    solids = [r for r in srows if r.get("solid")]
+    return [("files", str(summary.files)), ("computed this run", str(summary.computed)),
+            ("taken from the store", str(summary.reused)), ("solids", str(len(solids))),
+            ("file statuses", ", ".join(f"{k} {v}" for k, v in sorted(summary.statuses.items()))),
+            ("file verdicts", ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items()))),
+            ("solid verdicts", ", ".join(f"{k} {sum(1 for r in solids if r['verdict'] == k)}"
+                                         for k in sorted({r["verdict"] for r in solids}))),
+            ("wall time", f"{summary.seconds:.1f} s")]
+
+
+def suite_table(cases: list[dict]) -> str:
+    """The built-in suite's closed-form comparison (rows of ``run_suite``) as an HTML table."""
+    engines = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
+    h = ["<h2>Built-in suite: worst relative error against the closed form</h2><table id='suite'><tr><th>case</th>"
+         "<th>faces</th>" + "".join(f"<th>{e}</th>" for e in engines) + "<th>verdict</th></tr>"]
+    for r in cases:
+        if "errors" not in r:
+            h.append(f"<tr class='error'><td>{html.escape(r['name'])}</td><td colspan='7'>{html.escape(str(r.get('error', '')))}</td></tr>")
+            continue
+        cells = "".join(f"<td>{max(r['errors'][e].values()):.1e}</td>" for e in engines)
+        h.append(f"<tr class='{html.escape(r['verdict'])}'><td>{html.escape(r['name'])}</td><td>{r['faces']}</td>{cells}"
+                 f"<td class='v'>{html.escape(r['verdict'])}</td></tr>")
+    h.append("</table><p>Below: the suite's exported STEP files read back and validated like any user file.</p>")
+    return "\n".join(h)
+
+
+def html_report(rows, srows, summary, pics, preface: str = "") -> str:
+    css = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px}"
+           "td,th{border:1px solid #ccc;padding:3px 6px;vertical-align:top}th{background:#f0f0f0}"
+           "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v{background:#fddbc7}"
+           "tr.crashed td.v,tr.timed-out td.v,tr.bad-input td.v,tr.failed td.v,tr.out-of-memory td.v{background:#f4a582}"
+           ".thumbs{display:flex;flex-wrap:wrap;gap:10px}.thumb{border:1px solid #ccc;padding:4px;font-size:11px;width:210px}"
+           ".thumb.bad{border:2px solid #b2182b}")
+    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>propgeo validation report</title>",
+         f"<style>{css}</style></head><body><h1>propgeo validation report</h1>", "<h2>Summary</h2><table>"]
+    h += [f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in _summary_items(summary, srows)]
+    h.append("</table>" + preface + "<h2>Plots</h2><div class='thumbs'>")
+    for key, data in pics.items():
+        h.append(f"<img id='plot-{key}' alt='{key}' src='data:image/png;base64,{data}'>")
+    h.append("</div><h2>Files and solids</h2><table id='results'><tr>"
+             + "".join(f"<th>{html.escape(t)}</th>" for _, t in COLUMNS) + "</tr>")
+    for r in srows:
+        cls = html.escape(str(r.get("verdict", "")).replace(" ", "-"))
+        cells = []
+        for k, _ in COLUMNS:
+            v = r.get(k)
+            if k == "reason":
+                v = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
+            cells.append(f"<td class='{'v' if k == 'verdict' else ''}'>{html.escape(_fmt(v))}</td>")
+        h.append(f"<tr class='{cls}'>" + "".join(cells) + "</tr>")
+    h.append("</table><h2>Parts</h2><div class='thumbs'>")
+    for r in rows:
+        res = r["result"]
+        bad = r["verdict"] not in ("pass", "area only")
+        name = html.escape(Path(res.get("path", r["path"])).name)
+        img = (f"<img alt='{name}' src='data:image/png;base64,{res['thumbnail']}'>" if res.get("thumbnail")
+               else "<div>(no picture)</div>")
+        h.append(f"<div class='thumb{' bad' if bad else ''}'>{img}<br><b>{name}</b><br>{html.escape(r['verdict'])}</div>")
+    h.append("</div></body></html>")
+    return "\n".join(h)
+
+
+def markdown_report(srows, summary) -> str:
+    lines = ["# propgeo validation report", ""] + [f"- {k}: {v}" for k, v in _summary_items(summary, srows)]
+    lines += ["", "| " + " | ".join(t for _, t in COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    for r in srows:
+        vals = []
+        for k, _ in COLUMNS:
+            v = r.get(k)
+            if k == "reason":
+                v = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
+            vals.append(_fmt(v).replace("|", "/")[:200])
+        lines.append("| " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", batch_name: str = "report") -> None:
+    """``batch_name``: the stem of the Markdown, JSON and CSV files (the suite keeps its own
+    report.md and report.json and names the batch part batch.*); the page is report.html."""
+    srows = solid_rows(rows)
+    pics = plots(srows, rows)
+    write_atomic(out / "report.html", html_report(rows, srows, summary, pics, preface))
+    write_atomic(out / f"{batch_name}.md", markdown_report(srows, summary))
+    slim = [{k: v for k, v in r.items() if k != "result"} | {"result": {k: v for k, v in r["result"].items() if k != "thumbnail"}}
+            for r in rows]
+    write_atomic(out / f"{batch_name}.json", json.dumps({"summary": dict(_summary_items(summary, srows)), "files": slim},
+                                                 indent=1, default=float))
+    buf = io.StringIO()
+    keys = list(dict.fromkeys(k for r in srows for k in r))
+    w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore")
+    w.writeheader()
+    for r in srows:
+        w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+    write_atomic(out / f"{batch_name}.csv", buf.getvalue())
