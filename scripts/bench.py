@@ -39,7 +39,7 @@ from propgeo_occ.properties import mass_properties  # noqa: E402
 from propgeo_occ.validate.compare import relative_differences  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
-MESH_DEFLECTIONS = (1e-3, 1e-4)  # times the box diagonal
+MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
 HIGH_ORDER = 28  # our own reference: a fixed 28-point rule on every span
 
 
@@ -197,7 +197,7 @@ def _corpus_file(args) -> list[dict]:
         row = {"group": "corpus", "name": name, "faces": len(solid.faces),
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
                                    "estimate": _estimate(rim, rim, size)}}}
-        if t_rim < 2.0:  # our own higher-order run, where affordable
+        if t_rim < 0.5:  # our own higher-order run, where affordable
             try:
                 high = mass_properties(solid, gauss_points=HIGH_ORDER, closure_tol=1e-7)
                 row["engines"]["rim"]["vs_high_order"] = worst(rim, high, size)
@@ -231,11 +231,13 @@ def _fillet_section(n: int):
     from propgeo_occ.sections.shapes import filleted_polygons
 
     k = np.arange(n)
-    r_out = np.where(k % 2 == 0, 10.0, 8.0)  # a star-like polygon with n corners, all filleted
+    r_out = np.where(k % 2 == 0, 10.0, 9.0)  # a star-like polygon with n corners, all filleted
     ang = 2 * np.pi * k / n
     poly = np.column_stack([r_out * np.cos(ang), r_out * np.sin(ang)])
-    edge = float(np.min(np.linalg.norm(np.roll(poly, -1, 0) - poly, axis=1)))
-    return filleted_polygons([poly], [np.full(n, 0.2 * edge)])
+    prev, nxt = poly - np.roll(poly, 1, 0), np.roll(poly, -1, 0) - poly
+    edge = np.minimum(np.linalg.norm(prev, axis=1), np.linalg.norm(nxt, axis=1))
+    turn = np.abs(np.arctan2(prev[:, 0] * nxt[:, 1] - prev[:, 1] * nxt[:, 0], np.sum(prev * nxt, axis=1)))
+    return filleted_polygons([poly], [0.3 * edge / np.tan(turn / 2)])  # tangent length 0.3 edge
 
 
 def _plate_section(n: int):

@@ -174,3 +174,22 @@ def test_props_cli_json_and_bad_files(tmp_path):
 def test_load_step_errors():
     with pytest.raises(StepReadError, match="cannot read"):
         pg.load_step("/nonexistent/file.step")
+
+
+def test_dangling_reference_is_named_before_occt_sees_it(tmp_path):
+    """A reference to an entity the file does not define made OCCT's reader segfault on a
+    mutated file; it is caught first, with the instance that uses it."""
+    from pathlib import Path
+
+    from propgeo_occ.occ.load import load_step
+    from propgeo_occ.occ.step_io import StepReadError
+
+    text = (Path(__file__).parent.parent / "reference" / "box_twin.step").read_text()
+    lines = text.splitlines(keepends=True)
+    i = next(k for k, l in enumerate(lines) if l.startswith("#") and l.count("#") > 2)
+    ident = lines[i].split("=")[0]
+    lines[i] = lines[i].replace("#", "#9999", 2).replace("#9999" + ident[1:], ident, 1)
+    p = tmp_path / "dangling.step"
+    p.write_text("".join(lines))
+    with pytest.raises(StepReadError, match=r"refers to #9999\d+, which the file does not define"):
+        load_step(p)

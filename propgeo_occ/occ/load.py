@@ -9,6 +9,7 @@ import numpy as np
 
 from ..solids import Solid
 from ..stepfile import FileProperty, Part21Error, length_unit, read_part21, validation_properties
+from ..stepfile.part21 import check_references
 from .step_io import StepReadError, unit_factor
 from .step_read import Body, read_bodies
 
@@ -47,6 +48,7 @@ def load_step(path: str | Path, units: str | None = None) -> StepModel:
     path = Path(path)
     try:
         p21 = read_part21(path)
+        check_references(p21)
     except Part21Error as exc:
         raise StepReadError(str(exc)) from None
     file_unit = length_unit(p21)

@@ -176,3 +176,17 @@ def read_part21(path: str | Path) -> Part21:
     if not raw:
         raise Part21Error(f"{path}: the DATA section holds no entity instances")
     return Part21(str(path), header, raw)
+
+
+_STRING = re.compile(r"'(?:[^']|'')*'")
+_REF = re.compile(r"#(\d+)")
+
+
+def check_references(p21: "Part21") -> None:
+    """Every ``#id`` used must be defined. A dangling reference can crash OCCT's reader (a
+    segfault, measured on mutated files), so it is reported before OCCT sees the file, naming
+    the instance that uses it."""
+    for ident, body in p21.raw.items():  # over instances; one regex scan each
+        for ref in _REF.findall(_STRING.sub("''", body)):
+            if int(ref) not in p21.raw:
+                raise Part21Error(f"{p21.path}: entity #{ident} refers to #{ref}, which the file does not define")

@@ -1,0 +1,239 @@
+"""Batch validation of STEP collections: isolation (crash, hang, out of memory), the results
+store (resume after kill -9, nothing recomputed), mutated files, Dask, the reports."""
+
+import base64
+import io
+import json
+import os
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from propgeo_occ.batch.discover import discover
+from propgeo_occ.batch.run import run_batch
+from propgeo_occ.batch.store import Store
+from propgeo_occ.cli import main
+
+REF = Path(__file__).resolve().parent.parent / "reference"
+FAST = dict(mesh=False, thumbnails=False, progress=False)
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    dst.write_bytes(src.read_bytes())
+    return dst
+
+
+@pytest.fixture
+def small_folder(tmp_path):
+    d = tmp_path / "in"
+    _copy(REF / "c_beam_twin.step", d / "c_beam_twin.step")
+    _copy(REF / "pipe_twin.step", d / "sub" / "PIPE.STP")
+    _copy(REF / "torus.step", d / "sub" / "deeper" / "torus.Step")
+    (d / "truncated.step").write_bytes((REF / "box.step").read_bytes()[:3000])
+    (d / "garbage.stp").write_text("not a step file\n")
+    (d / "notes.txt").write_text("ignored")
+    return d
+
+
+def test_discover_is_recursive_and_case_insensitive(small_folder):
+    names = sorted(p.name for p in discover([small_folder]))
+    assert names == ["PIPE.STP", "c_beam_twin.step", "garbage.stp", "torus.Step", "truncated.step"]
+    with pytest.raises(Exception, match="no such file"):
+        discover([small_folder / "missing"])
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.tables, self.rows, self.images, self._table = {}, 0, [], None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table":
+            self._table = a.get("id", "")
+            self.tables[self._table] = 0
+        if tag == "tr" and self._table is not None:
+            self.tables[self._table] += 1
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+        if tag in ("script", "link"):
+            raise AssertionError(f"the report must be self-contained, found <{tag}>")
+
+
+def test_batch_report_store_and_rerun(small_folder, tmp_path, capsys):
+    rep = tmp_path / "rep"
+    code = main(["validate", str(small_folder), "--report", str(rep), "--workers", "2", "--quiet"])
+    assert code == 2  # two unreadable files: recorded, named, and the run completed
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("propgeo: error:") for line in err)
+    assert any("truncated" in line for line in err) and any("not a STEP file" in line for line in err)
+    for name in ("report.html", "report.md", "report.json", "report.csv", "results.sqlite"):
+        assert (rep / name).stat().st_size > 0
+    data = json.loads((rep / "report.json").read_text())
+    by_name = {Path(f["path"]).name: f for f in data["files"]}
+    assert by_name["c_beam_twin.step"]["verdict"] == "pass"
+    assert by_name["truncated.step"]["status"] == "bad input"
+    cb = by_name["c_beam_twin.step"]["result"]["report"]["solids"][0]
+    assert cb["rim"]["volume"] == pytest.approx(102.5106186954104, rel=1e-12)
+    assert {m["deflection"] for m in cb["mesh"]} == {1e-2, 1e-3}
+    page = _Page()
+    page.feed((rep / "report.html").read_text())
+    assert page.tables["results"] == 1 + 5  # header + 3 solids + 2 unreadable files
+    pngs = [base64.b64decode(src.split(",", 1)[1]) for src in page.images if src.startswith("data:image/png")]
+    assert len(pngs) == len(page.images) >= 3 + 3  # three plots, three part thumbnails
+    from PIL import Image
+
+    for png in pngs:
+        img = Image.open(io.BytesIO(png))
+        assert img.size[0] >= 100 and len(set(img.convert("L").getdata())) > 2  # not blank
+    # rerun: everything from the store
+    t0 = time.perf_counter()
+    assert main(["validate", str(small_folder), "--report", str(rep), "--quiet", "--json"]) == 2
+    out = json.loads(capsys.readouterr().out)
+    assert out["computed"] == 0 and out["reused"] == 5
+    assert time.perf_counter() - t0 < 30
+    assert main(["validate", str(small_folder / "c_beam_twin.step"), "--report", str(rep), "--force",
+                 "--quiet", "--json", "--no-mesh", "--no-thumbnails"]) == 0
+    assert json.loads(capsys.readouterr().out)["computed"] == 1
+
+
+def test_crash_hang_and_out_of_memory_are_recorded(tmp_path, monkeypatch):
+    d = tmp_path / "in"
+    for name in ("crash_me", "hang_me", "oom_me", "fine"):
+        _copy(REF / "box_twin.step", d / f"{name}.step").write_text(
+            (REF / "box_twin.step").read_text().replace("FILE_NAME('", f"FILE_NAME('{name}", 1))
+    monkeypatch.setenv("PROPGEO_FAULT", "crash:crash_me,hang:hang_me,oom:oom_me")
+    s = run_batch([d], report_dir=tmp_path / "rep", workers=2, timeout=20, max_memory_mb=3072, **FAST)
+    status = {Path(r["path"]).stem: r["status"] for r in s.rows}
+    assert status == {"crash_me": "crashed", "hang_me": "timed out", "oom_me": "out of memory", "fine": "ok"}
+    crash = next(r for r in s.rows if "crash_me" in r["path"])
+    assert "SIGSEGV" in crash["result"]["error"]
+
+
+def _variants(tmp_path, n) -> Path:
+    d = tmp_path / "many"
+    d.mkdir()
+    text = (REF / "box_twin.step").read_text()
+    for i in range(n):
+        (d / f"part_{i:04d}.step").write_text(text.replace("FILE_NAME('", f"FILE_NAME('v{i}_", 1))
+    return d
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for p in Path("/proc").iterdir():
+        if p.name.isdigit():
+            try:
+                fields = (p / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(p.name))
+    return out
+
+
+def _count(db: Path) -> int:
+    try:
+        with sqlite3.connect(db, timeout=30) as con:
+            return con.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+def test_killed_worker_and_killed_run_resume_without_recomputing(tmp_path):
+    n = 240
+    d = _variants(tmp_path, n)
+    db = tmp_path / "store.sqlite"
+    cmd = [sys.executable, "-m", "propgeo_occ.cli", "validate", str(d), "--db", str(db), "--report", str(tmp_path / "rep"),
+           "--workers", "2", "--no-mesh", "--no-thumbnails", "--quiet", "--json"]
+    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 400
+    while _count(db) < 30 and time.time() < deadline and run.poll() is None:
+        time.sleep(0.2)
+    workers = _children(run.pid)
+    assert workers, "the run has worker processes"
+    os.kill(workers[0], signal.SIGKILL)  # one worker dies mid-run
+    while _count(db) < 90 and time.time() < deadline and run.poll() is None:
+        time.sleep(0.2)
+    assert run.poll() is None, "the run must survive its worker's death"
+    os.killpg(run.pid, signal.SIGKILL)  # then the whole run is killed
+    run.wait()
+    before = _count(db)
+    assert 90 <= before < n
+    with sqlite3.connect(db) as con:
+        first = dict(con.execute("SELECT key, created FROM results").fetchall())
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert again.returncode in (0, 1), again.stderr[-2000:]
+    out = json.loads(again.stdout)
+    assert out["files"] == n and out["computed"] == n - before and out["reused"] == before
+    with sqlite3.connect(db) as con:
+        rows = con.execute("SELECT key, path, status, created FROM results").fetchall()
+    assert len(rows) == n and len({r[1] for r in rows}) == n  # exactly one result per file
+    assert all(first[k] == c for k, _, _, c in rows if k in first)  # none recomputed
+    statuses = [r[2] for r in rows]
+    assert statuses.count("ok") >= n - 2 and set(statuses) <= {"ok", "crashed"}
+
+
+def _mutants(tmp_path) -> Path:
+    d = tmp_path / "mutants"
+    d.mkdir()
+    src = (REF / "c_beam_twin.step").read_bytes()
+    rng = random.Random(7)
+    lines = src.decode().splitlines(keepends=True)
+    data = [i for i, l in enumerate(lines) if l.startswith("#")]
+    for k in range(3):
+        (d / f"truncated_{k}.step").write_bytes(src[: rng.randrange(100, len(src) - 10)])
+        flipped = bytearray(src)
+        for _ in range(20):
+            i = rng.randrange(len(flipped))
+            flipped[i] = rng.randrange(256)
+        (d / f"flipped_{k}.step").write_bytes(bytes(flipped))
+        cut = set(rng.sample(data, 5))
+        (d / f"deleted_{k}.step").write_text("".join(l for i, l in enumerate(lines) if i not in cut))
+        bad = list(lines)
+        for i in rng.sample(data, 3):
+            bad[i] = bad[i].replace("#", "#9999", 2) if bad[i].count("#") > 1 else bad[i]
+        (d / f"dangling_{k}.step").write_text("".join(bad))
+    return d
+
+
+def test_mutated_step_files_never_stop_the_batch(tmp_path):
+    d = _mutants(tmp_path)
+    s = run_batch([d], report_dir=tmp_path / "rep", workers=2, timeout=120, **FAST)
+    assert s.files == 12
+    for r in s.rows:  # every file has a result: numbers, or a diagnostic naming the problem
+        assert r["status"] in ("ok", "bad input"), (r["path"], r["status"], r["result"].get("error"))
+        if r["status"] != "ok":
+            assert Path(r["path"]).name in r["result"]["error"] or "step" in r["result"]["error"].lower()
+    assert any(r["status"] == "bad input" for r in s.rows)
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    d = tmp_path / "in"
+    _copy(REF / "c_beam_twin.step", d / "c_beam.step")
+    _copy(REF / "sphere_twin.step", d / "sphere.step")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        s = run_batch([d], report_dir=tmp_path / "rep", scheduler=cluster.scheduler_address, **FAST)
+    assert s.computed == 2 and all(r["status"] == "ok" for r in s.rows)
+    local = run_batch([d], report_dir=tmp_path / "rep2", workers=1, **FAST)
+    vol = lambda rows: sorted(r["result"]["report"]["solids"][0]["rim"]["volume"] for r in rows)  # noqa: E731
+    assert vol(s.rows) == vol(local.rows)
+
+
+def test_store_writes_are_transactional(tmp_path):
+    store = Store(tmp_path / "s.sqlite")
+    store.put("k1", sha256="a", settings={}, version="v", path="p", result={"status": "ok"}, run_id="r")
+    with pytest.raises(TypeError):  # a result that cannot be stored leaves nothing behind
+        store.put("k2", sha256="b", settings={}, version="v", path="q", result={"status": "ok", "x": object()}, run_id="r")
+    assert [r["key"] for r in store.rows()] == ["k1"]
+    store.close()
