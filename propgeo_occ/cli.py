@@ -113,7 +113,7 @@ def _section_command(args) -> int:
 
 
 BAD_STATUSES = ("bad input",)
-FAILED_VERDICTS = ("differs", "error", "crashed", "timed out", "failed", "out of memory")
+FAILED_VERDICTS = ("differs", "file differs", "error", "crashed", "timed out", "failed", "out of memory")
 
 
 def _batch_command(args) -> int:

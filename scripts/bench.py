@@ -196,7 +196,7 @@ def _corpus_file(args) -> list[dict]:
             v["error"] = worst(v["props"], tight, size)
         row = {"group": "corpus", "name": name, "faces": len(solid.faces),
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
-                                   "estimate": _estimate(rim, rim, size)}}}
+                                   "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure)}}}
         if t_rim < 0.5:  # our own higher-order run, where affordable
             try:
                 high = mass_properties(solid, gauss_points=HIGH_ORDER, closure_tol=1e-7)
@@ -296,12 +296,20 @@ def summary(rows: list[dict]) -> list[str]:
                              f"min {min(ratios):.3g}, max {max(ratios):.3g} ({len(ratios)} solids)")
         errs = [r["engines"]["rim"]["error"] for r in rs if "error" in r["engines"]["rim"]]
         if errs:
-            lines.append(f"{g}: RIM worst relative error {max(errs):.2e}"
-                         + (" (vs closed forms)" if g in ("suite", "section") else " (vs OCCT eps 1e-12)"))
-        est = [r["engines"]["rim"]["estimate"] for r in rs if "estimate" in r["engines"]["rim"]]
-        if est and g == "corpus":
-            within = sum(e <= 1e-10 for e in est)
-            lines.append(f"{g}: RIM error estimate <= 1e-10 on {within} of {len(est)} solids")
+            lines.append(f"{g}: RIM worst relative difference {max(errs):.2e}"
+                         + (" (vs closed forms)" if g in ("suite", "section") else
+                            f" vs OCCT eps 1e-12 (median {statistics.median(errs):.1e}; OCCT's centroid and "
+                            "inertia are not always converged at 1e-12)"))
+        if g == "corpus":
+            rims = [r["engines"]["rim"] for r in rs]
+            within = sum(e["estimate"] <= 1e-10 for e in rims)
+            tight = [e for e in rims if e["closure"] <= 1e-11]
+            lines.append(f"{g}: RIM error estimate <= 1e-10 on {within} of {len(rims)} solids; on "
+                         f"{sum(e['estimate'] <= 1e-10 for e in tight)} of the {len(tight)} that close to round-off "
+                         f"(the others' estimates carry the file's own gaps between faces)")
+            high = [e["vs_high_order"] for e in rims if "vs_high_order" in e]
+            if high:
+                lines.append(f"{g}: RIM vs its own 28-point rule: worst {max(high):.1e} ({len(high)} solids)")
         if g.startswith("scaling") and len(rs) >= 3:
             lines.append(f"{g}: fitted exponent of RIM time vs spans: {fitted_exponent(rs):.2f}")
     cb = [r for r in rows if r["group"] == "suite" and r["name"] == "c_beam"]

@@ -14,6 +14,7 @@ import time
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from propgeo_occ.batch.discover import discover
@@ -93,7 +94,7 @@ def test_batch_report_store_and_rerun(small_folder, tmp_path, capsys):
 
     for png in pngs:
         img = Image.open(io.BytesIO(png))
-        assert img.size[0] >= 100 and len(set(img.convert("L").getdata())) > 2  # not blank
+        assert img.size[0] >= 100 and np.ptp(np.asarray(img.convert("L"))) > 2  # not blank
     # rerun: everything from the store
     t0 = time.perf_counter()
     assert main(["validate", str(small_folder), "--report", str(rep), "--quiet", "--json"]) == 2

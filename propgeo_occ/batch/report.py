@@ -48,8 +48,11 @@ def solid_rows(rows: list[dict]) -> list[dict]:
                     row[f"rim_vs_{k}_{q}"] = cmp.get(q)
             mine = [v for v in vps if v.get("matched") == s.get("name") and "rim_rel_diff" in v]
             if mine:
-                row["file_values"] = "; ".join(f"{v['kind']} {_fmt_value(v['file_value'])}" for v in mine)
-                row["rim_vs_file"] = max(v["rim_rel_diff"] for v in mine)
+                row["file_values"] = "; ".join(f"{v['kind']} {_fmt_value(v['file_value'])} ({v.get('verdict', '')})"
+                                               for v in mine)
+                judged = [v["rim_rel_diff"] for v in mine if v.get("verdict") in ("agrees", "differs")]
+                if judged:
+                    row["rim_vs_file"] = max(judged)
             for m in s.get("mesh", []) or []:
                 if "deflection" in m:
                     tag = f"mesh_{m['deflection']:g}"
@@ -170,7 +173,7 @@ def suite_table(cases: list[dict]) -> str:
 def html_report(rows, srows, summary, pics, preface: str = "") -> str:
     css = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px}"
            "td,th{border:1px solid #ccc;padding:3px 6px;vertical-align:top}th{background:#f0f0f0}"
-           "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v{background:#fddbc7}"
+           "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v,tr.file-differs td.v{background:#fddbc7}"
            "tr.crashed td.v,tr.timed-out td.v,tr.bad-input td.v,tr.failed td.v,tr.out-of-memory td.v{background:#f4a582}"
            ".thumbs{display:flex;flex-wrap:wrap;gap:10px}.thumb{border:1px solid #ccc;padding:4px;font-size:11px;width:210px}"
            ".thumb.bad{border:2px solid #b2182b}")

@@ -92,15 +92,48 @@ def thumbnail(shapes, size: float) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
-def _solid_verdict(entry: dict) -> tuple[str, str]:
+def _rel(a: float, b: float) -> float:
+    return abs(a - b) / abs(b) if b else math.inf
+
+
+def _solid_verdict(entry: dict, body, f: float) -> tuple[str, str]:
+    """pass: RIM and OCCT adaptive agree on volume and area within AGREE_TOL; where they do not
+    at eps 1e-9, OCCT is asked again at 1e-12 (its adaptive rule is often not converged on
+    rational faces at 1e-9) before the solid is said to differ."""
     if entry.get("status") not in ("ok",):
         return "error", "; ".join(entry.get("diagnostics", []))[:300] or entry.get("status", "")
     if "rim" not in entry:
         return "area only", entry.get("note", "")
     cmp = entry.get("comparison", {}).get("occt_adaptive")
-    if cmp and max(cmp["volume"], cmp["area"]) > AGREE_TOL:
-        return "differs", f"RIM vs OCCT adaptive: volume {cmp['volume']:.1e}, area {cmp['area']:.1e}"
-    return "pass", ""
+    rim = entry["rim"]
+    # what RIM's own estimate allows (it carries the file's gaps between faces, if any)
+    tol = {q: max(AGREE_TOL, 2 * rim["error"][q] / abs(rim[q])) for q in ("volume", "area")}
+    if not cmp or all(cmp[q] <= tol[q] for q in tol):
+        return "pass", ""
+    from ..occ.gprop import occ_mass_properties
+
+    tight = occ_mass_properties(body.shape, eps=1e-12)
+    vol, area = abs(tight.volume) * f**3, tight.area * f**2
+    again = {"volume": _rel(rim["volume"], vol), "area": _rel(rim["area"], area)}
+    entry["comparison"]["occt_1e-12"] = again
+    if all(again[q] <= tol[q] for q in tol):
+        return "pass", (f"OCCT adaptive at eps 1e-9 was {max(cmp['volume'], cmp['area']):.1e} off; "
+                        f"at 1e-12 it agrees ({max(again.values()):.1e}, within RIM's estimate)")
+    return "differs", f"RIM vs OCCT adaptive (eps 1e-12): volume {again['volume']:.1e}, area {again['area']:.1e}"
+
+
+def _file_value_verdict(v: dict, single_body: bool) -> str:
+    """Judge a validation property the file carries against our value. Volume and area do not
+    depend on placement; a centroid is written in its product's own frame, which an assembly
+    instance moves, so it is shown, not judged. A property matched only to the file's total is
+    judged when the file has one body."""
+    if "rim_rel_diff" not in v:
+        return "not matched"
+    if v["kind"] == "centroid":
+        return "not judged (product frame)"
+    if v.get("matched") == "file total" and not single_body:
+        return "not judged (assembly total)"
+    return "differs" if v["rim_rel_diff"] > FILE_TOL else "agrees"
 
 
 def process_file(path: str, settings: dict) -> dict:
@@ -118,7 +151,7 @@ def process_file(path: str, settings: dict) -> dict:
         f = 1.0 / model.unit[1]
         sizes = []
         for body, entry in zip(model.bodies, report["solids"]):
-            entry["verdict"], entry["reason"] = _solid_verdict(entry)
+            entry["verdict"], entry["reason"] = _solid_verdict(entry, body, f)
             size = entry.get("size", 0.0) / f if entry.get("size") else 0.0
             sizes.append(size)
             if settings.get("mesh", True) and size > 0 and entry.get("status") == "ok":
@@ -126,12 +159,12 @@ def process_file(path: str, settings: dict) -> dict:
                     entry["mesh"] = _mesh_check(body, entry.get("rim"), size, f)
                 except Exception as exc:  # noqa: BLE001 - a mesh failure is itself a finding
                     entry["mesh"] = [{"error": f"{type(exc).__name__}: {exc}"}]
+        single = sum(1 for e in report["solids"] if "rim" in e) == 1
         for v in report["validation_properties"]:
-            if v.get("rim_rel_diff", 0.0) > FILE_TOL:
-                v["verdict"] = "differs"
+            v["verdict"] = _file_value_verdict(v, single)
         verdicts = [e["verdict"] for e in report["solids"]]
-        file_differs = any(v.get("verdict") == "differs" for v in report["validation_properties"])
-        verdict = ("differs" if "differs" in verdicts or file_differs else
+        file_differs = any(v["verdict"] == "differs" for v in report["validation_properties"])
+        verdict = ("differs" if "differs" in verdicts else "file differs" if file_differs else
                    "error" if "error" in verdicts and "pass" not in verdicts else
                    "pass" if "pass" in verdicts else verdicts[0] if verdicts else "empty")
         out = {"status": "ok", "verdict": verdict, "report": report,

@@ -50,22 +50,19 @@ def bezier_segments(curve: NurbsCurve) -> tuple[np.ndarray, np.ndarray]:
     pw : (m, p+1, dim+1) homogeneous control points ``(w x, w y[, w z], w)`` of the m pieces
     params : (m + 1,) the curve parameter at the piece boundaries (the breakpoints)
     """
-    p = curve.degree
-    knots, pw = curve.knots, _homogeneous(curve)
-    if _is_bezier_form(knots, p):
-        m = (pw.shape[0] - 1) // p
-        idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
-        return pw[idx], knots[p::p][: m + 1]
-    if not (np.all(knots[: p + 1] == knots[0]) and np.all(knots[-p - 1 :] == knots[-1])):
-        knots, pw = _clamp(knots, p, pw)
-    breaks = np.unique(knots[p : knots.size - p])
-    for u in breaks[1:-1]:  # a loop over distinct knots (each raised to multiplicity p)
-        have = int(np.sum(knots == u))
-        if have < p:
-            knots, pw = insert_knot_homogeneous(knots, p, pw, float(u), p - have)
-    m = breaks.size - 1
+    pw, breaks = bezier_segments_stacked(curve.degree, curve.knots, _homogeneous(curve)[None])
+    return pw[0], breaks
+
+
+def bezier_segments_stacked(p: int, knots: np.ndarray, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bezier pieces of k curves sharing degree and knot vector, all at once: homogeneous
+    control (k, n, d) → pieces (k, m, p+1, d) and the breakpoints (m + 1,)."""
+    k, n, d = pw.shape
+    knots, flat = _bezier_rows(knots, p, pw.transpose(1, 0, 2).reshape(n, k * d))
+    rows = flat.reshape(-1, k, d).transpose(1, 0, 2)
+    m = (rows.shape[1] - 1) // p
     idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
-    return pw[idx], breaks
+    return rows[:, idx], knots[p::p][: m + 1]
 
 
 def evaluate_patches(pw: np.ndarray, bu: np.ndarray, bv: np.ndarray, u: np.ndarray, v: np.ndarray):
@@ -294,22 +291,28 @@ def bezier_patches(surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pw : (mu·mv, pu+1, pv+1, 4) homogeneous control points, patch (i, j) at row i·mv + j
     breaks_u, breaks_v : the knot values bounding the patches
     """
-    pu, pv = surface.degree_u, surface.degree_v
-    nu, nv = surface.weights.shape
     w = surface.weights[..., None]
-    net = np.concatenate([surface.ctrl * w, w], axis=2)  # (nu, nv, 4)
-    ku, flat = _bezier_rows(surface.knots_u, pu, net.reshape(nu, nv * 4))
-    net = flat.reshape(-1, nv, 4).transpose(1, 0, 2)  # (nv, nu', 4)
-    nu2 = net.shape[1]
-    kv, flat = _bezier_rows(surface.knots_v, pv, net.reshape(nv, nu2 * 4))
-    net = flat.reshape(-1, nu2, 4).transpose(1, 0, 2)  # (nu', nv', 4)
-    bu = ku[pu::pu][: (net.shape[0] - 1) // pu + 1]
-    bv = kv[pv::pv][: (net.shape[1] - 1) // pv + 1]
+    net = np.concatenate([surface.ctrl * w, w], axis=2)[None]
+    pw, bu, bv = bezier_patches_stacked(surface.degree_u, surface.degree_v, surface.knots_u, surface.knots_v, net)
+    return pw[0], bu, bv
+
+
+def bezier_patches_stacked(pu: int, pv: int, knots_u, knots_v, net: np.ndarray):
+    """Bezier patches of k surfaces sharing degrees and knot vectors, all at once: homogeneous
+    nets (k, nu, nv, 4) → patches (k, mu·mv, pu+1, pv+1, 4), breaks_u, breaks_v."""
+    k, nu, nv, _ = net.shape
+    ku, flat = _bezier_rows(knots_u, pu, net.transpose(1, 0, 2, 3).reshape(nu, k * nv * 4))
+    net = flat.reshape(-1, k, nv, 4).transpose(2, 1, 0, 3)  # (nv, k, nu', 4)
+    nu2 = net.shape[2]
+    kv, flat = _bezier_rows(knots_v, pv, net.reshape(nv, k * nu2 * 4))
+    net = flat.reshape(-1, k, nu2, 4).transpose(1, 2, 0, 3)  # (k, nu', nv', 4)
+    bu = ku[pu::pu][: (nu2 - 1) // pu + 1]
+    bv = kv[pv::pv][: (net.shape[2] - 1) // pv + 1]
     mu, mv = bu.size - 1, bv.size - 1
     iu = pu * np.arange(mu)[:, None] + np.arange(pu + 1)
     iv = pv * np.arange(mv)[:, None] + np.arange(pv + 1)
-    patches = net[iu[:, None, :, None], iv[None, :, None, :]]  # (mu, mv, pu+1, pv+1, 4)
-    return patches.reshape(mu * mv, pu + 1, pv + 1, 4), bu, bv
+    patches = net[:, iu[:, None, :, None], iv[None, :, None, :]]  # (k, mu, mv, pu+1, pv+1, 4)
+    return patches.reshape(k, mu * mv, pu + 1, pv + 1, 4), bu, bv
 
 
 def split_patches(pw: np.ndarray) -> np.ndarray:
