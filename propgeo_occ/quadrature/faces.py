@@ -23,7 +23,8 @@ import numpy as np
 
 from ..nurbs import NurbsCurve, NurbsSurface, surface_grid_derivatives
 from ..nurbs.bezier import (
-    bernstein_derivative, bernstein_eval, bernstein_roots, bezier_patches, bezier_segments, evaluate_patches,
+    bernstein_derivative, bernstein_eval, bernstein_roots, bezier_patches, bezier_segments, bezier_segments_stacked,
+    evaluate_patches,
     split_intervals,
 )
 from ..solids import TrimmedFace
@@ -87,19 +88,9 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
     k3 = moment_degree + 3
     cap = max(MAX_DEFAULT_ORDER, rational_order)
     if not face.is_trimmed:
-        out, exact = [], []
-        w = s.weights
-        tol = 1e-14 * float(w.max())
-        for d, p in ((0, s.degree_u), (1, s.degree_v)):
-            n = _poly_order(k3 * p - 1)
-            rational = float(np.max(np.ptp(w, axis=d))) > tol
-            if rational or p >= 2:
-                n = max(n, rational_order)
-            out.append(min(n, cap))
-            # straight and translational: the moments are polynomial and the area element is
-            # constant along that direction, so the rule is exact there
-            exact.append(p == 1 and not rational and _translational(s, d))
-        return FaceRule(out[0], out[1], exact=tuple(exact))
+        # straight and translational directions are exact: the moments are polynomial and the
+        # area element is constant along them
+        return untrimmed_rules((s.degree_u, s.degree_v), s.ctrl[None], s.weights[None], rational_order, moment_degree)[0]
     affine = _is_affine(s)
     pq = 1 if affine else s.degree_u + s.degree_v  # a plane patch is of total degree 1
     n_rad = _poly_order(k3 * pq - 2 + 1)
@@ -114,13 +105,30 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
     return FaceRule(min(n_bnd, cap), min(n_rad, cap), exact=exact)
 
 
-def _translational(s: NurbsSurface, direction: int) -> bool:
-    """Whether every span of a degree-1 direction is a translation: consecutive control rows
-    differ by one vector, with equal weights (extrusions, plane patches)."""
-    ctrl = s.ctrl if direction == 1 else s.ctrl.transpose(1, 0, 2)
-    d = ctrl[:, 1:] - ctrl[:, :-1]  # (rows, cols-1, 3); weights are constant (not rational)
-    size = float(np.abs(ctrl).max()) or 1.0
-    return bool(np.abs(d - d[:1]).max() <= 1e-14 * size)
+def untrimmed_rules(degrees: tuple[int, int], ctrl: np.ndarray, weights: np.ndarray,
+                    rational_order: int = RATIONAL_ORDER, moment_degree: int = MOMENT_DEGREE) -> list[FaceRule]:
+    """:func:`default_rule` for k untrimmed surfaces of equal degrees and net shape at once:
+    ctrl (k, nu, nv, 3), weights (k, nu, nv)."""
+    k3 = moment_degree + 3
+    cap = max(MAX_DEFAULT_ORDER, rational_order)
+    tol = 1e-14 * weights.max(axis=(1, 2))
+    size = np.abs(ctrl).max(axis=(1, 2, 3))
+    size = np.where(size > 0, size, 1.0)
+    orders, exact = [], []
+    for d, p in enumerate(degrees):
+        rational = np.ptp(weights, axis=1 + d).max(axis=1) > tol
+        n = _poly_order(k3 * p - 1)
+        n_d = np.where(rational | (p >= 2), max(n, rational_order), n)
+        orders.append(np.minimum(n_d, cap))
+        if p == 1:
+            c = ctrl if d == 1 else ctrl.transpose(0, 2, 1, 3)
+            diff = c[:, :, 1:] - c[:, :, :-1]
+            trans = np.abs(diff - diff[:, :1]).max(axis=(1, 2, 3)) <= 1e-14 * size
+            exact.append(~rational & trans)
+        else:
+            exact.append(np.zeros(len(ctrl), bool))
+    return [FaceRule(int(a), int(b), exact=(bool(ea), bool(eb)))
+            for a, b, ea, eb in zip(orders[0], orders[1], exact[0], exact[1])]
 
 
 def _is_affine(s: NurbsSurface) -> bool:
@@ -194,6 +202,7 @@ class TrimPlan:
 
     groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
     origin: np.ndarray
+    orders: tuple[int | None, ...]  # per group: an exact boundary order (polynomial pieces on a plane), else None
     patches: tuple[np.ndarray, np.ndarray, np.ndarray]  # the surface's Bezier patches, breaks
     affine: tuple[np.ndarray, np.ndarray] | None  # (o, A): S = o + A (u, v) for a plane patch
 
@@ -207,31 +216,44 @@ class TrimPlan:
         return evaluate_patches(*self.patches, u, v)
 
 
-def trim_plan(face: TrimmedFace) -> TrimPlan:
+def trim_plan(face: TrimmedFace, polynomial: bool = False, moment_degree: int = MOMENT_DEGREE) -> TrimPlan:
+    """``polynomial``: the integrand is the moments' (or the area's), so on a plane a polynomial
+    trimming piece of degree p is integrated exactly by ``(p (k+3)) / 2`` points, whatever the
+    face's rule; only the rational pieces take the face's (checked) boundary rule."""
     ku, kv = face.trim_knots()
-    by_degree: dict[int, list[np.ndarray]] = {}
+    same: dict[tuple, list] = {}
     for loop in face.loops:
-        for c in loop:  # a loop over trimming curves: their Bezier extraction
-            by_degree.setdefault(c.degree, []).append(bezier_segments(c)[0])
-    groups = []
+        for c in loop:  # bookkeeping over trimming curves; extraction below, by group
+            same.setdefault((c.degree, c.ctrl.shape[0], c.knots.tobytes()), []).append(c)
+    by_degree: dict[int, list[np.ndarray]] = {}
+    for (p, _, _), curves in same.items():
+        w = np.stack([c.weights for c in curves])[..., None]
+        hom = np.concatenate([np.stack([c.ctrl for c in curves]) * w, w], axis=2)
+        pw, _ = bezier_segments_stacked(p, curves[0].knots, hom)
+        by_degree.setdefault(p, []).append(pw.reshape(-1, p + 1, 3))
+    groups, orders = [], []
+    s = face.surface
+    plane = _is_affine(s)
     for p in sorted(by_degree):
         pw = np.concatenate(by_degree[p])
         rows, t = piece_crossings(pw, ku, kv)
         groups.append((pw, *split_intervals(pw.shape[0], rows, t)))
+        w = pw[..., 2]
+        rational = bool(np.any(np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)))
+        orders.append(_poly_order(p * (moment_degree + 3) - 1) if polynomial and plane and not rational else None)
     affine = None
-    s = face.surface
-    if _is_affine(s) and face.param_map == (None, None):
+    if plane and face.param_map == (None, None):
         (u0, u1), (v0, v1) = s.domain
         a = np.column_stack([(s.ctrl[1, 0] - s.ctrl[0, 0]) / (u1 - u0), (s.ctrl[0, 1] - s.ctrl[0, 0]) / (v1 - v0)])
         affine = (s.ctrl[0, 0] - u0 * a[:, 0] - v0 * a[:, 1], a)
-    return TrimPlan(tuple(groups), uv_origin(face), bezier_patches(s), affine)
+    return TrimPlan(tuple(groups), uv_origin(face), tuple(orders), bezier_patches(s), affine)
 
 
 def boundary_points(plan: TrimPlan, n: int, pieces: int = 1):
     """Gauss points on the trimming boundary: points (m, 2), tangents (m, 2), weights (m,)."""
-    x, w = gauss_legendre(n)
     q, dq, wt = [], [], []
-    for pw, owner, t0, t1 in plan.groups:
+    for (pw, owner, t0, t1), exact in zip(plan.groups, plan.orders):
+        x, w = gauss_legendre(exact or n)
         if pieces > 1:
             f = np.arange(pieces) / pieces
             h = (t1 - t0)[:, None] / pieces

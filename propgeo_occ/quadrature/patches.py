@@ -10,7 +10,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..nurbs.bezier import bernstein, bezier_patches, split_patches
+from ..nurbs.bezier import bernstein, bezier_patches_stacked, split_patches
 from .rules import gauss_legendre
 
 CHUNK_POINTS = 1 << 18  # evaluations per batch (memory bound)
@@ -39,15 +39,38 @@ class PatchStack:
     level: np.ndarray
 
 
-def stack_faces(faces, face_ids) -> PatchStack:
-    pws, owners, signs = [], [], []
-    for f in face_ids:  # a loop over faces: extraction of their Bezier patches
-        pw, _, _ = bezier_patches(faces[f].surface)
-        pws.append(pw)
-        owners.append(np.full(pw.shape[0], f))
-        signs.append(np.full(pw.shape[0], faces[f].sign))
-    owner = np.concatenate(owners)
-    return PatchStack(np.concatenate(pws), owner, np.concatenate(signs), np.zeros(owner.size, int))
+def _signature(surface) -> tuple:
+    return (surface.degree_u, surface.degree_v, surface.ctrl.shape, surface.knots_u.tobytes(), surface.knots_v.tobytes())
+
+
+def untrimmed_stacks(faces, face_ids, rule_of):
+    """Stacks of Bezier patches for the untrimmed faces ``face_ids``: faces whose surfaces share
+    degrees, net shape and knots (the sides of an extrusion, most of a CAD part's B-splines) are
+    extracted together in one knot-insertion pass; ``rule_of(degrees, ctrl, weights)`` gives the
+    rules of a group of faces at once. Returns {(degree_u, degree_v, rule): PatchStack}."""
+    groups: dict[tuple, list[int]] = {}
+    for f in face_ids:  # bookkeeping over faces
+        groups.setdefault(_signature(faces[f].surface), []).append(f)
+    parts: dict = {}
+    for ids in groups.values():
+        s0 = faces[ids[0]].surface
+        ctrl = np.stack([faces[f].surface.ctrl for f in ids])
+        w = np.stack([faces[f].surface.weights for f in ids])
+        net = np.concatenate([ctrl * w[..., None], w[..., None]], axis=3)
+        pw, _, _ = bezier_patches_stacked(s0.degree_u, s0.degree_v, s0.knots_u, s0.knots_v, net)  # (k, m, ...)
+        rules = rule_of((s0.degree_u, s0.degree_v), ctrl, w)
+        sign = np.array([faces[f].sign for f in ids])
+        m = pw.shape[1]
+        for rule in set(rules):
+            sel = np.array([r == rule for r in rules])
+            parts.setdefault((s0.degree_u, s0.degree_v, rule), []).append((pw[sel].reshape(-1, *pw.shape[2:]), np.repeat(np.array(ids)[sel], m),
+                                               np.repeat(sign[sel], m)))
+    out = {}
+    for key, items in parts.items():
+        owner = np.concatenate([i[1] for i in items])
+        out[key] = PatchStack(np.concatenate([i[0] for i in items]), owner, np.concatenate([i[2] for i in items]),
+                               np.zeros(owner.size, int))
+    return out
 
 
 def _evaluate(pw: np.ndarray, na: int, nb: int):

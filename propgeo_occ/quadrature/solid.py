@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..solids import Solid
-from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule, trim_plan
-from .patches import patch_sums, refine, stack_faces
+from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule, trim_plan, untrimmed_rules
+from .patches import patch_sums, refine, untrimmed_stacks
 
 EPS = np.finfo(float).eps
 ROUNDOFF_FACTOR = 16.0  # round-off bound: ulps of the sum of |contributions| (evaluation + summation)
@@ -70,25 +70,29 @@ def integrate_faces(
     """``polynomial``: ``terms`` is polynomial in the point times the normal (the moments, the
     area), so the default rules' exactness claims hold and exact directions are not re-checked."""
     faces = solid.faces
-    rules = [fixed_rule(gauss_points) if gauss_points else default_rule(f) for f in faces]
-    if not polynomial:
-        rules = [r.inexact() for r in rules]
-    # Untrimmed faces: Bezier patches stacked by (degrees, rule), each stack in one batch.
-    stacks: dict[tuple, list[int]] = {}
-    for f, face in enumerate(faces):
-        if not face.is_trimmed:
-            s = face.surface
-            stacks.setdefault((s.degree_u, s.degree_v, rules[f].a, rules[f].b, rules[f].exact), []).append(f)
+    untrimmed = [f for f, face in enumerate(faces) if not face.is_trimmed]
+    trimmed = [f for f, face in enumerate(faces) if face.is_trimmed]
+
+    def rule_of(degrees, ctrl, weights):
+        if gauss_points:
+            return [fixed_rule(gauss_points)] * len(ctrl)
+        rules = untrimmed_rules(degrees, ctrl, weights)
+        return rules if polynomial else [r.inexact() for r in rules]
+
+    rules: list = [None] * len(faces)
+    for f in trimmed:
+        r = fixed_rule(gauss_points) if gauss_points else default_rule(faces[f])
+        rules[f] = r if polynomial else r.inexact()
+    # Untrimmed faces: Bezier patches stacked by rule, each stack in one batch.
     per_face: dict[int, tuple] = {}
     stack_data = []
-    for (_, _, a, b, _), ids in stacks.items():
-        st = stack_faces(faces, ids)
-        rule = rules[ids[0]]
+    for (_, _, rule), st in untrimmed_stacks(faces, untrimmed, rule_of).items():
+        for f in np.unique(st.owner):
+            rules[f] = rule
         hi, ab = patch_sums(st, *_raised(rule), origin, terms)
-        lo = hi if rule.is_exact else patch_sums(st, a, b, origin, terms)[0]
+        lo = hi if rule.is_exact else patch_sums(st, rule.a, rule.b, origin, terms)[0]
         stack_data.append([st, rule, lo, hi, ab])
-    trimmed = [f for f, face in enumerate(faces) if face.is_trimmed]
-    plans = {f: trim_plan(faces[f]) for f in trimmed}
+    plans = {f: trim_plan(faces[f], polynomial and not gauss_points) for f in trimmed}
     for f in trimmed:
         per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
 
