@@ -223,7 +223,7 @@ def test_dask_local_cluster(tmp_path):
     _copy(REF / "c_beam_twin.step", d / "c_beam.step")
     _copy(REF / "sphere_twin.step", d / "sphere.step")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=None, local_directory=str(tmp_path / "dask")) as cluster:
         s = run_batch([d], report_dir=tmp_path / "rep", scheduler=cluster.scheduler_address, **FAST)
     assert s.computed == 2 and all(r["status"] == "ok" for r in s.rows)
     local = run_batch([d], report_dir=tmp_path / "rep2", workers=1, **FAST)

@@ -13,6 +13,7 @@ import traceback
 
 import numpy as np
 
+UNCONVERGED = "pass (OCCT unconverged)"  # RIM stable, OCCT still moving towards it
 AGREE_TOL = 1e-6  # RIM vs OCCT adaptive (volume, area): beyond this a solid "differs"
 FILE_TOL = 1e-4  # RIM vs the file's own validation properties
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
@@ -119,6 +120,14 @@ def _solid_verdict(entry: dict, body, f: float) -> tuple[str, str]:
     if all(again[q] <= tol[q] for q in tol):
         return "pass", (f"OCCT adaptive at eps 1e-9 was {max(cmp['volume'], cmp['area']):.1e} off; "
                         f"at 1e-12 it agrees ({max(again.values()):.1e}, within RIM's estimate)")
+    # OCCT still moving: if its own value changed between eps 1e-9 and 1e-12 by at least what
+    # still separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
+    occ9 = entry["occt"]["occt_adaptive"]
+    moved = {"volume": _rel(occ9["volume"], vol), "area": _rel(occ9["area"], area)}
+    failing = [q for q in tol if again[q] > tol[q]]
+    if all(moved[q] >= again[q] for q in failing):
+        return UNCONVERGED, ("OCCT adaptive not converged: between eps 1e-9 and 1e-12 its "
+                        + ", ".join(f"{q} moved {moved[q]:.1e} and is still {again[q]:.1e} from RIM" for q in failing))
     return "differs", f"RIM vs OCCT adaptive (eps 1e-12): volume {again['volume']:.1e}, area {again['area']:.1e}"
 
 
@@ -162,11 +171,13 @@ def process_file(path: str, settings: dict) -> dict:
         single = sum(1 for e in report["solids"] if "rim" in e) == 1
         for v in report["validation_properties"]:
             v["verdict"] = _file_value_verdict(v, single)
-        verdicts = [e["verdict"] for e in report["solids"]]
-        file_differs = any(v["verdict"] == "differs" for v in report["validation_properties"])
-        verdict = ("differs" if "differs" in verdicts else "file differs" if file_differs else
-                   "error" if "error" in verdicts and "pass" not in verdicts else
-                   "pass" if "pass" in verdicts else verdicts[0] if verdicts else "empty")
+        verdicts = {e["verdict"] for e in report["solids"]}
+        if any(v["verdict"] == "differs" for v in report["validation_properties"]):
+            verdicts.add("file differs")
+        order = ("differs", "file differs", UNCONVERGED, "pass", "area only", "error")
+        verdict = next((v for v in order if v in verdicts), "empty")
+        if verdict in ("area only",) and "error" in verdicts:
+            verdict = "error"
         out = {"status": "ok", "verdict": verdict, "report": report,
                "faces": sum(e.get("faces", 0) for e in report["solids"])}
         if settings.get("thumbnails", True) and sizes and max(sizes) > 0:
