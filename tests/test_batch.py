@@ -238,3 +238,31 @@ def test_store_writes_are_transactional(tmp_path):
         store.put("k2", sha256="b", settings={}, version="v", path="q", result={"status": "ok", "x": object()}, run_id="r")
     assert [r["key"] for r in store.rows()] == ["k1"]
     store.close()
+
+
+BROWSER = next((b for b in ("chromium", "chromium-browser", "google-chrome") if __import__("shutil").which(b)), None)
+
+
+@pytest.mark.skipif(BROWSER is None, reason="no headless browser on this machine (.ci/run installs Debian's chromium)")
+def test_report_opens_in_a_headless_browser(tmp_path):
+    """The HTML report, rendered by a real browser with no network: the DOM has the results
+    table, and the screenshot shows the plots and thumbnails (many colours, not a blank page)."""
+    from PIL import Image
+
+    d = tmp_path / "in"
+    _copy(REF / "c_beam_twin.step", d / "c_beam.step")
+    _copy(REF / "torus_twin.step", d / "torus.step")
+    run_batch([d], report_dir=tmp_path / "rep", workers=2, progress=False)
+    page = (tmp_path / "rep" / "report.html").as_uri()
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+             f"--user-data-dir={tmp_path / 'profile'}"]
+    dom = subprocess.run([BROWSER, *flags, "--dump-dom", page], capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-1000:]
+    assert "id=\"results\"" in dom.stdout and dom.stdout.count("<tr") >= 3 and "data:image/png;base64," in dom.stdout
+    shot = tmp_path / "shot.png"
+    r = subprocess.run([BROWSER, *flags, "--window-size=1400,2400", f"--screenshot={shot}", page],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and shot.exists(), r.stderr[-1000:]
+    img = np.asarray(Image.open(shot).convert("RGB"))
+    blue = np.mean((img[..., 2] > img[..., 0] + 40) & (img[..., 2] > 120))  # plots' bars, shaded parts
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 100 and blue > 0.005

@@ -53,6 +53,9 @@ def solid_rows(rows: list[dict]) -> list[dict]:
                 judged = [v["rim_rel_diff"] for v in mine if v.get("verdict") in ("agrees", "differs")]
                 if judged:
                     row["rim_vs_file"] = max(judged)
+                if row["verdict"] == "pass" and any(v.get("verdict") == "differs" for v in mine):
+                    row["verdict"] = "file differs"
+                    row["reason"] = "the file's own validation value disagrees with RIM and OCCT"
             for m in s.get("mesh", []) or []:
                 if "deflection" in m:
                     tag = f"mesh_{m['deflection']:g}"
@@ -151,7 +154,8 @@ def _summary_items(summary, srows) -> list[tuple[str, str]]:
             ("file verdicts", ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items()))),
             ("solid verdicts", ", ".join(f"{k} {sum(1 for r in solids if r['verdict'] == k)}"
                                          for k in sorted({r["verdict"] for r in solids}))),
-            ("wall time", f"{summary.seconds:.1f} s")]
+            ("wall time of this run", f"{summary.seconds:.1f} s"),
+            ("computation time of the stored results", f"{sum(r['result'].get('seconds') or 0 for r in summary.rows):.1f} s")]
 
 
 def suite_table(cases: list[dict]) -> str:
