@@ -269,6 +269,68 @@ def boundary_points(plan: TrimPlan, n: int, pieces: int = 1):
     return np.concatenate(q), np.concatenate(dq), np.concatenate(wt)
 
 
+def is_plain_plane(face: TrimmedFace, plan: TrimPlan) -> bool:
+    """A trimmed plane patch with no interior knot lines: its radial lines are single pieces,
+    so many such faces can be integrated in one pass (:func:`plane_sums`)."""
+    ku, kv = face.trim_knots()
+    return plan.affine is not None and ku.size == 0 and kv.size == 0
+
+
+def plane_sums(faces, plans, rule: FaceRule, origin, terms):
+    """lo, hi and |hi| sums (k, rows) of k plain plane faces sharing ``rule`` (one piece each),
+    all in one evaluation pass per chunk: every face's boundary points for both rules are
+    stacked, the radial Gauss points mapped through each face's affine map, and ``terms``
+    called once; sums go back to (face, rule) by contiguous blocks."""
+    rules = [rule.raised()] if rule.is_exact else [rule.raised(), rule]
+    x, wr = gauss_legendre(rule.b)
+    blocks, total = [], 0
+    results: list = [None] * len(faces)
+
+    def flush():
+        nonlocal blocks, total
+        if not blocks:
+            return
+        q = np.concatenate([b[1] for b in blocks])
+        dq = np.concatenate([b[2] for b in blocks])
+        w = np.concatenate([b[3] for b in blocks])
+        o_uv = np.concatenate([np.broadcast_to(b[4], (len(b[3]), 2)) for b in blocks])
+        o3 = np.concatenate([np.broadcast_to(b[5], (len(b[3]), 3)) for b in blocks])
+        au = np.concatenate([np.broadcast_to(b[6], (len(b[3]), 3)) for b in blocks])
+        av = np.concatenate([np.broadcast_to(b[7], (len(b[3]), 3)) for b in blocks])
+        nrm = np.concatenate([np.broadcast_to(b[8], (len(b[3]), 3)) for b in blocks])
+        p = q - o_uv
+        jac = p[:, 0] * dq[:, 1] - p[:, 1] * dq[:, 0]
+        uv = o_uv[:, None, :] + x[None, :, None] * p[:, None, :]  # (m, b, 2)
+        pts = o3[:, None, :] + uv[..., :1] * au[:, None, :] + uv[..., 1:] * av[:, None, :]
+        normal = np.broadcast_to(nrm[:, None, :], pts.shape)
+        vals = terms((pts - origin).reshape(-1, 3), normal.reshape(-1, 3))
+        contrib = (vals.reshape(vals.shape[0], -1, x.size) * ((w * jac)[:, None] * x * wr)).sum(axis=2)
+        starts = np.cumsum([0] + [len(b[3]) for b in blocks[:-1]])
+        sums = np.add.reduceat(contrib, starts, axis=1)
+        abss = np.add.reduceat(np.abs(contrib), starts, axis=1)
+        for k, b in enumerate(blocks):
+            fi, ri = b[0]
+            if results[fi] is None:
+                results[fi] = [None] * len(rules)
+            results[fi][ri] = (sums[:, k], abss[:, k])
+        blocks, total = [], 0
+
+    for fi, (face, plan) in enumerate(zip(faces, plans)):  # over faces: gathering their boundary points
+        o3, a = plan.affine
+        nrm = face.sign * np.cross(a[:, 0], a[:, 1])
+        for ri, r in enumerate(rules):
+            q, dq, w = boundary_points(plan, r.a)
+            blocks.append(((fi, ri), q, dq, w, plan.origin, o3, a[:, 0], a[:, 1], nrm))
+            total += len(w) * x.size
+        if total > CHUNK_POINTS:
+            flush()
+    flush()
+    lo = np.array([res[-1][0] for res in results])
+    hi = np.array([res[0][0] for res in results])
+    ab = np.array([res[0][1] for res in results])
+    return lo, hi, ab
+
+
 def radial_breaks(o: np.ndarray, p: np.ndarray, knots_u: np.ndarray, knots_v: np.ndarray) -> np.ndarray:
     """Parameters t in [0, 1] where the segments ``o + t p`` cross the given knot lines.
 

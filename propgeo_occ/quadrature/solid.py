@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..solids import Solid
-from .faces import FaceRule, Terms, default_rule, face_sums, fixed_rule, trim_plan, untrimmed_rules
+from .faces import (
+    FaceRule, Terms, default_rule, face_sums, fixed_rule, is_plain_plane, plane_sums, trim_plan, untrimmed_rules,
+)
 from .patches import patch_sums, refine, untrimmed_stacks
 
 EPS = np.finfo(float).eps
@@ -93,8 +95,16 @@ def integrate_faces(
         lo = hi if rule.is_exact else patch_sums(st, rule.a, rule.b, origin, terms)[0]
         stack_data.append([st, rule, lo, hi, ab])
     plans = {f: trim_plan(faces[f], polynomial and not gauss_points) for f in trimmed}
-    for f in trimmed:
-        per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
+    planes: dict = {}
+    for f in trimmed:  # plain planes sharing a rule: one pass for all of them
+        if is_plain_plane(faces[f], plans[f]):
+            planes.setdefault(rules[f], []).append(f)
+        else:
+            per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
+    for rule, ids in planes.items():
+        lo, hi, ab = plane_sums([faces[f] for f in ids], [plans[f] for f in ids], rule, origin, terms)
+        for k, f in enumerate(ids):
+            per_face[f] = (lo[k], hi[k], ab[k])
 
     def totals():
         rows = next(iter(per_face.values()))[0].size if per_face else stack_data[0][2].shape[0]
