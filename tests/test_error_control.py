@@ -3,7 +3,6 @@ trims that cross many knot lines. The geometry stays that of a closed-form case,
 error is known; the estimate must bound it and the result must stay at round-off."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest

@@ -10,8 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import propgeo_occ as pg
-from propgeo_occ import GeometryError, Solid, TrimmedFace, extrude, integrate, mass_properties, revolve
+from propgeo_occ import GeometryError, Solid, extrude, integrate, mass_properties, revolve
 from propgeo_occ.nurbs import insert_knot_surface
 from propgeo_occ.sections.shapes import circle, filleted_polygons, rectangle
 from propgeo_occ.validate import closed_form

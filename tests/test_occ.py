@@ -14,7 +14,7 @@ from propgeo_occ.occ.gprop import occ_mass_properties
 from propgeo_occ.occ.step_io import StepReadError, read_step
 from propgeo_occ.occ.to_occ import solid_to_occ
 from propgeo_occ.occ.twin import build123d_solid, cadquery_solid
-from propgeo_occ.sections.shapes import filleted_polygons, rectangle
+from propgeo_occ.sections.shapes import rectangle
 from propgeo_occ.validate.cases import builtin_cases
 from propgeo_occ.validate.compare import relative_differences
 from propgeo_occ.validate.reference import check_against_reference, load_reference

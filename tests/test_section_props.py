@@ -202,7 +202,6 @@ def test_high_weight_spline_is_bisected_until_the_rules_agree():
     """A rational loop with strongly varying weights: the two Gauss rules disagree on the raw
     pieces; bisection brings the estimate down, and the result matches a 2000-point rule."""
     from propgeo_occ.nurbs import NurbsCurve
-    from propgeo_occ.sections.properties import _basis  # noqa: F401  (the same module)
 
     ctrl = np.array([[0, 0], [4, 0], [4, 3], [0, 3], [0, 0]], float)
     w = np.array([1.0, 60.0, 0.02, 60.0, 1.0])

@@ -10,7 +10,7 @@ import pytest
 
 import propgeo_occ as pg
 from propgeo_occ.occ.export import export_solid
-from propgeo_occ.occ.step_io import StepReadError, ValidationProperties, write_step
+from propgeo_occ.occ.step_io import StepReadError, write_step
 from propgeo_occ.occ.twin import build123d_solid
 from propgeo_occ.validate.cases import builtin_cases
 from propgeo_occ.validate.step_props import analyse_step

@@ -6,12 +6,11 @@ length unit and its validation properties."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
-from ..errors import GeometryError, PropgeoError
+from ..errors import PropgeoError
 from ..solids import TrimmedFace
 from .face_convert import face_as_trimmed
 from .step_io import StepReadError, quiet_occt

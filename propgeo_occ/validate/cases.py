@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Callable
 
-import numpy as np
 
 from ..sections import Section
 from ..sections.shapes import annulus, circle, filleted_polygons, rectangle

@@ -125,7 +125,7 @@ def _clip_upper(seg: _Piece) -> list[_Piece]:
                 p1 = c + r * np.array([math.cos(a1), math.sin(a1)])
                 out.append(_Piece(p0, p1, c, r, a0, (f1 - f0) * seg.sweep))
         return out
-    (x0, y0), (x1, y1) = seg.start, seg.end
+    y0, y1 = seg.start[1], seg.end[1]
     if y0 >= 0 and y1 >= 0:
         return [seg]
     if y0 <= 0 and y1 <= 0:
