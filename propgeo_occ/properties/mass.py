@@ -92,22 +92,27 @@ def inertia_from_second_moments(s: np.ndarray) -> np.ndarray:
 
 
 def _second_moment_matrix(m: np.ndarray) -> np.ndarray:
-    xx, yy, zz, xy, yz, xz = m[5:11]
-    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    """(..., 14) moment vectors → (..., 3, 3) matrices of ∫x_i x_j."""
+    xx, yy, zz, xy, yz, xz = np.moveaxis(m[..., 5:11], -1, 0)
+    return np.stack([np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1), np.stack([xz, yz, zz], -1)], -2)
 
 
 def _derived(m: np.ndarray, origin: np.ndarray, density: float) -> dict:
-    """All reported quantities from the moment vector about ``origin``."""
-    vol = m[1]
-    c_rel = m[2:5] / vol
-    s_c = _second_moment_matrix(m) - vol * np.outer(c_rel, c_rel)
+    """All reported quantities from moment vectors about ``origin``: m (14,) or (k, 14), the
+    results with the same leading shape."""
+    vol = m[..., 1]
+    c_rel = m[..., 2:5] / vol[..., None]
+    outer = lambda a: a[..., :, None] * a[..., None, :]  # noqa: E731
+    s_c = _second_moment_matrix(m) - vol[..., None, None] * outer(c_rel)
     centroid = origin + c_rel
-    inertia = density * inertia_from_second_moments(s_c)
-    inertia_o = density * inertia_from_second_moments(s_c + vol * np.outer(centroid, centroid))
+    eye = np.eye(3)
+    inertia = density * (np.trace(s_c, axis1=-2, axis2=-1)[..., None, None] * eye - s_c)
+    s_o = s_c + vol[..., None, None] * outer(centroid)
+    inertia_o = density * (np.trace(s_o, axis1=-2, axis2=-1)[..., None, None] * eye - s_o)
     return {
-        "volume": vol, "area": m[0], "mass": density * vol, "centroid": centroid,
+        "volume": vol, "area": m[..., 0], "mass": density * vol, "centroid": centroid,
         "inertia": inertia, "inertia_origin": inertia_o,
-        "principal_moments": np.linalg.eigvalsh(0.5 * (inertia + inertia.T)),
+        "principal_moments": np.linalg.eigvalsh(0.5 * (inertia + np.swapaxes(inertia, -1, -2))),
     }
 
 
@@ -125,15 +130,11 @@ def principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float) -> dict:
     """First-order propagation of the moment errors ``dm`` to every derived quantity: the sum
     over moments of |effect of perturbing that moment by its error|."""
-    base = _derived(m, origin, density)
-    err = {k: np.zeros_like(np.asarray(v, dtype=float)) for k, v in base.items()}
-    for j in np.flatnonzero(dm[:11] > 0):
-        mp = m.copy()
-        mp[j] += dm[j]
-        pert = _derived(mp, origin, density)
-        for k in err:
-            err[k] = err[k] + np.abs(np.asarray(pert[k]) - np.asarray(base[k]))
-    return err
+    which = np.flatnonzero(dm[:11] > 0)
+    batch = np.repeat(m[None], 1 + which.size, axis=0)
+    batch[1 + np.arange(which.size), which] += dm[which]  # row 0: the values; row 1+j: moment j perturbed
+    d = _derived(batch, origin, density)
+    return {k: np.abs(v[1:] - v[:1]).sum(axis=0) for k, v in d.items()}
 
 
 def closure_error(solid: Solid, sums: SolidSums) -> np.ndarray:

@@ -249,10 +249,14 @@ def trim_plan(face: TrimmedFace, polynomial: bool = False, moment_degree: int = 
     return TrimPlan(tuple(groups), uv_origin(face), tuple(orders), bezier_patches(s), affine)
 
 
-def boundary_points(plan: TrimPlan, n: int, pieces: int = 1):
-    """Gauss points on the trimming boundary: points (m, 2), tangents (m, 2), weights (m,)."""
-    q, dq, wt = [], [], []
+def boundary_points(plan: TrimPlan, n: int, pieces: int = 1, select: str = "all"):
+    """Gauss points on the trimming boundary: points (m, 2), tangents (m, 2), weights (m,).
+    ``select``: "all", or only the groups integrated at their own exact order ("exact") or at
+    the rule's ``n`` ("checked")."""
+    q, dq, wt = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0)]
     for (pw, owner, t0, t1), exact in zip(plan.groups, plan.orders):
+        if (select == "exact" and not exact) or (select == "checked" and exact):
+            continue
         x, w = gauss_legendre(exact or n)
         if pieces > 1:
             f = np.arange(pieces) / pieces
@@ -281,7 +285,9 @@ def plane_sums(faces, plans, rule: FaceRule, origin, terms):
     all in one evaluation pass per chunk: every face's boundary points for both rules are
     stacked, the radial Gauss points mapped through each face's affine map, and ``terms``
     called once; sums go back to (face, rule) by contiguous blocks."""
-    rules = [rule.raised()] if rule.is_exact else [rule.raised(), rule]
+    # blocks per face: 0 = pieces at their own exact order (the same in both rules), 1 = the
+    # checked pieces at the raised rule, 2 = at the rule itself (when it is not exact)
+    parts = [("exact", None), ("checked", rule.raised().a)] + ([] if rule.is_exact else [("checked", rule.a)])
     x, wr = gauss_legendre(rule.b)
     blocks, total = [], 0
     results: list = [None] * len(faces)
@@ -310,24 +316,27 @@ def plane_sums(faces, plans, rule: FaceRule, origin, terms):
         abss = np.add.reduceat(np.abs(contrib), starts, axis=1)
         for k, b in enumerate(blocks):
             fi, ri = b[0]
-            if results[fi] is None:
-                results[fi] = [None] * len(rules)
             results[fi][ri] = (sums[:, k], abss[:, k])
         blocks, total = [], 0
 
     for fi, (face, plan) in enumerate(zip(faces, plans)):  # over faces: gathering their boundary points
         o3, a = plan.affine
         nrm = face.sign * np.cross(a[:, 0], a[:, 1])
-        for ri, r in enumerate(rules):
-            q, dq, w = boundary_points(plan, r.a)
-            blocks.append(((fi, ri), q, dq, w, plan.origin, o3, a[:, 0], a[:, 1], nrm))
-            total += len(w) * x.size
+        results[fi] = [None] * len(parts)
+        for ri, (select, n) in enumerate(parts):
+            q, dq, w = boundary_points(plan, n or 1, select=select)
+            if len(w):  # an empty block (no such pieces) adds nothing
+                blocks.append(((fi, ri), q, dq, w, plan.origin, o3, a[:, 0], a[:, 1], nrm))
+                total += len(w) * x.size
         if total > CHUNK_POINTS:
             flush()
     flush()
-    lo = np.array([res[-1][0] for res in results])
-    hi = np.array([res[0][0] for res in results])
-    ab = np.array([res[0][1] for res in results])
+    rows = next(b for r in results for b in r if b is not None)[0].size
+    zero = (np.zeros(rows), np.zeros(rows))
+    res = [[b or zero for b in r] for r in results]
+    hi = np.array([r[0][0] + r[1][0] for r in res])
+    lo = np.array([r[0][0] + r[-1][0] for r in res])
+    ab = np.array([r[0][1] + r[1][1] for r in res])
     return lo, hi, ab
 
 
