@@ -73,9 +73,8 @@ def evaluate_patches(pw: np.ndarray, bu: np.ndarray, bv: np.ndarray, u: np.ndarr
     hu, hv = bu[iu + 1] - bu[iu], bv[iv + 1] - bv[iv]
     s, t = (u - bu[iu]) / hu, (v - bv[iv]) / hv
     pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
-    b_u, b_v = bernstein(pu, s), bernstein(pv, t)
-    db_u = pu * (np.pad(bernstein(pu - 1, s), ((0, 0), (1, 0))) - np.pad(bernstein(pu - 1, s), ((0, 0), (0, 1))))
-    db_v = pv * (np.pad(bernstein(pv - 1, t), ((0, 0), (1, 0))) - np.pad(bernstein(pv - 1, t), ((0, 0), (0, 1))))
+    b_u, db_u = bernstein_ders(pu, s)
+    b_v, db_v = bernstein_ders(pv, t)
     n, k = u.size, (pu + 1) * (pv + 1)
     basis = np.stack([(b_u[:, :, None] * b_v[:, None, :]).reshape(n, k),
                       (db_u[:, :, None] * b_v[:, None, :]).reshape(n, k),
@@ -102,6 +101,14 @@ def bernstein(p: int, t: np.ndarray) -> np.ndarray:
     t = np.asarray(t, dtype=np.float64)[..., None]
     i = np.arange(p + 1)
     return _binomials(p) * t**i * (1.0 - t) ** (p - i)
+
+
+def bernstein_ders(p: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bernstein basis and its first derivative: t (n,) → two (n, p+1) arrays
+    (``dB_{i,p} = p (B_{i-1,p-1} − B_{i,p-1})``)."""
+    lower = bernstein(p - 1, t)
+    zero = np.zeros(lower.shape[:-1] + (1,))
+    return bernstein(p, t), p * (np.concatenate([zero, lower], -1) - np.concatenate([lower, zero], -1))
 
 
 def bernstein_eval(coef: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -6,26 +6,12 @@ once per stack; sums go back to their faces by patch owner."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-
 import numpy as np
 
-from ..nurbs.bezier import bernstein, bezier_patches_stacked, split_patches
-from .rules import gauss_legendre
+from ..nurbs.bezier import bezier_patches_stacked, split_patches
+from .rules import gauss_bernstein
 
 CHUNK_POINTS = 1 << 18  # evaluations per batch (memory bound)
-
-
-@lru_cache(maxsize=128)
-def _tables(p: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bernstein values and derivatives at the n Gauss nodes, and the weights."""
-    x, w = gauss_legendre(n)
-    b = bernstein(p, x)
-    lower = bernstein(p - 1, x)
-    db = p * (np.pad(lower, ((0, 0), (1, 0))) - np.pad(lower, ((0, 0), (0, 1))))
-    for a in (b, db):
-        a.flags.writeable = False
-    return b, db, w
 
 
 @dataclass(slots=True)
@@ -76,8 +62,8 @@ def untrimmed_stacks(faces, face_ids, rule_of):
 def _evaluate(pw: np.ndarray, na: int, nb: int):
     """Points (m, na, nb, 3) and unoriented normals S_u × S_v on the (na × nb) Gauss grid of
     every patch, in the patch's own [0, 1]² parameters."""
-    bu, dbu, _ = _tables(pw.shape[1] - 1, na)
-    bv, dbv, _ = _tables(pw.shape[2] - 1, nb)
+    bu, dbu, _ = gauss_bernstein(pw.shape[1] - 1, na)
+    bv, dbv, _ = gauss_bernstein(pw.shape[2] - 1, nb)
     t = np.einsum("bj,mijd->mibd", bv, pw)
     tv = np.einsum("bj,mijd->mibd", dbv, pw)
     h = np.einsum("ai,mibd->mabd", bu, t)
@@ -93,8 +79,8 @@ def _evaluate(pw: np.ndarray, na: int, nb: int):
 def patch_sums(stack: PatchStack, na: int, nb: int, origin, terms):
     """Integrals (rows, m) and sums of |contributions| (rows, m) of ``terms`` over each patch."""
     pw, sign = stack.pw, stack.sign
-    _, _, wa = _tables(pw.shape[1] - 1, na)
-    _, _, wb = _tables(pw.shape[2] - 1, nb)
+    _, _, wa = gauss_bernstein(pw.shape[1] - 1, na)
+    _, _, wb = gauss_bernstein(pw.shape[2] - 1, nb)
     w = np.outer(wa, wb).ravel()
     per = na * nb
     step = max(1, CHUNK_POINTS // per)

@@ -19,6 +19,20 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return x, w
 
 
+@lru_cache(maxsize=256)
+def gauss_bernstein(p: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The n-point rule on [0, 1] tabulated for Bernstein degree p: basis (n, p+1), its
+    derivative (n, p+1) and the weights (n,); read-only, cached, shared by every quadrature
+    over Bezier pieces and patches."""
+    from ..nurbs.bezier import bernstein_ders
+
+    x, w = gauss_legendre(n)
+    b, db = bernstein_ders(p, x)
+    for a in (b, db):
+        a.flags.writeable = False
+    return b, db, w
+
+
 def span_grid(breaks: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss points and weights of an ``n``-point rule on every interval between ``breaks``.
 

@@ -18,17 +18,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from functools import lru_cache
 from types import MappingProxyType
 
 import numpy as np
 
 from ..errors import SectionError
 from ..nurbs.bezier import (
-    bernstein, bernstein_derivative, bernstein_eval, bernstein_product, bernstein_roots,
+    bernstein_derivative, bernstein_eval, bernstein_product, bernstein_roots,
     bezier_segments, split_bezier, split_intervals,
 )
-from ..quadrature.rules import gauss_legendre
+from ..quadrature.rules import gauss_bernstein, gauss_legendre
 from .figure import PlaneFigure
 from .section import Section
 
@@ -171,14 +170,6 @@ def _order(p: int, rational: bool) -> int:
     return RATIONAL_ORDER if rational or p > 1 else 2 * p
 
 
-@lru_cache(maxsize=64)
-def _basis(p: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    x, w = gauss_legendre(n)
-    b = bernstein(p, x)
-    db = p * (np.pad(bernstein(p - 1, x), ((0, 0), (1, 0))) - np.pad(bernstein(p - 1, x), ((0, 0), (0, 1))))
-    return b, db, w
-
-
 def _kernels(h: np.ndarray, dh: np.ndarray) -> np.ndarray:
     """Integrands (…, 7): area, x, y, xx, xy, yy kernels of the radial Green form, and speed."""
     w = h[..., 2]
@@ -191,7 +182,7 @@ def _kernels(h: np.ndarray, dh: np.ndarray) -> np.ndarray:
 
 
 def _piece_integrals(pw: np.ndarray, n: int) -> np.ndarray:
-    b, db, w = _basis(pw.shape[1] - 1, n)
+    b, db, w = gauss_bernstein(pw.shape[1] - 1, n)
     h = np.einsum("np,mpd->mnd", b, pw)
     dh = np.einsum("np,mpd->mnd", db, pw)
     return np.einsum("n,mnk->mk", w, _kernels(h, dh))
