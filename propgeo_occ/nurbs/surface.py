@@ -156,3 +156,17 @@ def surface_grid_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray
         return (b @ m).reshape(nv, nu, 4).transpose(1, 0, 2)
 
     return _divide(along_v(bv[0], left[0]), along_v(bv[0], left[1]), along_v(bv[1], left[0]))
+
+
+def affine_map(surface: NurbsSurface, rtol: float = 1e-14) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(o, A)`` with ``S(u, v) = o + A @ (u, v)`` when the surface is a plane patch (one
+    bilinear span, equal weights, a parallelogram net to ``rtol``), else None."""
+    s = surface
+    if s.degree_u != 1 or s.degree_v != 1 or s.weights.shape != (2, 2) or s.is_rational:
+        return None
+    p = s.ctrl
+    if np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) > rtol * np.linalg.norm(p[1, 1] - p[0, 0]):
+        return None
+    (u0, u1), (v0, v1) = s.domain
+    a = np.column_stack([(p[1, 0] - p[0, 0]) / (u1 - u0), (p[0, 1] - p[0, 0]) / (v1 - v0)])
+    return p[0, 0] - u0 * a[:, 0] - v0 * a[:, 1], a

@@ -14,24 +14,10 @@ import numpy as np
 
 from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
+from ..nurbs.surface import affine_map
 from ..sections.figure import PlaneFigure
 from ..solids import TrimmedFace
 from .face_convert import face_as_trimmed
-
-
-def _affine(face: TrimmedFace):
-    """(o, A) with S(u, v) = o + A @ (u, v) when the face's surface is a plane patch, else None."""
-    s = face.surface
-    if s.degree_u != 1 or s.degree_v != 1 or s.ctrl.shape[:2] != (2, 2) or s.is_rational:
-        return None
-    (u0, u1), (v0, v1) = s.domain
-    p = s.ctrl
-    a_u = (p[1, 0] - p[0, 0]) / (u1 - u0)
-    a_v = (p[0, 1] - p[0, 0]) / (v1 - v0)
-    if np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) > 1e-12 * np.linalg.norm(p[1, 1] - p[0, 0]):
-        return None  # a twisted bilinear patch is not a plane
-    o = p[0, 0] - u0 * a_u - v0 * a_v
-    return o, np.column_stack([a_u, a_v])
 
 
 def _scaled(face: TrimmedFace, f: float) -> TrimmedFace:
@@ -45,7 +31,7 @@ def _scaled(face: TrimmedFace, f: float) -> TrimmedFace:
 def figure_from_face(face: TrimmedFace, *, source: str = "", units: str | None = None) -> PlaneFigure:
     """The plane figure of a planar trimmed face, in an orthonormal frame of its plane
     (origin: the plane's origin; x: its u direction); ``frame`` records that frame in 3D."""
-    aff = _affine(face)
+    aff = affine_map(face.surface)
     if aff is None:
         raise SectionError(f"{face.name} is not planar (its surface is not a plane)")
     o, a = aff

@@ -21,14 +21,15 @@ from typing import Callable
 
 import numpy as np
 
-from ..nurbs import NurbsCurve, NurbsSurface, surface_grid_derivatives
+from ..nurbs import NurbsCurve
+from ..nurbs.surface import affine_map
 from ..nurbs.bezier import (
     bernstein_derivative, bernstein_eval, bernstein_roots, bezier_patches, bezier_segments, bezier_segments_stacked,
     evaluate_patches,
     split_intervals,
 )
 from ..solids import TrimmedFace
-from .rules import gauss_legendre, span_grid, subdivide
+from .rules import gauss_legendre
 
 Terms = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -91,7 +92,7 @@ def default_rule(face: TrimmedFace, rational_order: int = RATIONAL_ORDER, moment
         # straight and translational directions are exact: the moments are polynomial and the
         # area element is constant along them
         return untrimmed_rules((s.degree_u, s.degree_v), s.ctrl[None], s.weights[None], rational_order, moment_degree)[0]
-    affine = _is_affine(s)
+    affine = affine_map(s) is not None
     pq = 1 if affine else s.degree_u + s.degree_v  # a plane patch is of total degree 1
     n_rad = _poly_order(k3 * pq - 2 + 1)
     if s.is_rational or pq > 2:
@@ -131,14 +132,6 @@ def untrimmed_rules(degrees: tuple[int, int], ctrl: np.ndarray, weights: np.ndar
             for a, b, ea, eb in zip(orders[0], orders[1], exact[0], exact[1])]
 
 
-def _is_affine(s: NurbsSurface) -> bool:
-    """A plane patch o + u a + v b: one bilinear span, equal weights, a parallelogram net."""
-    if s.degree_u != 1 or s.degree_v != 1 or s.weights.shape != (2, 2) or s.is_rational:
-        return False
-    p = s.ctrl
-    return bool(np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) <= 1e-14 * np.linalg.norm(p[1, 1] - p[0, 0]))
-
-
 def fixed_rule(n: int) -> FaceRule:
     """The paper's setting: the same number of points per span everywhere."""
     return FaceRule(n, n)
@@ -153,18 +146,13 @@ def face_sums(face: TrimmedFace, origin: np.ndarray, terms: Terms, rule: FaceRul
     """
     if face.is_trimmed:
         return _trimmed_sums(face, origin, terms, rule, plan or trim_plan(face))
-    return _tensor_sums(face.surface, face.sign, origin, terms, rule)
+    from .patches import patch_sums, refine, untrimmed_stacks  # the one untrimmed-face path
 
-
-def _tensor_sums(s: NurbsSurface, sign: float, origin, terms: Terms, rule: FaceRule):
-    u, wu = span_grid(subdivide(s.breakpoints_u(), rule.pieces), rule.a)
-    v, wv = span_grid(subdivide(s.breakpoints_v(), rule.pieces), rule.b)
-    pts, su, sv = surface_grid_derivatives(s, u, v)
-    normal = sign * np.cross(su, sv).reshape(-1, 3)
-    vals = terms(pts.reshape(-1, 3) - origin, normal)  # (rows, nu*nv)
-    w = np.outer(wu, wv).ravel()
-    contrib = vals * w
-    return contrib.sum(axis=1), np.abs(contrib).sum(axis=1)
+    (stack,) = untrimmed_stacks((face,), [0], lambda degrees, ctrl, w: [rule] * len(ctrl)).values()
+    for _ in range(max(rule.pieces, 1).bit_length() - 1):  # pieces = 2^k: k halvings of every patch
+        stack = refine(stack, np.ones(stack.owner.size, bool))
+    total, total_abs = patch_sums(stack, rule.a, rule.b, origin, terms)
+    return total.sum(axis=1), total_abs.sum(axis=1)
 
 
 def piece_crossings(pw: np.ndarray, knots_u: np.ndarray, knots_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -233,19 +221,15 @@ def trim_plan(face: TrimmedFace, polynomial: bool = False, moment_degree: int = 
         by_degree.setdefault(p, []).append(pw.reshape(-1, p + 1, 3))
     groups, orders = [], []
     s = face.surface
-    plane = _is_affine(s)
+    plane = affine_map(s)
     for p in sorted(by_degree):
         pw = np.concatenate(by_degree[p])
         rows, t = piece_crossings(pw, ku, kv)
         groups.append((pw, *split_intervals(pw.shape[0], rows, t)))
         w = pw[..., 2]
         rational = bool(np.any(np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)))
-        orders.append(_poly_order(p * (moment_degree + 3) - 1) if polynomial and plane and not rational else None)
-    affine = None
-    if plane and face.param_map == (None, None):
-        (u0, u1), (v0, v1) = s.domain
-        a = np.column_stack([(s.ctrl[1, 0] - s.ctrl[0, 0]) / (u1 - u0), (s.ctrl[0, 1] - s.ctrl[0, 0]) / (v1 - v0)])
-        affine = (s.ctrl[0, 0] - u0 * a[:, 0] - v0 * a[:, 1], a)
+        orders.append(_poly_order(p * (moment_degree + 3) - 1) if polynomial and plane is not None and not rational else None)
+    affine = plane if face.param_map == (None, None) else None
     return TrimPlan(tuple(groups), uv_origin(face), tuple(orders), bezier_patches(s), affine)
 
 
