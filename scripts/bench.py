@@ -37,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 from propgeo_occ.errors import PropgeoError  # noqa: E402
 from propgeo_occ.properties import mass_properties  # noqa: E402
 from propgeo_occ.validate.compare import relative_differences  # noqa: E402
+from propgeo_occ.validate.report import write_atomic  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
@@ -367,12 +368,7 @@ def plots(rows, out: Path) -> None:
         ax.loglog(f, [r["engines"]["rim"]["seconds"] for r in rs], marker, label=f"RIM {g}")
         if all("occt_default" in r["engines"] for r in rs):
             ax.loglog(f, [r["engines"]["occt_default"]["seconds"] for r in rs], marker, mfc="none", label=f"OCCT default {g}")
-    ax.set_xlabel("faces")
-    ax.set_ylabel("time [s]")
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", lw=0.3)
-    fig.savefig(out / "time_vs_faces.png", dpi=100)
-    plt.close(fig)
+    _finish(plt, fig, ax, "faces", "time [s]", out / "time_vs_faces.png")
     fig, ax = plt.subplots(figsize=(7, 5))
     for k, marker in (("rim", "o"), ("occt_default", "s"), ("occt_1e-9", "^"), ("occt_1e-12", "v"),
                       (f"mesh_{MESH_DEFLECTIONS[0]:g}", "x"), (f"mesh_{MESH_DEFLECTIONS[1]:g}", "+")):
@@ -381,18 +377,17 @@ def plots(rows, out: Path) -> None:
         if pts:
             t, e = zip(*pts)
             ax.loglog(t, e, marker, label=k)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("relative error vs closed form (suite)")
-    ax.legend(fontsize=7)
+    _finish(plt, fig, ax, "time [s]", "relative error vs closed form (suite)", out / "error_vs_time.png")
+
+
+def _finish(plt, fig, ax, xlabel: str, ylabel: str, path: Path) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     ax.grid(True, which="both", lw=0.3)
-    fig.savefig(out / "error_vs_time.png", dpi=100)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -426,8 +421,8 @@ def main(argv=None) -> int:
     seconds = time.perf_counter() - t0
     lines = summary(rows)
     print("\n".join(lines))
-    _atomic_write(out / "bench.json", json.dumps({"seconds": seconds, "summary": lines, "rows": rows}, indent=1, default=float))
-    _atomic_write(out / "bench.md", markdown(rows, lines, seconds))
+    write_atomic(out / "bench.json", json.dumps({"seconds": seconds, "summary": lines, "rows": rows}, indent=1, default=float))
+    write_atomic(out / "bench.md", markdown(rows, lines, seconds))
     plots(rows, out)
     print(f"wrote {out / 'bench.md'}, bench.json, time_vs_faces.png, error_vs_time.png ({seconds:.0f} s)")
     return 0

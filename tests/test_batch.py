@@ -83,7 +83,7 @@ def test_batch_report_store_and_rerun(small_folder, tmp_path, capsys):
     assert by_name["c_beam_twin.step"]["verdict"] == "pass"
     assert by_name["truncated.step"]["status"] == "bad input"
     cb = by_name["c_beam_twin.step"]["result"]["report"]["solids"][0]
-    assert cb["rim"]["volume"] == pytest.approx(102.5106186954104, rel=1e-12)
+    assert cb["rim"]["volume"] == pytest.approx(102.5106186954104, rel=1e-12)  # closed form, shared/NOTES.md
     assert {m["deflection"] for m in cb["mesh"]} == {1e-2, 1e-3}
     page = _Page()
     page.feed((rep / "report.html").read_text())

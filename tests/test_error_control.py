@@ -48,32 +48,37 @@ def test_high_weight_ratios():
     _check(hard, closed_form.extruded(section, 5.0))
 
 
+def _c_beam_with(change, name):
+    """The extruded C-beam with ``change(face) -> surface`` applied to every face (same geometry)."""
+    solid = extrude(c_beam_section(), 10.0)
+    return Solid(tuple(dataclasses.replace(f, surface=change(f)) for f in solid.faces), name)
+
+
+def _tiny_spans(f):
+    s = f.surface
+    if not f.is_trimmed:
+        (u0, u1), _ = s.domain
+        for u in (u0 + 1e-9, u0 + 2e-9, 0.5 * (u0 + u1), 0.5 * (u0 + u1) + 3e-10):
+            s = insert_knot_surface(s, u, 0)
+    return s
+
+
+def _many_knot_lines(f):
+    s = f.surface
+    if f.is_trimmed:  # the caps: 23 x 23 knot lines through the section
+        (u0, u1), (v0, v1) = s.domain
+        for u in np.linspace(u0, u1, 25)[1:-1]:
+            s = insert_knot_surface(s, float(u), 0)
+        for v in np.linspace(v0, v1, 25)[1:-1]:
+            s = insert_knot_surface(s, float(v), 1)
+    return s
+
+
 def test_tiny_spans():
-    section = c_beam_section()
-    solid = extrude(section, 10.0)
-    faces = []
-    for f in solid.faces:
-        s = f.surface
-        if not f.is_trimmed:
-            (u0, u1), _ = s.domain
-            for u in (u0 + 1e-9, u0 + 2e-9, 0.5 * (u0 + u1), 0.5 * (u0 + u1) + 3e-10):
-                s = insert_knot_surface(s, u, 0)
-        faces.append(dataclasses.replace(f, surface=s))
-    _check(Solid(tuple(faces), "tiny spans"), closed_form.extruded(section, 10.0))
+    _check(_c_beam_with(_tiny_spans, "tiny spans"), closed_form.extruded(c_beam_section(), 10.0))
 
 
 def test_trims_crossing_many_knot_lines():
-    section = c_beam_section()
-    solid = extrude(section, 10.0)
-    faces = []
-    for f in solid.faces:
-        s = f.surface
-        if f.is_trimmed:  # the caps: 23 x 23 knot lines through the section
-            (u0, u1), (v0, v1) = s.domain
-            for u in np.linspace(u0, u1, 25)[1:-1]:
-                s = insert_knot_surface(s, float(u), 0)
-            for v in np.linspace(v0, v1, 25)[1:-1]:
-                s = insert_knot_surface(s, float(v), 1)
-        faces.append(dataclasses.replace(f, surface=s))
-    props = _check(Solid(tuple(faces), "many knot lines"), closed_form.extruded(section, 10.0))
+    props = _check(_c_beam_with(_many_knot_lines, "many knot lines"), closed_form.extruded(c_beam_section(), 10.0))
+    # the corrected table's closed form (shared/NOTES.md; SolidWorks' Table 3 value)
     assert props.volume == pytest.approx(102.5106186954104, rel=1e-13)

@@ -142,6 +142,8 @@ def test_textbook_formulas():
 
 
 def test_c_beam_paper_values():
+    """The corrected Table 1-2 section's closed form (shared/NOTES.md): area 10.25106186954104,
+    centroid x -0.0623153007097526 (the issue's 10.25106..., -0.0623153...)."""
     p = section_properties(c_beam_section())
     assert p.area == pytest.approx(10.251061869541, rel=1e-12)
     assert p.cx == pytest.approx(-0.0623153007097, rel=1e-11)

@@ -72,7 +72,7 @@ def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, wo
     settings = {"eps": eps, "units": units, "mesh": mesh, "thumbnails": thumbnails}
     run_id = uuid.uuid4().hex[:12]
     files = discover(paths)
-    keys, tasks, hashes = [], [], {}
+    keys, tasks, hashes, queued = [], [], {}, set()
     for f in files:  # over files: hashing decides what is already known
         try:
             sha = file_hash(f)
@@ -86,9 +86,9 @@ def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, wo
         key = result_key(sha, settings, __version__)
         keys.append(key)
         hashes[key] = sha
-        if force or not store.has(key):
-            if key not in {t["id"] for t in tasks}:
-                tasks.append({"id": key, "path": str(f), "settings": settings})
+        if (force or not store.has(key)) and key not in queued:  # identical copies run once
+            queued.add(key)
+            tasks.append({"id": key, "path": str(f), "settings": settings})
     bar = Progress(len(tasks), progress)
 
     def on_result(task, result):
@@ -107,7 +107,7 @@ def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, wo
                       max_memory_mb=max_memory_mb, log=report_dir / "workers.log")
     rows = store.rows(list(dict.fromkeys(keys)))
     store.close()
-    summary = BatchSummary(len(rows), len(tasks), len(rows) - len({t["id"] for t in tasks}))
+    summary = BatchSummary(len(rows), len(tasks), len(rows) - len(tasks))
     for r in rows:
         summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
         summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1

@@ -127,14 +127,14 @@ def principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vals, axes
 
 
-def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float) -> dict:
-    """First-order propagation of the moment errors ``dm`` to every derived quantity: the sum
-    over moments of |effect of perturbing that moment by its error|."""
+def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float) -> tuple[dict, dict]:
+    """The derived quantities and the first-order propagation of the moment errors ``dm`` to
+    each: the sum over moments of |effect of perturbing that moment by its error|."""
     which = np.flatnonzero(dm[:11] > 0)
     batch = np.repeat(m[None], 1 + which.size, axis=0)
     batch[1 + np.arange(which.size), which] += dm[which]  # row 0: the values; row 1+j: moment j perturbed
     d = _derived(batch, origin, density)
-    return {k: np.abs(v[1:] - v[:1]).sum(axis=0) for k, v in d.items()}
+    return {k: v[0] for k, v in d.items()}, {k: np.abs(v[1:] - v[:1]).sum(axis=0) for k, v in d.items()}
 
 
 def closure_error(solid: Solid, sums: SolidSums) -> np.ndarray:
@@ -206,8 +206,7 @@ def mass_properties(
     origin = solid_origin(solid)
     sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol, polynomial=True)
     check_closed(solid, sums, closure_tol)
-    d = _derived(sums.value, origin, density)
-    e = _propagate(sums.value, closure_error(solid, sums), origin, density)
+    d, e = _propagate(sums.value, closure_error(solid, sums), origin, density)
     vals, axes = principal_frame(d["inertia"])
     # Weyl: eigenvalues move no more than the matrix norm of the perturbation.
     pm_err = np.maximum(e["principal_moments"], np.linalg.norm(e["inertia"]))

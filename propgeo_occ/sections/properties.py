@@ -153,9 +153,7 @@ def _pieces(figure: PlaneFigure, origin: np.ndarray) -> list[_Pieces]:
     by_degree: dict[int, list] = {}
     for li, loop in enumerate(figure.loops):
         for c in loop.curves:
-            pw, _ = bezier_segments(c)
-            pw = pw.copy()
-            pw[..., :2] -= origin * pw[..., 2:3]  # coordinates about the reference point
+            pw = _shift(bezier_segments(c)[0], origin)  # coordinates about the reference point
             by_degree.setdefault(c.degree, []).append((pw, np.full(pw.shape[0], li), c.is_rational))
     out = []
     for p, items in sorted(by_degree.items()):
