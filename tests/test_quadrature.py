@@ -1,15 +1,15 @@
-"""The 2D RIM on trimmed faces whose surface is only piecewise smooth: the outer boundary and
-the radial lines must both be split at the surface's knot lines."""
+"""Trimmed faces whose surface is only piecewise smooth: the trimming pieces must be split at
+the surface's knot lines and every cell integrated on its own patch."""
 
 import math
 
 import numpy as np
 import pytest
 
-import propgeo_occ.quadrature.faces as faces
+import propgeo_occ.quadrature.cells as cells
 from propgeo_occ.nurbs import NurbsSurface, design_matrix, make_circle
-from propgeo_occ.quadrature import gauss_legendre
-from propgeo_occ.solids import TrimmedFace
+from propgeo_occ.quadrature import gauss_legendre, integrate_faces
+from propgeo_occ.solids import Solid, TrimmedFace
 
 KU = np.array([0, 0, 0, 0.3, 0.55, 1, 1, 1.0])
 XS = np.array([0.0, 0.05, 0.5, 0.8, 1.0])  # x(u): piecewise quadratic, only C1 at the knots
@@ -42,8 +42,7 @@ def _reference() -> float:
 
 
 def _area(face) -> float:
-    val, _ = faces.face_sums(face, np.zeros(3), _area_terms, faces.default_rule(face))
-    return float(val[0])
+    return float(integrate_faces(Solid((face,)), np.zeros(3), _area_terms).value[0])
 
 
 def test_trimmed_piecewise_surface_is_exact():
@@ -51,20 +50,25 @@ def test_trimmed_piecewise_surface_is_exact():
 
 
 def test_without_boundary_split_the_error_is_visible(monkeypatch):
-    monkeypatch.setattr(faces, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
+    monkeypatch.setattr(cells, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
     assert abs(_area(_face()) - _reference()) / _reference() > 1e-8
 
 
-def test_without_radial_split_the_error_is_visible(monkeypatch):
-    original = faces.radial_breaks
-    monkeypatch.setattr(faces, "radial_breaks", lambda o, p, ku, kv: original(o, p, ku[:0], kv[:0]))
+def test_without_cells_the_error_is_visible(monkeypatch):
+    """One strip for the whole face: the horizontal segments then cross the C1 knot lines."""
+    original = cells._grid
+    monkeypatch.setattr(cells, "_grid", lambda lo, hi, knots, tol: original(lo, hi, knots[:0], tol))
+    monkeypatch.setattr(cells, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
     assert abs(_area(_face()) - _reference()) / _reference() > 1e-8
 
 
 def test_knot_crossings_are_found_to_round_off():
+    from propgeo_occ.nurbs.bezier import bezier_segments
+
     circle = make_circle(np.array([UC, VC]), RHO)
-    t = faces.knot_crossings(circle, np.array([0.3, 0.55]), np.array([0.6]))
+    pw, breaks = bezier_segments(circle)
+    rows, t = cells.piece_crossings(pw, np.array([0.3, 0.55]), np.array([0.6]))
     assert t.size == 6
-    pts = circle.points(t)
+    pts = circle.points(breaks[rows] + t * np.diff(breaks)[rows])
     hits = np.minimum.reduce([np.abs(pts[:, 0] - 0.3), np.abs(pts[:, 0] - 0.55), np.abs(pts[:, 1] - 0.6)])
     assert hits.max() < 1e-15

@@ -15,31 +15,10 @@ from math import comb
 import numpy as np
 
 from .curve import NurbsCurve
-from .insert import insert_knot_homogeneous
 
 
 def _homogeneous(curve: NurbsCurve) -> np.ndarray:
     return np.column_stack([curve.ctrl * curve.weights[:, None], curve.weights])
-
-
-def _clamp(knots: np.ndarray, p: int, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The same curve with end knots of multiplicity p + 1 (unclamped vectors, e.g. periodic
-    DXF splines, are clamped by inserting the end parameters; the parts outside the
-    parameter range are dropped)."""
-    n = pw.shape[0]
-    lo, hi = knots[p], knots[n]
-    mult = int(np.sum(knots == lo))
-    if knots[0] < lo and mult < p:
-        knots, pw = insert_knot_homogeneous(knots, p, pw, lo, p - mult, allow_ends=True)
-    first = int(np.searchsorted(knots, lo, side="left"))  # knots[first:first+p] == lo
-    knots, pw = np.concatenate([[lo], knots[first:]]), pw[max(first - 1, 0) :]
-    n = pw.shape[0]
-    mult = int(np.sum(knots == hi))
-    if knots[-1] > hi and mult < p:
-        knots, pw = insert_knot_homogeneous(knots, p, pw, hi, p - mult, allow_ends=True)
-    last = int(np.searchsorted(knots, hi, side="right"))  # knots[last-p:last] == hi
-    n_keep = last - p
-    return np.concatenate([knots[:last], [hi]]), pw[:n_keep]
 
 
 def bezier_segments(curve: NurbsCurve) -> tuple[np.ndarray, np.ndarray]:
@@ -58,11 +37,9 @@ def bezier_segments_stacked(p: int, knots: np.ndarray, pw: np.ndarray) -> tuple[
     """Bezier pieces of k curves sharing degree and knot vector, all at once: homogeneous
     control (k, n, d) → pieces (k, m, p+1, d) and the breakpoints (m + 1,)."""
     k, n, d = pw.shape
-    knots, flat = _bezier_rows(knots, p, pw.transpose(1, 0, 2).reshape(n, k * d))
-    rows = flat.reshape(-1, k, d).transpose(1, 0, 2)
-    m = (rows.shape[1] - 1) // p
-    idx = p * np.arange(m)[:, None] + np.arange(p + 1)[None, :]
-    return rows[:, idx], knots[p::p][: m + 1]
+    spans, breaks = bezier_spans(knots, p, pw.transpose(1, 0, 2).reshape(n, k * d))
+    m = spans.shape[0]
+    return spans.reshape(m, p + 1, k, d).transpose(2, 0, 1, 3), breaks
 
 
 def evaluate_patches(pw: np.ndarray, bu: np.ndarray, bv: np.ndarray, u: np.ndarray, v: np.ndarray):
@@ -96,19 +73,40 @@ def _binomials(p: int) -> np.ndarray:
     return np.array([comb(p, i) for i in range(p + 1)], dtype=np.float64)
 
 
+def _powers(t: np.ndarray, p: int) -> np.ndarray:
+    """t^0 … t^p along a new last axis, by repeated products (no pow)."""
+    out = np.empty(t.shape + (p + 1,))
+    out[..., 0] = 1.0
+    for i in range(1, p + 1):  # over the degree
+        np.multiply(out[..., i - 1], t, out=out[..., i])
+    return out
+
+
 def bernstein(p: int, t: np.ndarray) -> np.ndarray:
-    """Bernstein basis ``B_{i,p}(t)``: t (...) → (..., p+1)."""
-    t = np.asarray(t, dtype=np.float64)[..., None]
-    i = np.arange(p + 1)
-    return _binomials(p) * t**i * (1.0 - t) ** (p - i)
+    """Bernstein basis ``B_{i,p}(t) = C(p, i) t^i (1 − t)^(p − i)``: t (...) → (..., p+1)."""
+    t = np.asarray(t, dtype=np.float64)
+    return _binomials(p) * _powers(t, p) * _powers(1.0 - t, p)[..., ::-1]
 
 
 def bernstein_ders(p: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bernstein basis and its first derivative: t (n,) → two (n, p+1) arrays
-    (``dB_{i,p} = p (B_{i-1,p-1} − B_{i,p-1})``)."""
+    """Bernstein basis and its first derivative: t (...) → two (..., p+1) arrays, both from the
+    degree p − 1 basis (``B_{i,p} = (1 − t) B_{i,p-1} + t B_{i-1,p-1}``,
+    ``dB_{i,p} = p (B_{i-1,p-1} − B_{i,p-1})``)."""
+    t = np.asarray(t, dtype=np.float64)
+    if p == 0:
+        return np.ones(t.shape + (1,)), np.zeros(t.shape + (1,))
     lower = bernstein(p - 1, t)
-    zero = np.zeros(lower.shape[:-1] + (1,))
-    return bernstein(p, t), p * (np.concatenate([zero, lower], -1) - np.concatenate([lower, zero], -1))
+    b = np.empty(t.shape + (p + 1,))
+    d = np.empty(t.shape + (p + 1,))
+    tt = t[..., None]
+    b[..., :p] = lower * (1.0 - tt)
+    b[..., p] = 0.0
+    b[..., 1:] += lower * tt
+    d[..., 0] = 0.0
+    d[..., 1:] = lower
+    d[..., :p] -= lower
+    d *= p
+    return b, d
 
 
 def bernstein_eval(coef: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -276,18 +274,36 @@ def _is_bezier_form(knots: np.ndarray, p: int) -> bool:
     return bool(np.all(g == g[:, :1]) and np.all(np.diff(firsts) > 0))
 
 
-def _bezier_rows(knots: np.ndarray, p: int, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Knot insertion along the first axis of pw (n, cols) to Bezier form: (knots, pw)."""
+def bezier_spans(knots: np.ndarray, p: int, pw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Bezier control points of every non-empty span of a B-spline with control rows
+    pw (n, cols): (m, p+1, cols) and the breakpoints (m + 1,).
+
+    Bezier point k of span [a, b] is the blossom ``P(a, …, a, b, …, b)`` (p − k a's, k b's),
+    evaluated by the de Boor recursion with one argument per level (The NURBS Book §5.4 / A5.6
+    in closed form), for all spans at once. Clamped or not: only the spans inside the domain
+    [t_p, t_n] are used, so periodic and unclamped knot vectors need no clamping first.
+    """
+    n = pw.shape[0]
     if _is_bezier_form(knots, p):
-        return knots, pw
-    if not (np.all(knots[: p + 1] == knots[0]) and np.all(knots[-p - 1 :] == knots[-1])):
-        knots, pw = _clamp(knots, p, pw)
-    breaks = np.unique(knots[p : knots.size - p])
-    for u in breaks[1:-1]:  # a loop over distinct knots
-        have = int(np.sum(knots == u))
-        if have < p:
-            knots, pw = insert_knot_homogeneous(knots, p, pw, float(u), p - have)
-    return knots, pw
+        m = (n - 1) // p
+        return pw[p * np.arange(m)[:, None] + np.arange(p + 1)], knots[p::p][: m + 1]
+    span = np.flatnonzero(knots[p:n] < knots[p + 1 : n + 1]) + p
+    a, b = knots[span], knots[span + 1]
+    local = pw[span[:, None] - p + np.arange(p + 1)]  # (m, p+1, cols)
+    alphas = []
+    for r in range(1, p + 1):  # over the degree: the recursion's levels
+        ell = np.arange(r, p + 1)
+        ti = knots[span[:, None] - p + ell]
+        tj = knots[span[:, None] + 1 + ell - r]
+        alphas.append(((a[:, None] - ti) / (tj - ti), (b[:, None] - ti) / (tj - ti)))
+    out = np.empty((span.size, p + 1) + pw.shape[1:])
+    for k in range(p + 1):  # over the Bezier points of a span
+        d = local
+        for r in range(1, p + 1):
+            al = alphas[r - 1][0 if r <= p - k else 1][..., None]
+            d = np.concatenate([d[:, :r], (1.0 - al) * d[:, r - 1 : -1] + al * d[:, r:]], axis=1)
+        out[:, k] = d[:, p]
+    return out, np.append(a, b[-1])
 
 
 def bezier_patches(surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -308,17 +324,12 @@ def bezier_patches_stacked(pu: int, pv: int, knots_u, knots_v, net: np.ndarray):
     """Bezier patches of k surfaces sharing degrees and knot vectors, all at once: homogeneous
     nets (k, nu, nv, 4) → patches (k, mu·mv, pu+1, pv+1, 4), breaks_u, breaks_v."""
     k, nu, nv, _ = net.shape
-    ku, flat = _bezier_rows(knots_u, pu, net.transpose(1, 0, 2, 3).reshape(nu, k * nv * 4))
-    net = flat.reshape(-1, k, nv, 4).transpose(2, 1, 0, 3)  # (nv, k, nu', 4)
-    nu2 = net.shape[2]
-    kv, flat = _bezier_rows(knots_v, pv, net.reshape(nv, k * nu2 * 4))
-    net = flat.reshape(-1, k, nu2, 4).transpose(1, 2, 0, 3)  # (k, nu', nv', 4)
-    bu = ku[pu::pu][: (nu2 - 1) // pu + 1]
-    bv = kv[pv::pv][: (net.shape[2] - 1) // pv + 1]
-    mu, mv = bu.size - 1, bv.size - 1
-    iu = pu * np.arange(mu)[:, None] + np.arange(pu + 1)
-    iv = pv * np.arange(mv)[:, None] + np.arange(pv + 1)
-    patches = net[:, iu[:, None, :, None], iv[None, :, None, :]]  # (k, mu, mv, pu+1, pv+1, 4)
+    su, bu = bezier_spans(knots_u, pu, net.transpose(1, 0, 2, 3).reshape(nu, k * nv * 4))  # (mu, pu+1, k·nv·4)
+    mu = su.shape[0]
+    x = su.reshape(mu, pu + 1, k, nv, 4).transpose(3, 2, 0, 1, 4)  # (nv, k, mu, pu+1, 4)
+    sv, bv = bezier_spans(knots_v, pv, x.reshape(nv, -1))  # (mv, pv+1, k·mu·(pu+1)·4)
+    mv = sv.shape[0]
+    patches = sv.reshape(mv, pv + 1, k, mu, pu + 1, 4).transpose(2, 3, 0, 4, 1, 5)  # (k, mu, mv, pu+1, pv+1, 4)
     return patches.reshape(k, mu * mv, pu + 1, pv + 1, 4), bu, bv
 
 

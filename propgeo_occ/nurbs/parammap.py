@@ -34,16 +34,8 @@ class ArcParamMap:
 
     def forward(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(n,) angles → parameters s (n,) and ds/dθ (n,)."""
-        n = self.n_spans
-        delta = self.sweep / n
-        x = (np.asarray(theta, dtype=float) - self.theta0) / delta  # in span units
-        j = np.clip(np.floor(x), 0, n - 1)
-        alpha = (x - j) * delta
-        q = math.tan(delta / 4)
-        arg = alpha / 2 - delta / 4
-        tau = 0.5 + 0.5 * np.tan(arg) / q
-        dtau = 0.25 / (q * np.cos(arg) ** 2)
-        return (j + tau) / n, dtau / n
+        theta0, delta, n = map_params(self)
+        return forward_many(np.asarray(theta, dtype=float), theta0, delta, n)
 
     def inverse(self, s: np.ndarray) -> np.ndarray:
         """Parameters s → angles θ."""
@@ -54,3 +46,29 @@ class ArcParamMap:
         tau = x - j
         alpha = 2 * np.arctan((2 * tau - 1) * math.tan(delta / 4)) + delta / 2
         return self.theta0 + j * delta + alpha
+
+
+def map_params(m: ArcParamMap | None) -> tuple[float, float, int]:
+    """``(theta0, span sweep, n_spans)`` of a map, for :func:`forward_many`; (0, 1, 0) for the
+    identity."""
+    if m is None:
+        return 0.0, 1.0, 0
+    n = m.n_spans
+    return m.theta0, m.sweep / n, n
+
+
+def forward_many(theta: np.ndarray, theta0: np.ndarray, delta: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`ArcParamMap.forward` for many maps at once: ``theta0``, ``delta`` (sweep per span)
+    and ``n`` (spans; 0 = identity) broadcast against ``theta``. Returns the NURBS parameters and
+    their derivatives."""
+    ident = n == 0
+    nn = np.where(ident, 1, n)
+    delta = np.where(ident, 1.0, delta)  # identity entries: any finite span (their result is θ)
+    x = (theta - theta0) / delta
+    j = np.clip(np.floor(x), 0, nn - 1)
+    alpha = (x - j) * delta
+    q = np.tan(delta / 4)
+    arg = alpha / 2 - delta / 4
+    tau = 0.5 + 0.5 * np.tan(arg) / q
+    dtau = 0.25 / (q * np.cos(arg) ** 2)
+    return np.where(ident, theta, (j + tau) / nn), np.where(ident, 1.0, dtau / nn)

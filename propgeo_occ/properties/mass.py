@@ -59,7 +59,8 @@ class MassProperties:
     radii_of_gyration : (3,) float, ``sqrt(principal_moments / mass)``.
     density : float
     error : per-quantity error estimates
-    n_points : number of surface quadrature points used (all faces, final rules)
+    n_points : surface evaluations of the final rules (all faces, both rules where two are used)
+    notes : limits the quadrature really met, in words (empty when every block converged)
     """
 
     volume: float
@@ -73,6 +74,8 @@ class MassProperties:
     radii_of_gyration: np.ndarray
     density: float
     error: MassErrors
+    n_points: int = 0
+    notes: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
         return {
@@ -82,7 +85,7 @@ class MassProperties:
             "principal_moments": self.principal_moments.tolist(),
             "principal_axes": self.principal_axes.tolist(),
             "radii_of_gyration": self.radii_of_gyration.tolist(),
-            "error": self.error.to_dict(),
+            "error": self.error.to_dict(), "n_points": self.n_points, "notes": list(self.notes),
         }
 
 
@@ -221,7 +224,7 @@ def mass_properties(
         inertia_origin=_frozen(d["inertia_origin"]), principal_moments=_frozen(vals),
         principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
-        density=density, error=errors,
+        density=density, error=errors, n_points=sums.n_points, notes=sums.notes,
     )
 
 
@@ -237,6 +240,7 @@ def scaled(props: MassProperties, factor: float) -> MassProperties:
         inertia_origin=_frozen(props.inertia_origin * f**5),
         principal_moments=_frozen(props.principal_moments * f**5), principal_axes=props.principal_axes,
         radii_of_gyration=_frozen(props.radii_of_gyration * f), density=props.density, error=err,
+        n_points=props.n_points, notes=props.notes,
     )
 
 
@@ -263,4 +267,5 @@ def combined(parts: list[MassProperties]) -> MassProperties:
         volume=vol, area=sum(p.area for p in parts), mass=mass, centroid=_frozen(c), inertia=_frozen(inertia),
         inertia_origin=_frozen(inertia + shift), principal_moments=_frozen(vals), principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0) / mass)), density=parts[0].density, error=err,
+        n_points=sum(p.n_points for p in parts), notes=tuple(n for p in parts for n in p.notes),
     )

@@ -1,7 +1,9 @@
-"""Quadrature: Gauss rules per knot span, the 2D RIM over trimmed domains, the 3D RIM moments."""
+"""Quadrature: Gauss rules, the cell decomposition of trimmed faces, tensor and line blocks,
+the 3D RIM moments."""
 
-from .faces import FaceRule, default_rule, face_sums, fixed_rule
 from .moments import N_ROWS, ROW_NAMES, moment_terms
+from .plan import Rule
 from .rules import gauss_legendre, span_grid
+from .solid import SolidSums, integrate_faces
 
-__all__ = ["FaceRule", "N_ROWS", "ROW_NAMES", "default_rule", "face_sums", "fixed_rule", "gauss_legendre", "moment_terms", "span_grid"]
+__all__ = ["N_ROWS", "ROW_NAMES", "Rule", "SolidSums", "gauss_legendre", "integrate_faces", "moment_terms", "span_grid"]

@@ -1,32 +1,32 @@
 """Quadrature over all faces of a solid with an a-posteriori error estimate per row.
 
-Every face is integrated with its default rule and with a higher one; the higher result is
-kept and the difference is its error estimate (an over-estimate, since the higher rule
-converges faster). A face whose estimate is not below ``rtol`` of the solid's scale gets its
-spans bisected, up to ``max_refine`` times. With a forced ``gauss_points`` (the paper's fixed
-rule) the forced-rule value is returned and the higher rule only measures its error: then
-|lo − exact| ≤ |lo − hi| + |hi − exact| ≤ 2 |lo − hi| as long as the higher rule is at least as
-accurate as the lower one, so twice the difference is reported.
+Every block of the plan (:mod:`.plan`) is integrated with its rule and, in directions where the
+rule is not provably exact, with a higher one; the higher result is kept and the difference is
+its error estimate (an over-estimate, since the higher rule converges faster). Only blocks whose
+estimate is not below ``rtol`` of the solid's scale are bisected, and only they are evaluated
+again, up to ``max_refine`` times; a block still above it then is named in the result's notes.
+With a forced ``gauss_points`` (the paper's fixed rule) the forced-rule value is returned and
+the higher rule only measures its error: then |lo − exact| ≤ |lo − hi| + |hi − exact| ≤
+2 |lo − hi| as long as the higher rule is at least as accurate as the lower one, so twice the
+difference is reported.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..solids import Solid
-from .faces import (
-    FaceRule, Terms, default_rule, face_sums, fixed_rule, is_plain_plane, plane_sums, trim_plan, untrimmed_rules,
-)
-from .patches import patch_sums, refine, untrimmed_stacks
+from .blocks import concat_blocks, line_sums, tensor_sums
+from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
 
 EPS = np.finfo(float).eps
 ROUNDOFF_FACTOR = 16.0  # round-off bound: ulps of the sum of |contributions| (evaluation + summation)
+MAX_REFINE = 8  # bisections of one block (2^8 per direction)
 
 
-def _row_scales(solid: Solid, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
-    """The natural magnitude of each row, against which a face's error is judged.
+def _row_scales(solid, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
+    """The natural magnitude of each row, against which a block's error is judged.
 
     For the moment rows (area, volume, first and second moments, vector area) these are
     area, volume, volume·L and volume·L² with L the solid's size, so a moment that vanishes
@@ -48,114 +48,146 @@ def _row_scales(solid: Solid, total: np.ndarray, abs_total: np.ndarray) -> np.nd
 class SolidSums:
     """Face-summed integrals of one integrand over a solid.
 
-    value, error, abs_sum : (rows,) — the integral, its estimated error (quadrature difference
-    plus a round-off bound), and the sum of absolute contributions.
-    rules : the rule each face was finally integrated with.
+    value, error, abs_sum : (rows,) — the integral, its estimated error (quadrature difference,
+    a round-off bound and the contribution of the pieces that close gaps between the trimming
+    curves of a loop), and the sum of absolute contributions.
+    gap : (rows,) that last part alone: how much the result depends on the loops' gaps
+    per_face : (faces, rows) the integral over each face (the kept rule)
+    n_points : surface evaluations of the final rules (both rules where two are used)
+    notes : limits really met (blocks that did not reach ``rtol`` within ``max_refine``)
     """
 
     value: np.ndarray
     error: np.ndarray
     abs_sum: np.ndarray
-    rules: tuple[FaceRule, ...]
+    per_face: np.ndarray
+    gap: np.ndarray
+    n_points: int
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(slots=True)
+class _Evaluated:
+    group: BlockGroup
+    lo: np.ndarray  # (rows, k)
+    hi: np.ndarray
+    ab: np.ndarray
+
+
+def _evaluate(group: BlockGroup, origin, terms, need_lo: bool) -> _Evaluated:
+    f = tensor_sums if group.kind is BlockKind.TENSOR else line_sums
+    hi_rule = group.rule.raised()
+    hi, ab = f(group.blocks, hi_rule.a, hi_rule.b, origin, terms)
+    lo = f(group.blocks, group.rule.a, group.rule.b, origin, terms)[0] if need_lo and not group.rule.is_exact else hi
+    return _Evaluated(group, lo, hi, ab)
+
+
+def _too_coarse(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
+    """Blocks whose two rules differ by more than the tolerance and more than round-off."""
+    return np.any(np.abs(d.hi - d.lo) > np.maximum(tol, 4 * ROUNDOFF_FACTOR * EPS * d.ab), axis=0)
+
+
+def _points(group: BlockGroup, need_lo: bool) -> int:
+    r, h = group.rule, group.rule.raised()
+    per = h.a * h.b + (r.a * r.b if need_lo and not r.is_exact else 0)
+    if group.kind is BlockKind.LINE:
+        return int(per * group.blocks.parts.sum())
+    return per * len(group.blocks)
+
+
+def solid_plan(solid, *, polynomial: bool, gauss_points: int | None) -> SolidPlan:
+    """The solid's plan, built once and kept on the (immutable) solid."""
+    key = ("plan", polynomial, gauss_points)
+    plan = solid.cache.get(key)
+    if plan is None:
+        plan = build_plan(solid, polynomial=polynomial, gauss_points=gauss_points)
+        solid.cache[key] = plan
+    return plan
 
 
 def integrate_faces(
-    solid: Solid,
+    solid,
     origin: np.ndarray,
-    terms: Terms,
+    terms,
     *,
     gauss_points: int | None = None,
     rtol: float = 1e-15,
-    max_refine: int = 4,
+    max_refine: int = MAX_REFINE,
     polynomial: bool = False,
 ) -> SolidSums:
-    """``polynomial``: ``terms`` is polynomial in the point times the normal (the moments, the
-    area), so the default rules' exactness claims hold and exact directions are not re-checked."""
-    faces = solid.faces
-    untrimmed = [f for f, face in enumerate(faces) if not face.is_trimmed]
-    trimmed = [f for f, face in enumerate(faces) if face.is_trimmed]
+    """∫ terms over every face of ``solid`` (see the module docstring).
 
-    def rule_of(degrees, ctrl, weights):
-        if gauss_points:
-            return [fixed_rule(gauss_points)] * len(ctrl)
-        rules = untrimmed_rules(degrees, ctrl, weights)
-        return rules if polynomial else [r.inexact() for r in rules]
-
-    rules: list = [None] * len(faces)
-    for f in trimmed:
-        r = fixed_rule(gauss_points) if gauss_points else default_rule(faces[f])
-        rules[f] = r if polynomial else r.inexact()
-    # Untrimmed faces: Bezier patches stacked by rule, each stack in one batch.
-    per_face: dict[int, tuple] = {}
-    stack_data = []
-    for (_, _, rule), st in untrimmed_stacks(faces, untrimmed, rule_of).items():
-        for f in np.unique(st.owner):
-            rules[f] = rule
-        hi, ab = patch_sums(st, *_raised(rule), origin, terms)
-        lo = hi if rule.is_exact else patch_sums(st, rule.a, rule.b, origin, terms)[0]
-        stack_data.append([st, rule, lo, hi, ab])
-    plans = {f: trim_plan(faces[f], polynomial and not gauss_points) for f in trimmed}
-    planes: dict = {}
-    for f in trimmed:  # plain planes sharing a rule: one pass for all of them
-        if is_plain_plane(faces[f], plans[f]):
-            planes.setdefault(rules[f], []).append(f)
-        else:
-            per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
-    for rule, ids in planes.items():
-        lo, hi, ab = plane_sums([faces[f] for f in ids], [plans[f] for f in ids], rule, origin, terms)
-        for k, f in enumerate(ids):
-            per_face[f] = (lo[k], hi[k], ab[k])
-
-    def totals():
-        rows = next(iter(per_face.values()))[0].size if per_face else stack_data[0][2].shape[0]
-        lo, hi, ab = np.zeros((len(faces), rows)), np.zeros((len(faces), rows)), np.zeros((len(faces), rows))
-        for st, _, l, h, a in stack_data:
-            for acc, vals in ((lo, l), (hi, h), (ab, a)):
-                np.add.at(acc, st.owner, vals.T)
-        for f, (l, h, a) in per_face.items():
-            lo[f], hi[f], ab[f] = l, h, a
-        return lo, hi, ab
-
-    lo, hi, ab = totals()
-    if not gauss_points:
-        scale = _row_scales(solid, hi.sum(axis=0), ab.sum(axis=0))
-        for _ in range(max_refine):
-            bad = np.any(np.abs(hi - lo) > np.maximum(rtol * scale, 4 * ROUNDOFF_FACTOR * EPS * ab), axis=1)
+    ``polynomial``: ``terms`` is of the moments' family (the moments, the area), so the default
+    rules' exactness claims hold and exact directions are not re-checked. The refined plan is
+    kept on the solid, so the next integrand starts from it.
+    """
+    plan = solid_plan(solid, polynomial=polynomial, gauss_points=gauss_points)
+    fixed = bool(gauss_points)
+    done = [_evaluate(g, origin, terms, True) for g in plan.groups]
+    notes: list[str] = []
+    if not fixed and done:
+        hi_tot = sum(d.hi.sum(axis=1) for d in done)
+        ab_tot = sum(d.ab.sum(axis=1) for d in done)
+        scale = _row_scales(solid, hi_tot, ab_tot)[:, None]
+        for _ in range(max_refine + 2):  # rounds: only the blocks still too coarse change
             changed = False
-            for item in stack_data:  # refine the patches of bad faces (at most 4 levels)
-                st, rule = item[0], item[1]
-                which = bad[st.owner] & (st.level < 4)
-                if np.any(which):
-                    st = refine(st, which)
-                    item[0] = st
-                    item[3], item[4] = patch_sums(st, *_raised(rule), origin, terms)
-                    item[2] = item[3] if rule.is_exact else patch_sums(st, rule.a, rule.b, origin, terms)[0]
-                    changed = True
-            for f in trimmed:  # a face already at the point budget is not refined further
-                if bad[f] and rules[f].pieces < 16:
-                    rules[f] = rules[f].refined()
-                    per_face[f] = _trimmed_pair(faces[f], origin, terms, rules[f], plans[f])
-                    changed = True
+            nxt = []
+            for d in done:
+                if d.group.rule.is_exact:
+                    nxt.append(d)
+                    continue
+                bad = _too_coarse(d, rtol * scale)
+                blocks = d.group.blocks
+                can = bad if d.group.escalate else bad & (blocks.level < max_refine)
+                if not np.any(can):
+                    nxt.append(d)
+                    continue
+                changed = True
+                keep = ~can
+                moved = blocks.take(np.flatnonzero(can))
+                if d.group.escalate:  # a higher rule first
+                    nxt.append(_evaluate(BlockGroup(d.group.kind, d.group.escalate, moved), origin, terms, True))
+                    merged, ev = d.group.blocks.take(np.flatnonzero(keep)), None
+                else:  # then bisection
+                    children = moved.split(tuple(not e for e in d.group.rule.exact))
+                    ev = _evaluate(BlockGroup(d.group.kind, d.group.rule, children), origin, terms, True)
+                    merged = concat_blocks([blocks.take(np.flatnonzero(keep)), children])
+                lo, hi, ab = d.lo[:, keep], d.hi[:, keep], d.ab[:, keep]
+                if ev is not None:
+                    lo, hi, ab = (np.concatenate([a, b], axis=1) for a, b in ((lo, ev.lo), (hi, ev.hi), (ab, ev.ab)))
+                if len(merged):
+                    nxt.append(_Evaluated(replace(d.group, blocks=merged), lo, hi, ab))
+            done = nxt
             if not changed:
                 break
-            lo, hi, ab = totals()
-        for st, rule, *_ in stack_data:
-            for f in np.unique(st.owner):
-                rules[f] = FaceRule(rule.a, rule.b, 2 ** int(st.level[st.owner == f].max()), rule.exact)
-    value = lo.sum(axis=0) if gauss_points else hi.sum(axis=0)
-    abs_sum = ab.sum(axis=0)
-    factor = 2.0 if gauss_points else 1.0
-    error = factor * np.abs(hi - lo).sum(axis=0) + ROUNDOFF_FACTOR * EPS * abs_sum
-    return SolidSums(value, error, abs_sum, tuple(rules))
+        for d in done:
+            if d.group.rule.is_exact:
+                continue
+            bad = _too_coarse(d, rtol * scale)
+            if np.any(bad):
+                faces_bad = np.unique(d.group.blocks.face[bad])
+                worst = float((np.abs(d.hi - d.lo)[:, bad] / scale).max())
+                notes.append(f"{int(bad.sum())} {d.group.kind.value} blocks on face(s) "
+                             f"{', '.join(str(int(f) + 1) for f in faces_bad[:8])}{' ...' if faces_bad.size > 8 else ''} "
+                             f"did not reach rtol {rtol:g} after {max_refine} bisections (worst {worst:.1e} of the scale)")
+        solid.cache[("plan", polynomial, gauss_points)] = replace(plan, groups=tuple(d.group for d in done))
+    rows = done[0].hi.shape[0] if done else 1
+    per_face = np.zeros((plan.n_faces, rows))
+    value = np.zeros(rows)
+    diff = np.zeros(rows)
+    abs_sum = np.zeros(rows)
+    gap = np.zeros(rows)
+    for d in done:
+        kept = d.lo if fixed else d.hi
+        np.add.at(per_face, d.group.blocks.face, kept.T)
+        value += kept.sum(axis=1)
+        diff += np.abs(d.hi - d.lo).sum(axis=1)
+        abs_sum += d.ab.sum(axis=1)
+        gap += np.abs(kept[:, d.group.blocks.gap]).sum(axis=1)
+    factor = 2.0 if fixed else 1.0
+    error = factor * diff + ROUNDOFF_FACTOR * EPS * abs_sum + gap
+    n_points = sum(_points(d.group, True) for d in done)
+    return SolidSums(value, error, abs_sum, per_face, gap, n_points, tuple(notes))
 
 
-def _trimmed_pair(face, origin, terms, rule: FaceRule, plan):
-    """(lo, hi, |hi| sums) of a trimmed face; an exact rule is evaluated once."""
-    hi, ab = face_sums(face, origin, terms, rule.raised(), plan)
-    lo = hi if rule.is_exact else face_sums(face, origin, terms, rule, plan)[0]
-    return lo, hi, ab
-
-
-def _raised(rule: FaceRule) -> tuple[int, int]:
-    r = rule.raised()
-    return r.a, r.b
+__all__ = ["Rule", "SolidSums", "integrate_faces", "solid_plan"]

@@ -3,7 +3,7 @@ faces read from STEP files meet here; nothing downstream knows where a face came
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -89,6 +89,8 @@ class Solid:
 
     faces: tuple[TrimmedFace, ...]
     name: str = ""
+    # the quadrature plan and results built for this solid (it is immutable, so they stay valid)
+    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.faces:

@@ -105,10 +105,7 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> tup
         if rim is not None:
             entry["status"] = "ok"
             entry["rim"] = _mass_dict(rim, f)
-            if rim.error.volume > 1e-10 * rim.volume and rim.error.closure <= CLOSED_TO_ROUND_OFF:
-                entry["diagnostics"].append(
-                    f"quadrature error estimate {rim.error.volume / rim.volume:.1e} relative: faces with dense "
-                    "trims on many-knot surfaces met the point budget (MAX_FACE_POINTS)")
+            entry["diagnostics"] += [f"quadrature: {n}" for n in rim.notes]
             if CLOSED_TO_ROUND_OFF < rim.error.closure <= CLOSURE_TOL:
                 entry["diagnostics"].append(
                     f"closed only to {rim.error.closure:.1e} of its area (the file's precision): the volume "
