@@ -25,7 +25,7 @@ def _face() -> TrimmedFace:
 
 
 def _area_terms(x, n):
-    return np.linalg.norm(n, axis=1)[None, :]
+    return np.linalg.norm(n, axis=0)[None, :]
 
 
 def _reference() -> float:

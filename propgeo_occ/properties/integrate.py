@@ -28,9 +28,9 @@ class IntegralResult:
 def _radial_terms(f: Callable, origin: np.ndarray, n_radial: int):
     t, w = gauss_legendre(n_radial)
 
-    def terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
-        xn = np.einsum("ij,ij->i", x, normal)
-        pts = origin + t[None, :, None] * x[:, None, :]  # (n, m, 3)
+    def terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:  # x, normal (3, n)
+        xn = x[0] * normal[0] + x[1] * normal[1] + x[2] * normal[2]
+        pts = origin + t[None, :, None] * x.T[:, None, :]  # (n, m, 3)
         vals = np.asarray(f(pts[..., 0], pts[..., 1], pts[..., 2]), dtype=float)
         if vals.shape != pts.shape[:2]:
             vals = np.broadcast_to(vals, pts.shape[:2])

@@ -27,8 +27,9 @@ class SurfaceProperties:
 
 
 def _area_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    da = np.linalg.norm(normal, axis=1)
-    return np.vstack([da, x.T * da])
+    """Area and its first moments: x, normal (3, n) → (4, n)."""
+    da = np.sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
+    return np.vstack([da[None], x * da])
 
 
 def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: int | None = None) -> SurfaceProperties:

@@ -1,46 +1,46 @@
 """Quadrature blocks and their evaluation, for any vectorised integrand
-``terms(x, normal) -> (rows, n)``.
+``terms(x, normal) -> (rows, n)`` with x, normal given component-major, (3, n).
 
 Two kinds of block cover every face (see :mod:`.cells`):
 
-* :class:`TensorBlocks`: rectangles of trimming space on one Bezier patch each (whole patches of
-  untrimmed faces, inside and part cells of trimmed ones), integrated by a tensor Gauss grid.
-  The basis is contracted direction by direction (sum factorisation): one batched product with
-  the v-tables, one with the u-tables; no basis is built per point.
+* :class:`TensorBlocks`: rectangles of a face on one Bezier patch each (whole patches of
+  untrimmed faces, inside and part cells of trimmed ones). The patch is restricted to the
+  rectangle by blossoming when the plan is made, so every block is a whole Bezier patch on
+  [0, 1]², and the tensor Gauss grid is two matrix products with the cached Gauss–Bernstein
+  tables (sum factorisation); no basis is built per point.
 * :class:`LineBlocks`: trimming pieces with the nested rule ``∫ G(q(τ)) v'(τ) dτ``,
-  ``G(u, v) = ∫_{κ}^{u} g(s, v) ds``. Each boundary point fixes v, so the patch is first reduced
-  to a curve in u (its v-basis contracted once per boundary point), then evaluated along the
-  horizontal segment from κ: again one basis per direction, not per point.
+  ``G(u, v) = ∫_{κ}^{u} g(s, v) ds``. At each boundary point the patch is reduced to a curve in
+  u (its v-basis contracted once), the curve is restricted to the horizontal segment [κ, u] by
+  blossoming, and its Gauss points again come from one product with the cached tables.
 
-Blocks of one kind, degree pair and rule from all faces of a solid are stacked and evaluated
-together, in chunks of at most ``CHUNK_POINTS`` evaluations (memory is bounded by chunking,
-never by lowering the rule). Every evaluation returns per-block sums, so that refinement can
-act on single blocks.
+Both integrate in the patch's own NURBS parameters: an analytic face's angle map (trimming
+space) only moves the ends of a rectangle or of a segment, since the area element transforms
+with the parameters and the integral does not change. Blocks of one kind, degree pair and rule
+from all faces of a solid are stacked and evaluated together, in chunks of at most
+``CHUNK_POINTS`` evaluations: memory is bounded by chunking, never by lowering the rule. Every
+evaluation returns per-block sums, so that refinement acts on single blocks.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from ..nurbs.bezier import bernstein_ders
+from ..nurbs.bezier import bernstein_ders, split_bezier
 from ..nurbs.parammap import forward_many
 from .rules import gauss_bernstein, gauss_legendre
 
-CHUNK_POINTS = 1 << 17  # surface evaluations per batch: ~60 MB of temporaries
+CHUNK_POINTS = 1 << 17  # surface evaluations per batch: some 60 MB of temporaries
 
 
 @dataclass(frozen=True, slots=True)
 class TensorBlocks:
-    """k rectangles, each on one patch.
+    """k Bezier patches, each the restriction of a face's surface to one rectangle.
 
-    pw : (k, pu+1, pv+1, 4) homogeneous patch control
+    pw : (k, pu+1, pv+1, 4) homogeneous control of the restricted patch
     face : (k,) int, owning face; sign : (k,) its orientation (±1, multiplies the normal)
     weight : (k,) float, winding weight (multiplies the measure)
-    box : (k, 4) ``[u0, u1, v0, v1]`` in trimming space
-    maps : (k, 2, 3) per direction ``(theta0, span sweep, n_spans)``, n_spans = 0 the identity
-    brk : (k, 4) the patch's NURBS intervals ``[u_lo, u_hi, v_lo, v_hi]``
     level : (k,) int, bisections so far
     gap : (k,) bool, the block comes from a piece that closes a gap in a loop
     """
@@ -49,9 +49,6 @@ class TensorBlocks:
     face: np.ndarray
     sign: np.ndarray
     weight: np.ndarray
-    box: np.ndarray
-    maps: np.ndarray
-    brk: np.ndarray
     level: np.ndarray
     gap: np.ndarray
 
@@ -59,21 +56,18 @@ class TensorBlocks:
         return self.face.size
 
     def take(self, idx) -> "TensorBlocks":
-        return TensorBlocks(*(getattr(self, f)[idx] for f in _TENSOR_FIELDS))
+        return TensorBlocks(*(getattr(self, f.name)[idx] for f in fields(self)))
 
     def split(self, directions: tuple[bool, bool]) -> "TensorBlocks":
-        """Every block halved in the marked directions (2 or 4 children each)."""
+        """Every patch halved in the marked directions (2 or 4 children each)."""
         out = self
         for d, on in enumerate(directions):
-            if not on:
-                continue
-            lo, hi = out.box[:, 2 * d], out.box[:, 2 * d + 1]
-            mid = 0.5 * (lo + hi)
-            left, right = out.box.copy(), out.box.copy()
-            left[:, 2 * d + 1] = mid
-            right[:, 2 * d] = mid
-            both = _concat([out, out], TensorBlocks)
-            out = replace(both, box=np.concatenate([left, right]))
+            if on:
+                pw = np.moveaxis(out.pw, 1 + d, 1)
+                m, a = pw.shape[:2]
+                left, right = split_bezier(pw.reshape(m, a, -1))
+                halves = np.concatenate([left, right]).reshape((2 * m,) + pw.shape[1:])
+                out = replace(concat_blocks([out, out]), pw=np.ascontiguousarray(np.moveaxis(halves, 1, 1 + d)))
         return replace(out, level=out.level + 1)
 
 
@@ -81,12 +75,14 @@ class TensorBlocks:
 class LineBlocks:
     """k trimming pieces (of one Bezier degree), each in one cell.
 
-    pw, face, sign, maps, brk, level : as for :class:`TensorBlocks`
-    piece : (k, p+1, 3) homogeneous Bezier control of the trimming piece
+    pw : (k, pu+1, pv+1, 4) homogeneous control of the cell's whole patch
+    face, sign, level, gap : as for :class:`TensorBlocks`
+    piece : (k, p+1, 3) homogeneous Bezier control of the trimming piece (trimming space)
     t : (k, 2) the piece's sub-interval
-    left : (k,) the strip's left edge κ (trimming space), where the horizontal segments start
+    left : (k,) the strip's left edge κ, in the patch's local u parameter
+    umap, vmap : (k, 5) trimming space → local patch parameter: ``(theta0, span sweep, n_spans,
+        lo, hi)``, an angle map (n_spans = 0: the identity) then the patch's NURBS interval
     parts : (k,) int, equal parts of the composite rule along the horizontal segments
-    gap : (k,) bool, the piece closes a gap in a loop
     """
 
     pw: np.ndarray
@@ -95,8 +91,8 @@ class LineBlocks:
     piece: np.ndarray
     t: np.ndarray
     left: np.ndarray
-    maps: np.ndarray
-    brk: np.ndarray
+    umap: np.ndarray
+    vmap: np.ndarray
     level: np.ndarray
     parts: np.ndarray
     gap: np.ndarray
@@ -105,164 +101,167 @@ class LineBlocks:
         return self.face.size
 
     def take(self, idx) -> "LineBlocks":
-        return LineBlocks(*(getattr(self, f)[idx] for f in _LINE_FIELDS))
+        return LineBlocks(*(getattr(self, f.name)[idx] for f in fields(self)))
 
     def split(self, directions: tuple[bool, bool]) -> "LineBlocks":
         """Every piece halved (direction 0) and its horizontal rule doubled (direction 1)."""
         out = self
         if directions[0]:
             mid = 0.5 * (self.t[:, 0] + self.t[:, 1])
-            both = _concat([self, self], LineBlocks)
             t = np.concatenate([np.column_stack([self.t[:, 0], mid]), np.column_stack([mid, self.t[:, 1]])])
-            out = replace(both, t=t)
-        parts = out.parts * 2 if directions[1] else out.parts
-        return replace(out, level=out.level + 1, parts=parts)
-
-
-_TENSOR_FIELDS = TensorBlocks.__dataclass_fields__
-_LINE_FIELDS = LineBlocks.__dataclass_fields__
-
-
-def _concat(items, cls):
-    fields = cls.__dataclass_fields__
-    return cls(*(np.concatenate([getattr(b, f) for b in items]) for f in fields))
+            out = replace(concat_blocks([self, self]), t=t)
+        return replace(out, level=out.level + 1, parts=out.parts * 2 if directions[1] else out.parts)
 
 
 def concat_blocks(items):
     """One block set from several of the same kind."""
-    return _concat(items, type(items[0]))
+    cls = type(items[0])
+    return cls(*(np.concatenate([getattr(b, f.name) for b in items]) for f in fields(cls)))
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+def to_local(theta: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Trimming-space parameters θ (k, ...) → local patch parameters and d(local)/dθ, for maps
+    m (k, 5) = (theta0, span sweep, n_spans, lo, hi)."""
+    shape = (-1,) + (1,) * (theta.ndim - 1)
+    col = lambda i: m[:, i].reshape(shape)  # noqa: E731
+    if np.any(m[:, 2]):
+        s, ds = forward_many(theta, col(0), col(1), col(2))
+    else:
+        s, ds = theta, 1.0
+    h = col(4) - col(3)
+    return (s - col(3)) / h, ds / h
+
+
+def restrict(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Bezier curves c (..., p+1, M) restricted to [a, b] ⊂ their [0, 1] parameter (a, b (M,)):
+    control point j is the blossom ``c(a^(p−j), b^j)``, by de Casteljau steps with one
+    argument per level (shared prefixes: p + p(p+1)/2 steps)."""
+    p = c.shape[-2] - 1
+
+    def step(d, x):
+        return (1.0 - x) * d[..., :-1, :] + x * d[..., 1:, :]
+
+    out = np.empty_like(c)
+    state = c
+    for r in range(p + 1):  # r leading a's, then p − r b's: control point p − r
+        d = state
+        for _ in range(p - r):
+            d = step(d, b)
+        out[..., p - r, :] = d[..., 0, :]
+        if r < p:
+            state = step(state, a)
     return out
 
 
-def _to_local(theta: np.ndarray, maps: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-    """Trimming-space parameters (k, ...) → the patch's local [0, 1] parameter and d(local)/dθ.
-    maps (k, 3), lo/hi (k,) the patch's NURBS interval."""
-    shape = (-1,) + (1,) * (theta.ndim - 1)
-    h = (hi - lo).reshape(shape)
-    if np.any(maps[:, 2]):
-        s, ds = forward_many(theta, *(maps[:, i].reshape(shape) for i in range(3)))
-    else:
-        s, ds = theta, 1.0
-    return (s - lo.reshape(shape)) / h, ds / h
+def restrict_patches(pw: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Patches pw (k, pu+1, pv+1, 4) restricted to the local rectangles box (k, 4)
+    ``[u0, u1, v0, v1]`` (exact, by blossoming in each direction)."""
+    k, a, b, _ = pw.shape
+    c = np.moveaxis(pw, 0, -1)  # (pu+1, pv+1, 4, k)
+    c = restrict(c.transpose(1, 2, 0, 3), box[:, 0], box[:, 1])  # along u: (pv+1, 4, pu+1, k)
+    c = restrict(c.transpose(2, 1, 0, 3), box[:, 2], box[:, 3])  # along v: (pu+1, 4, pv+1, k)
+    return np.ascontiguousarray(c.transpose(3, 0, 2, 1))
 
 
-def _direction(tb: TensorBlocks, d: int, p: int, n: int):
-    """Basis (k, n, p+1), its derivative times d(local)/dθ, and the weights (k, n) of an n-point
-    rule in direction d of every block."""
-    a, b = tb.box[:, 2 * d], tb.box[:, 2 * d + 1]
-    lo, hi = tb.brk[:, 2 * d], tb.brk[:, 2 * d + 1]
-    x, w = gauss_legendre(n)
-    wq = (b - a)[:, None] * w
-    if not np.any(tb.maps[:, d, 2]) and np.array_equal(a, lo) and np.array_equal(b, hi):
-        bt, dbt, _ = gauss_bernstein(p, n)  # whole patches: the cached tables
-        k = a.size
-        return np.broadcast_to(bt, (k, n, p + 1)), np.broadcast_to(dbt, (k, n, p + 1)) / (hi - lo)[:, None, None], wq
-    local, scale = _to_local(a[:, None] + (b - a)[:, None] * x, tb.maps[:, d], lo, hi)
-    bt, dbt = bernstein_ders(p, local)
-    return bt, dbt * scale[..., None], wq
+def _cross(a, b):
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-def _geometry(h, hu, hv):
-    """Points and S_u × S_v from homogeneous values and derivatives (..., 4)."""
-    w = h[..., 3:]
-    x = h[..., :3] / w
-    xu = (hu[..., :3] - x * hu[..., 3:]) / w
-    xv = (hv[..., :3] - x * hv[..., 3:]) / w
-    return x, _cross(xu, xv)
+def _geometry(h, hu, hv, origin, sign):
+    """Points relative to ``origin`` and oriented S_u × S_v, component-major (3, ...), from
+    homogeneous values and derivatives (4, ...); ``sign`` broadcasts against the points."""
+    w = h[3]
+    x = h[:3] / w
+    xu = (hu[:3] - x * hu[3]) / w
+    xv = (hv[:3] - x * hv[3]) / w
+    return x - origin.reshape((3,) + (1,) * (x.ndim - 1)), _cross(xu, xv) * sign
 
 
-def _sums(vals: np.ndarray, wq: np.ndarray, k: int):
-    contrib = vals.reshape(vals.shape[0], k, -1) * wq.reshape(1, k, -1)
-    return contrib.sum(axis=2), np.abs(contrib).sum(axis=2)
-
-
-def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms):
-    """Integrals (rows, k) and sums of |contributions| (rows, k) over every block."""
+def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, with_abs: bool = True):
+    """Integrals (rows, k) and, with ``with_abs``, sums of |contributions| (rows, k) over every
+    block (else None)."""
     pu, pv = tb.pw.shape[1] - 1, tb.pw.shape[2] - 1
+    bu, dbu, wu = gauss_bernstein(pu, nu)
+    bv, dbv, wv = gauss_bernstein(pv, nv)
+    w = np.outer(wu, wv).ravel()
     step = max(1, CHUNK_POINTS // (nu * nv))
     out, out_abs = [], []
     for c in range(0, len(tb), step):  # chunks of blocks bound the memory
         part = tb.take(slice(c, c + step))
         k = len(part)
-        bu, dbu, wu = _direction(part, 0, pu, nu)
-        bv, dbv, wv = _direction(part, 1, pv, nv)
-        t = np.matmul(bv[:, None], part.pw)  # (k, pu+1, nv, 4)
-        tv = np.matmul(dbv[:, None], part.pw)
-        flat = t.reshape(k, pu + 1, nv * 4)
-        h = np.matmul(bu, flat).reshape(k, nu, nv, 4)
-        hu = np.matmul(dbu, flat).reshape(k, nu, nv, 4)
-        hv = np.matmul(bu, tv.reshape(k, pu + 1, nv * 4)).reshape(k, nu, nv, 4)
-        x, normal = _geometry(h, hu, hv)
-        normal *= part.sign[:, None, None, None]
-        vals = terms(x.reshape(-1, 3) - origin, normal.reshape(-1, 3))
-        wq = (wu[:, :, None] * wv[:, None, :]) * part.weight[:, None, None]
-        s, a = _sums(vals, wq, k)
-        out.append(s)
-        out_abs.append(a)
-    return np.concatenate(out, axis=1), np.concatenate(out_abs, axis=1)
+        p = part.pw.transpose(3, 1, 2, 0)  # (4, pu+1, pv+1, k)
+        t = np.matmul(bv, p)  # (4, pu+1, nv, k)
+        tv = np.matmul(dbv, p)
+        flat = t.reshape(4, pu + 1, nv * k)
+        h = np.matmul(bu, flat)  # (4, nu, nv·k)
+        hu = np.matmul(dbu, flat)
+        hv = np.matmul(bu, tv.reshape(4, pu + 1, nv * k))
+        x, normal = _geometry(h, hu, hv, origin, np.tile(part.sign, nv))
+        vals = terms(x.reshape(3, -1), normal.reshape(3, -1)).reshape(-1, nu * nv, k)
+        out.append(np.matmul(w, vals) * part.weight)
+        if with_abs:
+            out_abs.append(np.matmul(w, np.abs(vals)) * np.abs(part.weight))
+    return np.concatenate(out, axis=1), (np.concatenate(out_abs, axis=1) if with_abs else None)
 
 
-def _composite(n: int, parts: int) -> tuple[np.ndarray, np.ndarray]:
-    x, w = gauss_legendre(n)
-    i = np.arange(parts)[:, None]
-    return ((i + x) / parts).ravel(), np.tile(w / parts, parts)
-
-
-def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms):
-    """Integrals (rows, k) and sums of |contributions| (rows, k) over every trimming piece."""
+def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms, with_abs: bool = True):
+    """Integrals (rows, k) and, with ``with_abs``, sums of |contributions| (rows, k) over every
+    trimming piece (else None)."""
     out, out_abs, order = [], [], []
     for parts in np.unique(lb.parts):
         sel = np.flatnonzero(lb.parts == parts)
-        y, wy = _composite(nl, int(parts))
-        step = max(1, CHUNK_POINTS // (nb * y.size))
+        step = max(1, CHUNK_POINTS // (nb * nl * int(parts)))
         for c in range(0, sel.size, step):  # chunks of pieces bound the memory
             idx = sel[c : c + step]
-            s, a = _line_chunk(lb.take(idx), nb, y, wy, origin, terms)
+            s, a = _line_chunk(lb.take(idx), nb, nl, int(parts), origin, terms, with_abs)
             out.append(s)
             out_abs.append(a)
             order.append(idx)
-    idx = np.concatenate(order)
-    inv = np.empty_like(idx)
-    inv[idx] = np.arange(idx.size)
-    return np.concatenate(out, axis=1)[:, inv], np.concatenate(out_abs, axis=1)[:, inv]
+    inv = np.argsort(np.concatenate(order))
+    return np.concatenate(out, axis=1)[:, inv], (np.concatenate(out_abs, axis=1)[:, inv] if with_abs else None)
 
 
-def _line_chunk(lb: LineBlocks, nb: int, y: np.ndarray, wy: np.ndarray, origin, terms):
+def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, with_abs: bool):
     k = len(lb)
     p = lb.piece.shape[1] - 1
     pu, pv = lb.pw.shape[1] - 1, lb.pw.shape[2] - 1
+    # boundary points: the pieces at their Gauss nodes (trimming space)
     xb, wb = gauss_legendre(nb)
     t0, t1 = lb.t[:, 0], lb.t[:, 1]
-    tau = t0[:, None] + (t1 - t0)[:, None] * xb  # (k, nb)
-    bc, dbc = bernstein_ders(p, tau)
+    bc, dbc = bernstein_ders(p, t0[:, None] + (t1 - t0)[:, None] * xb)  # (k, nb, p+1)
     hq = np.matmul(bc, lb.piece)  # (k, nb, 3)
     dhq = np.matmul(dbc, lb.piece)
     q = hq[..., :2] / hq[..., 2:]
     dv = (dhq[..., 1] - q[..., 1] * dhq[..., 2]) / hq[..., 2]  # dv/dτ
-    # the patch reduced to a curve in u at every boundary point's v
-    tv, sv = _to_local(q[..., 1], lb.maps[:, 1], lb.brk[:, 2], lb.brk[:, 3])
+    su, _ = to_local(q[..., 0], lb.umap)  # (k, nb): where each horizontal segment ends
+    tv, dtv = to_local(q[..., 1], lb.vmap)
+    # the patch reduced to a curve in u at every boundary point's v: (4, pu+1, k·nb)
     bv, dbv = bernstein_ders(pv, tv)  # (k, nb, pv+1)
-    pw2 = lb.pw.transpose(0, 1, 3, 2).reshape(k, 1, (pu + 1) * 4, pv + 1)
-    cu = np.matmul(pw2, bv[..., None]).reshape(k, nb, pu + 1, 4)
-    cv = np.matmul(pw2, (dbv * sv[..., None])[..., None]).reshape(k, nb, pu + 1, 4)
-    # Gauss points on the horizontal segments from the strip's left edge
-    length = q[..., 0] - lb.left[:, None]  # (k, nb)
-    theta = lb.left[:, None, None] + length[..., None] * y  # (k, nb, ny)
-    tu, su = _to_local(theta, lb.maps[:, 0], lb.brk[:, 0], lb.brk[:, 1])
-    bu, dbu = bernstein_ders(pu, tu)
-    dbu = dbu * su[..., None]
-    h = np.matmul(bu, cu)  # (k, nb, ny, 4)
-    hu = np.matmul(dbu, cu)
-    hv = np.matmul(bu, cv)
-    x, normal = _geometry(h, hu, hv)
-    normal *= lb.sign[:, None, None, None]
-    vals = terms(x.reshape(-1, 3) - origin, normal.reshape(-1, 3))
-    wq = (((t1 - t0)[:, None] * wb) * dv * length)[..., None] * wy
-    return _sums(vals, wq, k)
+    pwm = lb.pw.transpose(0, 3, 1, 2).reshape(k, 4 * (pu + 1), pv + 1)
+    cu = np.matmul(pwm, bv.transpose(0, 2, 1)).reshape(k, 4, pu + 1, nb).transpose(1, 2, 0, 3).reshape(4, pu + 1, k * nb)
+    cv = np.matmul(pwm, dbv.transpose(0, 2, 1)).reshape(k, 4, pu + 1, nb).transpose(1, 2, 0, 3).reshape(4, pu + 1, k * nb)
+    # the horizontal segments [κ, u] (forwards, their direction in the weight), in equal parts
+    a = np.repeat(lb.left, nb)
+    b = su.ravel()
+    direction = np.sign(b - a)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    f = np.arange(parts + 1) / parts
+    ends = lo + (hi - lo) * f[:, None]  # (parts+1, k·nb)
+    ra = ends[:-1].ravel()
+    rb = ends[1:].ravel()
+    cu = restrict(np.tile(cu, parts), ra, rb)  # (4, pu+1, parts·k·nb)
+    cv = restrict(np.tile(cv, parts), ra, rb)
+    tab, dtab, wl = gauss_bernstein(pu, nl)
+    h = np.matmul(tab, cu)  # (4, nl, parts·k·nb)
+    hu = np.matmul(dtab, cu)
+    hv = np.matmul(tab, cv)
+    x, normal = _geometry(h, hu, hv, origin, np.tile(np.repeat(lb.sign, nb), parts))
+    vals = terms(x.reshape(3, -1), normal.reshape(3, -1)).reshape(-1, nl, parts * k * nb)
+    # weight of each boundary point: the piece's Gauss weight, v'(τ), the v-map, the direction
+    wq = (((t1 - t0)[:, None] * wb) * dv * dtv).ravel() * direction
+    s = (np.matmul(wl, vals) * np.tile(wq, parts)).reshape(-1, parts * k, nb).sum(axis=2)
+    s = s.reshape(-1, parts, k).sum(axis=1)
+    if not with_abs:
+        return s, None
+    a_ = (np.matmul(wl, np.abs(vals)) * np.tile(np.abs(wq), parts)).reshape(-1, parts * k, nb).sum(axis=2)
+    return s, a_.reshape(-1, parts, k).sum(axis=1)

@@ -25,19 +25,22 @@ def moment_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    x : (n, 3) float, points relative to the RIM origin
-    normal : (n, 3) float, outward ``S_u × S_v`` (not normalised: it carries the area element)
+    x : (3, n) float, points relative to the RIM origin (component-major)
+    normal : (3, n) float, outward ``S_u × S_v`` (not normalised: it carries the area element)
     Returns
     -------
     (14, n) float; multiply by the parametric quadrature weights and sum.
     """
-    xn = np.einsum("ij,ij->i", x, normal)
-    out = np.empty((N_ROWS, x.shape[0]))
-    out[0] = np.linalg.norm(normal, axis=1)
+    xn = x[0] * normal[0] + x[1] * normal[1] + x[2] * normal[2]
+    out = np.empty((N_ROWS, x.shape[1]))
+    out[0] = np.sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
     out[1] = xn / 3.0
-    out[2:5] = (x * (xn / 4.0)[:, None]).T
+    x4 = xn / 4.0
+    out[2] = x[0] * x4
+    out[3] = x[1] * x4
+    out[4] = x[2] * x4
     xn5 = xn / 5.0
     for r, (i, j) in enumerate(_PAIRS, start=5):
-        out[r] = x[:, i] * x[:, j] * xn5
-    out[11:14] = normal.T
+        out[r] = x[i] * x[j] * xn5
+    out[11:14] = normal
     return out

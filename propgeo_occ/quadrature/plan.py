@@ -23,7 +23,7 @@ import numpy as np
 from ..nurbs.bezier import bezier_patches_stacked
 from ..nurbs.parammap import map_params
 from ..nurbs.surface import affine_map
-from .blocks import LineBlocks, TensorBlocks, concat_blocks
+from .blocks import LineBlocks, TensorBlocks, concat_blocks, restrict_patches, to_local
 from .cells import face_cells
 
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
@@ -155,15 +155,21 @@ def _face_patches(faces):
     return out
 
 
-def _local_patch(face, u: np.ndarray, v: np.ndarray, bu: np.ndarray, bv: np.ndarray):
-    """Patch index and its NURBS intervals (k, 4) for trimming-space points (the cells' mid
-    points)."""
-    maps = face.param_map
-    un = u if maps[0] is None else maps[0].forward(u)[0]
-    vn = v if maps[1] is None else maps[1].forward(v)[0]
-    iu = np.clip(np.searchsorted(bu, un, side="right") - 1, 0, bu.size - 2)
-    iv = np.clip(np.searchsorted(bv, vn, side="right") - 1, 0, bv.size - 2)
-    return iu * (bv.size - 1) + iv, np.column_stack([bu[iu], bu[iu + 1], bv[iv], bv[iv + 1]])
+def _cell_maps(face, cells, k: np.ndarray, j: np.ndarray, bu: np.ndarray, bv: np.ndarray):
+    """Patch index of cells (k, j) and their maps from trimming space to the patch's local
+    parameters: (idx, umap (n, 5), vmap (n, 5)), see :class:`LineBlocks`."""
+    out = []
+    for d, (grid, br, cell) in enumerate(((cells.grid_u, bu, k), (cells.grid_v, bv, j))):
+        m = face.param_map[d]
+        mid = 0.5 * (grid[cell] + grid[cell + 1])
+        nurbs = mid if m is None else m.forward(mid)[0]
+        i = np.clip(np.searchsorted(br, nurbs, side="right") - 1, 0, br.size - 2)
+        maps = np.empty((cell.size, 5))
+        maps[:, :3] = map_params(m)
+        maps[:, 3], maps[:, 4] = br[i], br[i + 1]
+        out.append((i, maps))
+    (iu, umap), (iv, vmap) = out
+    return iu * (bv.size - 1) + iv, umap, vmap
 
 
 def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> SolidPlan:
@@ -192,31 +198,26 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
         sign = face.sign
         pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
         if not face.is_trimmed:
-            mu, mv = bu.size - 1, bv.size - 1
-            iu, iv = np.divmod(np.arange(mu * mv), mv)
-            box = np.column_stack([bu[iu], bu[iu + 1], bv[iv], bv[iv + 1]])
-            m = box.shape[0]
-            tb = TensorBlocks(pw, np.full(m, f), np.full(m, sign), np.ones(m), box, np.zeros((m, 2, 3)),
-                              box.copy(), np.zeros(m, int), np.zeros(m, bool))
+            m = pw.shape[0]
+            tb = TensorBlocks(pw, np.full(m, f), np.full(m, sign), np.ones(m), np.zeros(m, int), np.zeros(m, bool))
             parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(trule)), []).append(tb)
             continue
         cells = face_cells(face)
-        maps = np.array([map_params(m) for m in face.param_map])  # (2, 3)
-        used = [cells.rect_cell] + [lp.cell for lp in cells.lines]
-        n_cells += np.unique(np.concatenate(used)[:, 0] * cells.grid_v.size + np.concatenate(used)[:, 1]).size
+        used = np.concatenate([cells.rect_cell] + [lp.cell for lp in cells.lines])
+        n_cells += np.unique(used[:, 0] * cells.grid_v.size + used[:, 1]).size
         if cells.rects.shape[0]:
             k, j = cells.rect_cell.T
-            idx, brk = _local_patch(face, 0.5 * (cells.grid_u[k] + cells.grid_u[k + 1]),
-                                    0.5 * (cells.grid_v[j] + cells.grid_v[j + 1]), bu, bv)
+            idx, umap, vmap = _cell_maps(face, cells, k, j, bu, bv)
             m = idx.size
-            tb = TensorBlocks(pw[idx], np.full(m, f), np.full(m, sign), cells.rect_weight, cells.rects,
-                              np.broadcast_to(maps, (m, 2, 3)).copy(), brk, np.zeros(m, int), cells.rect_gap)
+            box = np.column_stack([to_local(cells.rects[:, 0], umap)[0], to_local(cells.rects[:, 1], umap)[0],
+                                   to_local(cells.rects[:, 2], vmap)[0], to_local(cells.rects[:, 3], vmap)[0]])
+            tb = TensorBlocks(restrict_patches(pw[idx], box), np.full(m, f), np.full(m, sign), cells.rect_weight,
+                              np.zeros(m, int), cells.rect_gap)
             parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(trule)), []).append(tb)
         for lp in cells.lines:
             k, j = lp.cell.T
-            idx, brk = _local_patch(face, 0.5 * (cells.grid_u[k] + cells.grid_u[k + 1]),
-                                    0.5 * (cells.grid_v[j] + cells.grid_v[j + 1]), bu, bv)
-            m = idx.size
+            idx, umap, vmap = _cell_maps(face, cells, k, j, bu, bv)
+            left = to_local(cells.grid_u[k], umap)[0]
             w = lp.pw[..., 2]
             rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
             p_c = lp.pw.shape[1] - 1
@@ -226,9 +227,8 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
                     continue
                 rule = line_rule(trule, plane, pu + pv, p_c, rat)
                 mm = int(sel.sum())
-                lb = LineBlocks(pw[idx[sel]], np.full(mm, f), np.full(mm, sign), lp.pw[sel], lp.t[sel],
-                                cells.grid_u[k[sel]], np.broadcast_to(maps, (mm, 2, 3)).copy(), brk[sel],
-                                np.zeros(mm, int), np.ones(mm, int), lp.gap[sel])
+                lb = LineBlocks(pw[idx[sel]], np.full(mm, f), np.full(mm, sign), lp.pw[sel], lp.t[sel], left[sel],
+                                umap[sel], vmap[sel], np.zeros(mm, int), np.ones(mm, int), lp.gap[sel])
                 parts.setdefault((BlockKind.LINE, pu, pv, p_c, rule_for(rule)), []).append(lb)
     groups = []
     for key, items in parts.items():

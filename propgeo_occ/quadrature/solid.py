@@ -78,7 +78,7 @@ def _evaluate(group: BlockGroup, origin, terms, need_lo: bool) -> _Evaluated:
     f = tensor_sums if group.kind is BlockKind.TENSOR else line_sums
     hi_rule = group.rule.raised()
     hi, ab = f(group.blocks, hi_rule.a, hi_rule.b, origin, terms)
-    lo = f(group.blocks, group.rule.a, group.rule.b, origin, terms)[0] if need_lo and not group.rule.is_exact else hi
+    lo = f(group.blocks, group.rule.a, group.rule.b, origin, terms, False)[0] if need_lo and not group.rule.is_exact else hi
     return _Evaluated(group, lo, hi, ab)
 
 
