@@ -50,15 +50,14 @@ def test_trimmed_piecewise_surface_is_exact():
 
 
 def test_without_boundary_split_the_error_is_visible(monkeypatch):
-    monkeypatch.setattr(cells, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
+    monkeypatch.setattr(cells, "_crossings", lambda pw, face, grids: (np.zeros(0, int), np.zeros(0)))
     assert abs(_area(_face()) - _reference()) / _reference() > 1e-8
 
 
 def test_without_cells_the_error_is_visible(monkeypatch):
     """One strip for the whole face: the horizontal segments then cross the C1 knot lines."""
-    original = cells._grid
-    monkeypatch.setattr(cells, "_grid", lambda lo, hi, knots, tol: original(lo, hi, knots[:0], tol))
-    monkeypatch.setattr(cells, "piece_crossings", lambda pw, ku, kv: (np.zeros(0, int), np.zeros(0)))
+    original = cells._grids
+    monkeypatch.setattr(cells, "_grids", lambda lo, hi, knots, tol: original(lo, hi, [k[:0] for k in knots], tol))
     assert abs(_area(_face()) - _reference()) / _reference() > 1e-8
 
 

@@ -21,17 +21,16 @@ from math import ceil
 import numpy as np
 
 from ..nurbs.bezier import bezier_patches_stacked
-from ..nurbs.parammap import map_params
-from ..nurbs.surface import affine_map
+from ..nurbs.parammap import forward_many, map_params
 from .blocks import LineBlocks, TensorBlocks, concat_blocks, restrict_patches, to_local
-from .cells import face_cells
+from .cells import solid_cells
 
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
 # second moments of 90° rational arcs reach round-off at 14-16 points per span.
 RATIONAL_ORDER = 16
 MAX_DEFAULT_ORDER = 24  # high-degree CAD surfaces: beyond this the a-posteriori check decides
 MOMENT_DEGREE = 2  # highest monomial degree among the moments (second moments)
-START_ORDER = 8  # trimming pieces first try this many points along the piece (most are short)
+START_ORDER = 8  # pieces on curved faces first try this many points along the piece (most are short)
 
 
 class BlockKind(Enum):
@@ -86,29 +85,46 @@ def _poly_order(total_degree: int) -> int:
 
 
 def tensor_rules(degrees: tuple[int, int], ctrl: np.ndarray, weights: np.ndarray,
-                 rational_order: int = RATIONAL_ORDER, moment_degree: int = MOMENT_DEGREE) -> list[Rule]:
+                 rational_order: int = RATIONAL_ORDER, moment_degree: int = MOMENT_DEGREE) -> np.ndarray:
     """Rules for k surfaces of equal degrees and net shape: ctrl (k, nu, nv, 3), weights
-    (k, nu, nv). Straight translational directions are exact (the moments are polynomial and
-    the area element is constant along them)."""
+    (k, nu, nv) → (k, 4) int rows ``(a, b, exact_u, exact_v)`` (:func:`as_rule`). Straight
+    translational directions are exact (the moments are polynomial and the area element is
+    constant along them)."""
     k3 = moment_degree + 3
     cap = max(MAX_DEFAULT_ORDER, rational_order)
-    tol = 1e-14 * weights.max(axis=(1, 2))
-    size = np.abs(ctrl).max(axis=(1, 2, 3))
+    k = len(ctrl)
+    tol = 1e-14 * weights.reshape(k, -1).max(axis=1)
+    size = np.abs(ctrl.reshape(k, -1)).max(axis=1)
     size = np.where(size > 0, size, 1.0)
-    orders, exact = [], []
+    out = np.zeros((k, 4), int)
     for d, p in enumerate(degrees):
-        rational = np.ptp(weights, axis=1 + d).max(axis=1) > tol
+        rational = (weights.max(axis=1 + d) - weights.min(axis=1 + d)).max(axis=1) > tol
         n = _poly_order(k3 * p - 1)
-        n_d = np.where(rational | (p >= 2), max(n, rational_order), n)
-        orders.append(np.minimum(n_d, cap))
+        out[:, d] = min(max(n, rational_order) if p >= 2 else n, cap)
         if p == 1:
+            out[rational, d] = min(max(n, rational_order), cap)
             c = ctrl if d == 1 else ctrl.transpose(0, 2, 1, 3)
             diff = c[:, :, 1:] - c[:, :, :-1]
-            trans = np.abs(diff - diff[:, :1]).max(axis=(1, 2, 3)) <= 1e-14 * size
-            exact.append(~rational & trans)
-        else:
-            exact.append(np.zeros(len(ctrl), bool))
-    return [Rule(int(a), int(b), (bool(ea), bool(eb))) for a, b, ea, eb in zip(orders[0], orders[1], exact[0], exact[1])]
+            trans = np.abs(diff - diff[:, :1]).reshape(k, -1).max(axis=1) <= 1e-14 * size
+            out[:, 2 + d] = ~rational & trans
+    return out
+
+
+def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a small non-negative int array and the inverse index (one int key per
+    row: np.unique(axis=0) is slow on small arrays)."""
+    if rows.shape[0] == 0:
+        return rows, np.zeros(0, int)
+    rows = rows.astype(np.int64)
+    base = int(rows.max()) + 1
+    key = rows @ (base ** np.arange(rows.shape[1], dtype=np.int64))
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    return rows[first], inv.ravel()
+
+
+def as_rule(row) -> Rule:
+    """A :class:`Rule` from a row ``(a, b, exact_a, exact_b)``."""
+    return Rule(int(row[0]), int(row[1]), (bool(row[2]), bool(row[3])))
 
 
 def plane_rule(moment_degree: int = MOMENT_DEGREE) -> Rule:
@@ -136,106 +152,156 @@ def _signature(surface) -> tuple:
     return (surface.degree_u, surface.degree_v, surface.ctrl.shape, surface.knots_u.tobytes(), surface.knots_v.tobytes())
 
 
-def _face_patches(faces):
-    """Bezier patches of every face's surface, extracted by signature group: per face
-    (pw (m, pu+1, pv+1, 4), breaks_u, breaks_v) and its tensor rule."""
+def _planes(ctrl: np.ndarray, weights: np.ndarray, rtol: float = 1e-14) -> np.ndarray:
+    """Which of k bilinear surfaces (k, 2, 2, 3) are plane patches (parallelograms, equal
+    weights): their maps are affine (see :func:`~propgeo_occ.nurbs.surface.affine_map`)."""
+    if ctrl.shape[1:3] != (2, 2):
+        return np.zeros(len(ctrl), bool)
+    skew = np.linalg.norm(ctrl[:, 1, 1] - ctrl[:, 1, 0] - ctrl[:, 0, 1] + ctrl[:, 0, 0], axis=1)
+    diag = np.linalg.norm(ctrl[:, 1, 1] - ctrl[:, 0, 0], axis=1)
+    flat = np.ptp(weights.reshape(len(ctrl), -1), axis=1) <= 1e-14 * weights.reshape(len(ctrl), -1).max(axis=1)
+    return (skew <= rtol * diag) & flat
+
+
+@dataclass(slots=True)
+class _SurfaceGroup:
+    """Faces whose surfaces share degrees, net shape and knots, extracted together."""
+
+    ids: np.ndarray  # face indices
+    pw: np.ndarray  # (k, m, pu+1, pv+1, 4)
+    bu: np.ndarray
+    bv: np.ndarray
+    rules: np.ndarray  # (k, 4) rows (a, b, exact_u, exact_v) of the rectangles' rule
+    plane: np.ndarray  # (k,) unmapped plane patches
+
+
+def _surface_groups(faces, mapped: np.ndarray) -> list[_SurfaceGroup]:
     groups: dict[tuple, list[int]] = {}
     for f, face in enumerate(faces):  # bookkeeping over faces
         groups.setdefault(_signature(face.surface), []).append(f)
-    out: list = [None] * len(faces)
+    out = []
+    plane_row = np.array([*(lambda r: (r.a, r.b, *r.exact))(plane_rule())])
     for ids in groups.values():
         s0 = faces[ids[0]].surface
         ctrl = np.stack([faces[f].surface.ctrl for f in ids])
         w = np.stack([faces[f].surface.weights for f in ids])
         net = np.concatenate([ctrl * w[..., None], w[..., None]], axis=3)
         pw, bu, bv = bezier_patches_stacked(s0.degree_u, s0.degree_v, s0.knots_u, s0.knots_v, net)
+        ids = np.array(ids)
         rules = tensor_rules((s0.degree_u, s0.degree_v), ctrl, w)
-        for i, f in enumerate(ids):
-            out[f] = (pw[i], bu, bv, rules[i])
+        rules[:, 2:] &= ~mapped[ids]  # an angle map makes a direction inexact
+        plane = _planes(ctrl, w) & ~mapped[ids].any(axis=1)
+        rules[plane] = plane_row
+        out.append(_SurfaceGroup(ids, pw, bu, bv, rules, plane))
     return out
 
 
-def _cell_maps(face, cells, k: np.ndarray, j: np.ndarray, bu: np.ndarray, bv: np.ndarray):
-    """Patch index of cells (k, j) and their maps from trimming space to the patch's local
-    parameters: (idx, umap (n, 5), vmap (n, 5)), see :class:`LineBlocks`."""
+def _item_maps(maps: np.ndarray, box: np.ndarray, bu: np.ndarray, bv: np.ndarray):
+    """Patch (iu, iv) of items whose cells are ``box`` (n, 4) in trimming space, and their maps
+    to the patch's local parameters: ((iu, iv), umap (n, 5), vmap (n, 5)), see
+    :class:`LineBlocks`. ``maps`` (n, 2, 3) the faces' angle maps."""
     out = []
-    for d, (grid, br, cell) in enumerate(((cells.grid_u, bu, k), (cells.grid_v, bv, j))):
-        m = face.param_map[d]
-        mid = 0.5 * (grid[cell] + grid[cell + 1])
-        nurbs = mid if m is None else m.forward(mid)[0]
+    for d, br in enumerate((bu, bv)):
+        mid = 0.5 * (box[:, 2 * d] + box[:, 2 * d + 1])
+        nurbs = forward_many(mid, maps[:, d, 0], maps[:, d, 1], maps[:, d, 2])[0]
         i = np.clip(np.searchsorted(br, nurbs, side="right") - 1, 0, br.size - 2)
-        maps = np.empty((cell.size, 5))
-        maps[:, :3] = map_params(m)
-        maps[:, 3], maps[:, 4] = br[i], br[i + 1]
-        out.append((i, maps))
+        m = np.empty((mid.size, 5))
+        m[:, :3] = maps[:, d]
+        m[:, 3], m[:, 4] = br[i], br[i + 1]
+        out.append((i, m))
     (iu, umap), (iv, vmap) = out
-    return iu * (bv.size - 1) + iv, umap, vmap
+    return iu, iv, umap, vmap
 
 
 def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> SolidPlan:
-    """Blocks of every face of ``solid`` with their rules.
+    """Blocks of every face of ``solid`` with their rules, built for all faces at once.
 
     ``polynomial``: the integrand belongs to the moments' family (monomials of degree ≤ 2 times
     the normal or the area element), so the exactness claims hold; otherwise every direction is
     checked. ``gauss_points`` forces that rule everywhere (the paper's fixed rule)."""
     faces = solid.faces
-    patches = _face_patches(faces)
+    n = len(faces)
+    maps = np.array([[map_params(m) for m in f.param_map] for f in faces]).reshape(n, 2, 3)
+    sgroups = _surface_groups(faces, maps[:, :, 2] > 0)
     parts: dict[tuple, list] = {}
-    n_cells = 0
 
     def rule_for(r: Rule) -> Rule:
         if gauss_points:
             return Rule(gauss_points, gauss_points)
         return r if polynomial else Rule(r.a, r.b)
 
-    for f, face in enumerate(faces):  # bookkeeping over faces: each gives a few block arrays
-        pw, bu, bv, trule = patches[f]
-        plane = face.param_map == (None, None) and affine_map(face.surface) is not None
-        if plane:
-            trule = plane_rule()
-        mapped = tuple(m is not None for m in face.param_map)
-        trule = Rule(trule.a, trule.b, (trule.exact[0] and not mapped[0], trule.exact[1] and not mapped[1]))
-        sign = face.sign
-        pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
-        if not face.is_trimmed:
-            m = pw.shape[0]
-            tb = TensorBlocks(pw, np.full(m, f), np.full(m, sign), np.ones(m), np.zeros(m, int), np.zeros(m, bool))
-            parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(trule)), []).append(tb)
-            continue
-        cells = face_cells(face)
-        used = np.concatenate([cells.rect_cell] + [lp.cell for lp in cells.lines])
-        n_cells += np.unique(used[:, 0] * cells.grid_v.size + used[:, 1]).size
-        if cells.rects.shape[0]:
-            k, j = cells.rect_cell.T
-            idx, umap, vmap = _cell_maps(face, cells, k, j, bu, bv)
-            m = idx.size
-            box = np.column_stack([to_local(cells.rects[:, 0], umap)[0], to_local(cells.rects[:, 1], umap)[0],
-                                   to_local(cells.rects[:, 2], vmap)[0], to_local(cells.rects[:, 3], vmap)[0]])
-            tb = TensorBlocks(restrict_patches(pw[idx], box), np.full(m, f), np.full(m, sign), cells.rect_weight,
-                              np.zeros(m, int), cells.rect_gap)
-            parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(trule)), []).append(tb)
-        for lp in cells.lines:
-            k, j = lp.cell.T
-            idx, umap, vmap = _cell_maps(face, cells, k, j, bu, bv)
-            left = to_local(cells.grid_u[k], umap)[0]
-            w = lp.pw[..., 2]
-            rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
-            p_c = lp.pw.shape[1] - 1
-            for rat in (False, True):
-                sel = rational == rat
-                if not np.any(sel):
+    sign = np.array([f.sign for f in faces])
+    trimmed = np.array([f.is_trimmed for f in faces])
+    where = np.empty((n, 2), int)  # (surface group, index in it) of every face
+    for g, sg in enumerate(sgroups):
+        where[sg.ids, 0], where[sg.ids, 1] = g, np.arange(sg.ids.size)
+    for sg in sgroups:  # untrimmed faces: all their patches, by rule
+        pu, pv = sg.pw.shape[2] - 1, sg.pw.shape[3] - 1
+        local = np.flatnonzero(~trimmed[sg.ids])
+        rows, inv = _unique_rows(sg.rules[local])
+        for r, row in enumerate(rows):
+            rule, sel = as_rule(row), local[inv == r]
+            m = sg.pw.shape[1]
+            f = np.repeat(sg.ids[sel], m)
+            tb = TensorBlocks(sg.pw[sel].reshape(-1, *sg.pw.shape[2:]), f, sign[f], np.ones(f.size), np.zeros(f.size, int),
+                              np.zeros(f.size, bool))
+            parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
+    tids = np.flatnonzero(trimmed)
+    n_cells = 0
+    if tids.size:
+        knots = []
+        for f in tids:  # over trimmed faces: their knot lines in trimming space
+            sg = sgroups[where[f, 0]]
+            inner = [sg.bu[1:-1], sg.bv[1:-1]]
+            knots.append(tuple(k if m is None else m.inverse(k) for k, m in zip(inner, faces[f].param_map)))
+        cells = solid_cells([faces[f] for f in tids], knots)
+        items = [("rect", tids[cells.rect_face], cells.rect_cell_box, None)] + \
+                [("line", tids[lp.face], lp.cell_box, lp) for lp in cells.lines]
+        span = int(max(np.diff(cells.u_start).max(), np.diff(cells.v_start).max()))
+        used = np.concatenate([(cells.rect_face * span + cells.rect_cell[:, 0]) * span + cells.rect_cell[:, 1]]
+                              + [(lp.face * span + lp.cell[:, 0]) * span + lp.cell[:, 1] for lp in cells.lines])
+        n_cells = int(np.unique(used).size)
+        for kind, fidx, box, lp in items:
+            for g in np.unique(where[fidx, 0]):
+                sg = sgroups[g]
+                sel = np.flatnonzero(where[fidx, 0] == g)
+                f = fidx[sel]
+                iu, iv, umap, vmap = _item_maps(maps[f], box[sel], sg.bu, sg.bv)
+                pw = sg.pw[where[f, 1], iu * (sg.bv.size - 1) + iv]
+                pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
+                frule = sg.rules[where[f, 1]]
+                if kind == "rect":
+                    r = cells.rects[sel]
+                    local = np.column_stack([to_local(r[:, 0], umap)[0], to_local(r[:, 1], umap)[0],
+                                             to_local(r[:, 2], vmap)[0], to_local(r[:, 3], vmap)[0]])
+                    rows, inv = _unique_rows(frule)
+                    for ri, row in enumerate(rows):
+                        rule, s = as_rule(row), inv == ri
+                        tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
+                                          np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
+                        parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
                     continue
-                rule = line_rule(trule, plane, pu + pv, p_c, rat)
-                mm = int(sel.sum())
-                lb = LineBlocks(pw[idx[sel]], np.full(mm, f), np.full(mm, sign), lp.pw[sel], lp.t[sel], left[sel],
-                                umap[sel], vmap[sel], np.zeros(mm, int), np.ones(mm, int), lp.gap[sel])
-                parts.setdefault((BlockKind.LINE, pu, pv, p_c, rule_for(rule)), []).append(lb)
+                piece = lp.pw[sel]
+                w = piece[..., 2]
+                rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
+                plane = sg.plane[where[f, 1]]
+                left = to_local(box[sel, 0], umap)[0]
+                p_c = piece.shape[1] - 1
+                rows, inv = _unique_rows(np.column_stack([frule, plane, rational]))
+                for ri, row in enumerate(rows):
+                    s = inv == ri
+                    key = (as_rule(row[:4]), bool(row[4]), bool(row[5]))
+                    rule = line_rule(key[0], key[1], pu + pv, p_c, key[2])
+                    mm = int(s.sum())
+                    lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], lp.t[sel][s], left[s], umap[s], vmap[s],
+                                    np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
+                    parts.setdefault((BlockKind.LINE, pu, pv, p_c, key[1], rule_for(rule)), []).append(lb)
     groups = []
     for key, items in parts.items():
-        rule, blocks = key[-1], concat_blocks(items)
-        if key[0] is BlockKind.LINE and not rule.exact[0] and rule.a > START_ORDER and not gauss_points:
+        rule, blocks = key[-1], concat_blocks(items) if len(items) > 1 else items[0]
+        curved = key[0] is BlockKind.LINE and not key[4]  # pieces on planes take their own order
+        if curved and not rule.exact[0] and rule.a > START_ORDER and not gauss_points:
             groups.append(BlockGroup(key[0], Rule(START_ORDER, rule.b, rule.exact), blocks, escalate=rule))
         else:
             groups.append(BlockGroup(key[0], rule, blocks))
-    groups = tuple(groups)
-    return SolidPlan(groups, len(faces), n_cells)
+    return SolidPlan(tuple(groups), n, n_cells)

@@ -111,5 +111,10 @@ class Solid:
 
     def control_box(self) -> np.ndarray:
         """(2, 3) box of all control points; it contains the solid (convex-hull property)."""
-        pts = np.concatenate([f.surface.ctrl.reshape(-1, 3) for f in self.faces])
-        return np.array([pts.min(0), pts.max(0)])
+        box = self.cache.get("control_box")
+        if box is None:
+            pts = np.concatenate([f.surface.ctrl.reshape(-1, 3) for f in self.faces])
+            box = np.array([pts.min(0), pts.max(0)])
+            box.flags.writeable = False
+            self.cache["control_box"] = box
+        return box
