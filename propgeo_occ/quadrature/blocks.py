@@ -29,7 +29,7 @@ import numpy as np
 
 from ..nurbs.bezier import bernstein_ders, split_bezier
 from ..nurbs.parammap import forward_many
-from .rules import gauss_bernstein, gauss_legendre
+from .rules import gauss_bernstein
 
 CHUNK_POINTS = 1 << 17  # surface evaluations per batch: some 60 MB of temporaries
 
@@ -77,8 +77,8 @@ class LineBlocks:
 
     pw : (k, pu+1, pv+1, 4) homogeneous control of the cell's whole patch
     face, sign, level, gap : as for :class:`TensorBlocks`
-    piece : (k, p+1, 3) homogeneous Bezier control of the trimming piece (trimming space)
-    t : (k, 2) the piece's sub-interval
+    piece : (k, p+1, 3) homogeneous Bezier control of the trimming piece, restricted to the part
+        that lies in the cell (trimming space)
     left : (k,) the strip's left edge κ, in the patch's local u parameter
     umap, vmap : (k, 5) trimming space → local patch parameter: ``(theta0, span sweep, n_spans,
         lo, hi)``, an angle map (n_spans = 0: the identity) then the patch's NURBS interval
@@ -89,7 +89,6 @@ class LineBlocks:
     face: np.ndarray
     sign: np.ndarray
     piece: np.ndarray
-    t: np.ndarray
     left: np.ndarray
     umap: np.ndarray
     vmap: np.ndarray
@@ -107,9 +106,8 @@ class LineBlocks:
         """Every piece halved (direction 0) and its horizontal rule doubled (direction 1)."""
         out = self
         if directions[0]:
-            mid = 0.5 * (self.t[:, 0] + self.t[:, 1])
-            t = np.concatenate([np.column_stack([self.t[:, 0], mid]), np.column_stack([mid, self.t[:, 1]])])
-            out = replace(concat_blocks([self, self]), t=t)
+            left, right = split_bezier(self.piece)
+            out = replace(concat_blocks([self, self]), piece=np.concatenate([left, right]))
         return replace(out, level=out.level + 1, parts=out.parts * 2 if directions[1] else out.parts)
 
 
@@ -163,18 +161,25 @@ def restrict_patches(pw: np.ndarray, box: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(c.transpose(3, 0, 2, 1))
 
 
-def _cross(a, b):
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def _geometry(h, hu, hv, origin, sign):
-    """Points relative to ``origin`` and oriented S_u × S_v, component-major (3, ...), from
-    homogeneous values and derivatives (4, ...); ``sign`` broadcasts against the points."""
-    w = h[3]
-    x = h[:3] / w
-    xu = (hu[:3] - x * hu[3]) / w
-    xv = (hv[:3] - x * hv[3]) / w
-    return x - origin.reshape((3,) + (1,) * (x.ndim - 1)), _cross(xu, xv) * sign
+    """Points relative to ``origin`` and oriented S_u × S_v, component-major (3, n), from
+    homogeneous values and derivatives (4, ...); ``sign`` broadcasts against the points.
+    ``S_u = (H_u − x w_u) / w``: the normal is ``(A × B) / w²`` with A, B the numerators."""
+    h, hu, hv = h.reshape(4, -1), hu.reshape(4, -1), hv.reshape(4, -1)
+    r = 1.0 / h[3]
+    x = h[:3] * r
+    a = hu[:3] - x * hu[3]
+    b = hv[:3] - x * hv[3]
+    n = np.empty_like(a)
+    np.multiply(a[1], b[2], out=n[0])
+    n[0] -= a[2] * b[1]
+    np.multiply(a[2], b[0], out=n[1])
+    n[1] -= a[0] * b[2]
+    np.multiply(a[0], b[1], out=n[2])
+    n[2] -= a[1] * b[0]
+    n *= r * r * sign
+    x -= origin[:, None]
+    return x, n
 
 
 def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, with_abs: bool = True):
@@ -187,7 +192,7 @@ def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, w
     step = max(1, CHUNK_POINTS // (nu * nv))
     out, out_abs = [], []
     for c in range(0, len(tb), step):  # chunks of blocks bound the memory
-        part = tb.take(slice(c, c + step))
+        part = tb if step >= len(tb) else tb.take(slice(c, c + step))
         k = len(part)
         p = part.pw.transpose(3, 1, 2, 0)  # (4, pu+1, pv+1, k)
         t = np.matmul(bv, p)  # (4, pu+1, nv, k)
@@ -196,8 +201,8 @@ def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, w
         h = np.matmul(bu, flat)  # (4, nu, nv·k)
         hu = np.matmul(dbu, flat)
         hv = np.matmul(bu, tv.reshape(4, pu + 1, nv * k))
-        x, normal = _geometry(h, hu, hv, origin, np.tile(part.sign, nv))
-        vals = terms(x.reshape(3, -1), normal.reshape(3, -1)).reshape(-1, nu * nv, k)
+        x, normal = _geometry(h, hu, hv, origin, np.tile(part.sign, nu * nv))
+        vals = terms(x, normal).reshape(-1, nu * nv, k)
         out.append(np.matmul(w, vals) * part.weight)
         if with_abs:
             out_abs.append(np.matmul(w, np.abs(vals)) * np.abs(part.weight))
@@ -208,9 +213,12 @@ def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms, with_
     """Integrals (rows, k) and, with ``with_abs``, sums of |contributions| (rows, k) over every
     trimming piece (else None)."""
     out, out_abs, order = [], [], []
-    for parts in np.unique(lb.parts):
-        sel = np.flatnonzero(lb.parts == parts)
+    uniform = bool(np.all(lb.parts == lb.parts[0]))
+    for parts in (lb.parts[:1] if uniform else np.unique(lb.parts)):
+        sel = np.arange(len(lb)) if uniform else np.flatnonzero(lb.parts == parts)
         step = max(1, CHUNK_POINTS // (nb * nl * int(parts)))
+        if uniform and step >= sel.size:  # one chunk: no gathering
+            return _line_chunk(lb, nb, nl, int(parts), origin, terms, with_abs)
         for c in range(0, sel.size, step):  # chunks of pieces bound the memory
             idx = sel[c : c + step]
             s, a = _line_chunk(lb.take(idx), nb, nl, int(parts), origin, terms, with_abs)
@@ -226,9 +234,7 @@ def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, wit
     p = lb.piece.shape[1] - 1
     pu, pv = lb.pw.shape[1] - 1, lb.pw.shape[2] - 1
     # boundary points: the pieces at their Gauss nodes (trimming space)
-    xb, wb = gauss_legendre(nb)
-    t0, t1 = lb.t[:, 0], lb.t[:, 1]
-    bc, dbc = bernstein_ders(p, t0[:, None] + (t1 - t0)[:, None] * xb)  # (k, nb, p+1)
+    bc, dbc, wb = gauss_bernstein(p, nb)
     hq = np.matmul(bc, lb.piece)  # (k, nb, 3)
     dhq = np.matmul(dbc, lb.piece)
     q = hq[..., :2] / hq[..., 2:]
@@ -255,10 +261,10 @@ def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, wit
     h = np.matmul(tab, cu)  # (4, nl, parts·k·nb)
     hu = np.matmul(dtab, cu)
     hv = np.matmul(tab, cv)
-    x, normal = _geometry(h, hu, hv, origin, np.tile(np.repeat(lb.sign, nb), parts))
-    vals = terms(x.reshape(3, -1), normal.reshape(3, -1)).reshape(-1, nl, parts * k * nb)
+    x, normal = _geometry(h, hu, hv, origin, np.tile(np.repeat(lb.sign, nb), parts * nl))
+    vals = terms(x, normal).reshape(-1, nl, parts * k * nb)
     # weight of each boundary point: the piece's Gauss weight, v'(τ), the v-map, the direction
-    wq = (((t1 - t0)[:, None] * wb) * dv * dtv).ravel() * direction
+    wq = (wb * dv * dtv).ravel() * direction
     s = (np.matmul(wl, vals) * np.tile(wq, parts)).reshape(-1, parts * k, nb).sum(axis=2)
     s = s.reshape(-1, parts, k).sum(axis=1)
     if not with_abs:

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..nurbs.bezier import bezier_patches_stacked
 from ..nurbs.parammap import forward_many, map_params
-from .blocks import LineBlocks, TensorBlocks, concat_blocks, restrict_patches, to_local
+from .blocks import LineBlocks, TensorBlocks, concat_blocks, restrict, restrict_patches, to_local
 from .cells import solid_cells
 
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
@@ -281,7 +281,8 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
                                           np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
                         parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
                     continue
-                piece = lp.pw[sel]
+                t = lp.t[sel]
+                piece = restrict(lp.pw[sel].transpose(2, 1, 0), t[:, 0], t[:, 1]).transpose(2, 1, 0)
                 w = piece[..., 2]
                 rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
                 plane = sg.plane[where[f, 1]]
@@ -293,7 +294,7 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
                     key = (as_rule(row[:4]), bool(row[4]), bool(row[5]))
                     rule = line_rule(key[0], key[1], pu + pv, p_c, key[2])
                     mm = int(s.sum())
-                    lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], lp.t[sel][s], left[s], umap[s], vmap[s],
+                    lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], left[s], umap[s], vmap[s],
                                     np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
                     parts.setdefault((BlockKind.LINE, pu, pv, p_c, key[1], rule_for(rule)), []).append(lb)
     groups = []
