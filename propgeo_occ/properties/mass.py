@@ -185,6 +185,7 @@ def mass_properties(
     gauss_points: int | None = None,
     rtol: float = 1e-15,
     closure_tol: float = CLOSURE_TOL,
+    refine: int = 0,
 ) -> MassProperties:
     """Volume, area, centroid and inertia of ``solid`` by the 3D RIM (paper eq. 42-47).
 
@@ -196,6 +197,8 @@ def mass_properties(
         spans are bisected until the a-posteriori estimate is below ``rtol`` of the totals.
     closure_tol : largest |∮ n dS| / area accepted as a closed surface (default 1e-9); beyond
         it the solid is reported as not closed instead of given a volume.
+    refine : start from every quadrature block bisected this many times (a rule 2^refine
+        times finer everywhere): for checking the error estimate against a finer rule.
 
     The polynomial moment integrands are exact for polynomial faces at the default orders;
     rational faces converge geometrically and are checked by a second, higher-order rule,
@@ -207,7 +210,8 @@ def mass_properties(
     if gauss_points is not None and not (isinstance(gauss_points, int) and 1 <= gauss_points <= 200):
         raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
     origin = solid_origin(solid)
-    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol, polynomial=True)
+    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol, polynomial=True,
+                           refine=refine)
     check_closed(solid, sums, closure_tol)
     d, e = _propagate(sums.value, closure_error(solid, sums), origin, density)
     vals, axes = principal_frame(d["inertia"])

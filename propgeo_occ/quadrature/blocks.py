@@ -32,6 +32,7 @@ from ..nurbs.parammap import forward_many
 from .rules import gauss_bernstein
 
 CHUNK_POINTS = 1 << 17  # surface evaluations per batch: some 60 MB of temporaries
+CLOSER, PROBE = 1, 2  # gap flags: closes a gap between trimming curves / only measures one
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,7 +43,9 @@ class TensorBlocks:
     face : (k,) int, owning face; sign : (k,) its orientation (±1, multiplies the normal)
     weight : (k,) float, winding weight (multiplies the measure)
     level : (k,) int, bisections so far
-    gap : (k,) bool, the block comes from a piece that closes a gap in a loop
+    gap : (k,) int, 0; CLOSER: from a piece that closes a gap in a loop (its |value| also enters
+        the estimate); PROBE: measures such a gap only (its |value| enters the estimate, its
+        value not the integral)
     """
 
     pw: np.ndarray

@@ -62,7 +62,8 @@ class LinePieces:
     t : (m, 2) the sub-interval of the piece's [0, 1] parameter lying in one cell
     face : (m,) int; cell : (m, 2) int, the cell's (strip, row) in its face's grid;
     cell_box : (m, 4) the cell ``[u0, u1, v0, v1]`` (u0 is where the horizontal segments start)
-    gap : (m,) bool, the piece closes a gap between two curves (not the file's own boundary)
+    gap : (m,) int, 1 when the piece closes a gap between two curves (not the file's own
+        boundary); rectangles may also be 2: they only measure such a gap (see the blocks)
     """
 
     pw: np.ndarray
@@ -113,7 +114,7 @@ class Cells:
         if np.any(sel):
             k, j = self.rect_cell[sel].T
             r, box = self.rects[sel], self.rect_cell_box[sel]
-            inside = np.all(r == box, axis=1) & (self.rect_weight[sel] == 1)
+            inside = np.all(r == box, axis=1) & (self.rect_weight[sel] == 1) & (self.rect_gap[sel] == 0)
             status[k[~inside], j[~inside]] = CellStatus.CUT
             status[k[inside], j[inside]] = np.maximum(status[k[inside], j[inside]], CellStatus.INSIDE)
             cells, counts = np.unique(k * shape[1] + j, return_counts=True)  # two rectangles: cut
@@ -332,6 +333,9 @@ def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
     # vertical lines; the winding number along each line is the running sum of their signs.
     nxt = _next_in_loop(_loop_key(order))
     jv = 0.5 * (pts[:, -1, 1] + pts[nxt, 0, 1])
+    jr = gv.cell(face, jv)  # a junction within tol of a row line lies on it (no sliver cells)
+    for r in (jr, jr + 1):
+        jv = np.where(np.abs(jv - gv.lines[r]) <= ftol, gv.lines[r], jv)
     idx, m, sign = _crossed_lines(pos, pos[nxt])
     rect_parts = []
     if idx.size:
@@ -355,7 +359,7 @@ def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
         k = ll[ii] - 1
         box = np.column_stack([gu.lines[k], gu.lines[k + 1], gv.lines[rr], gv.lines[rr + 1]])
         rect_parts.append((np.column_stack([box[:, :2], lo_v, hi_v]), ww[ii].astype(float), ff[ii], k, rr, box,
-                           np.zeros(ii.size, bool)))
+                           np.zeros(ii.size, int)))
 
     # Vertical segments are rectangles from the strip's left edge; horizontal ones vanish.
     rest = ~along
@@ -367,7 +371,14 @@ def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
         k, r = strip[s], row[s]
         box = np.column_stack([gu.lines[k], gu.lines[k + 1], gv.lines[r], gv.lines[r + 1]])
         rect_parts.append((np.column_stack([gu.lines[k], 0.5 * (umin[s] + umax[s]), np.minimum(va, vb), np.maximum(va, vb)]),
-                           np.sign(vb - va), face[s], k, r, box, closer[s]))
+                           np.sign(vb - va), face[s], k, r, box, closer[s].astype(int)))
+    probe = along & closer & (near > first_line) & (pts[:, -1, 1] > pts[:, 0, 1])
+    if np.any(probe):  # a gap closed along a line, the region on its left: measured, not counted
+        s = probe
+        k, r = near[s] - 1, row[s]
+        box = np.column_stack([gu.lines[k], gu.lines[k + 1], gv.lines[r], gv.lines[r + 1]])
+        rect_parts.append((np.column_stack([box[:, :2], pts[s, 0, 1], pts[s, -1, 1]]), np.ones(int(s.sum())), face[s], k, r,
+                           box, np.full(int(s.sum()), 2)))
     if rect_parts:
         rects, weight, rface, rk, rr, rbox, rgap = (np.concatenate([p[i] for p in rect_parts]) for i in range(7))
         ok = (weight != 0) & (rects[:, 1] > rects[:, 0]) & (rects[:, 3] > rects[:, 2])
@@ -375,7 +386,7 @@ def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
         rcell = np.column_stack([rk - gu.start[rface], rr - gv.start[rface]])
     else:
         rects, weight, rface, rcell, rbox, rgap = np.zeros((0, 4)), np.zeros(0), np.zeros(0, int), np.zeros((0, 2), int), \
-            np.zeros((0, 4)), np.zeros(0, bool)
+            np.zeros((0, 4)), np.zeros(0, int)
 
     general = rest & ~vertical & ~horizontal
     lines = []
@@ -385,5 +396,5 @@ def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
             k, r, f = strip[s], row[s], face[s]
             box = np.column_stack([gu.lines[k], gu.lines[k + 1], gv.lines[r], gv.lines[r + 1]])
             lines.append(LinePieces(pw[owner[s]], np.column_stack([t0[s], t1[s]]), f,
-                                    np.column_stack([k - gu.start[f], r - gv.start[f]]), box, closer[s]))
+                                    np.column_stack([k - gu.start[f], r - gv.start[f]]), box, closer[s].astype(int)))
     return Cells(gu.lines, gv.lines, gu.start, gv.start, rects, weight, rface, rcell, rbox, rgap, tuple(lines), widest_gap)

@@ -244,7 +244,7 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
             m = sg.pw.shape[1]
             f = np.repeat(sg.ids[sel], m)
             tb = TensorBlocks(sg.pw[sel].reshape(-1, *sg.pw.shape[2:]), f, sign[f], np.ones(f.size), np.zeros(f.size, int),
-                              np.zeros(f.size, bool))
+                              np.zeros(f.size, int))
             parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
     tids = np.flatnonzero(trimmed)
     n_cells = 0

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .blocks import concat_blocks, line_sums, tensor_sums
+from .blocks import PROBE, concat_blocks, line_sums, tensor_sums
 from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
 
 EPS = np.finfo(float).eps
@@ -95,12 +95,15 @@ def _points(group: BlockGroup, need_lo: bool) -> int:
     return per * len(group.blocks)
 
 
-def solid_plan(solid, *, polynomial: bool, gauss_points: int | None) -> SolidPlan:
-    """The solid's plan, built once and kept on the (immutable) solid."""
-    key = ("plan", polynomial, gauss_points)
+def solid_plan(solid, *, polynomial: bool, gauss_points: int | None, refine: int = 0) -> SolidPlan:
+    """The solid's plan, built once and kept on the (immutable) solid; ``refine``: every block
+    bisected that many times more (a rule 2^refine times finer, to check the estimate)."""
+    key = ("plan", polynomial, gauss_points, refine)
     plan = solid.cache.get(key)
     if plan is None:
         plan = build_plan(solid, polynomial=polynomial, gauss_points=gauss_points)
+        for _ in range(refine):
+            plan = replace(plan, groups=tuple(replace(g, blocks=g.blocks.split((True, True))) for g in plan.groups))
         solid.cache[key] = plan
     return plan
 
@@ -114,14 +117,16 @@ def integrate_faces(
     rtol: float = 1e-15,
     max_refine: int = MAX_REFINE,
     polynomial: bool = False,
+    refine: int = 0,
 ) -> SolidSums:
     """∫ terms over every face of ``solid`` (see the module docstring).
 
     ``polynomial``: ``terms`` is of the moments' family (the moments, the area), so the default
     rules' exactness claims hold and exact directions are not re-checked. The refined plan is
-    kept on the solid, so the next integrand starts from it.
+    kept on the solid, so the next integrand starts from it. ``refine``: start from every block
+    bisected that many times (a finer rule everywhere, to check the estimate against).
     """
-    plan = solid_plan(solid, polynomial=polynomial, gauss_points=gauss_points)
+    plan = solid_plan(solid, polynomial=polynomial, gauss_points=gauss_points, refine=refine)
     fixed = bool(gauss_points)
     done = [_evaluate(g, origin, terms, True) for g in plan.groups]
     notes: list[str] = []
@@ -170,7 +175,7 @@ def integrate_faces(
                 notes.append(f"{int(bad.sum())} {d.group.kind.value} blocks on face(s) "
                              f"{', '.join(str(int(f) + 1) for f in faces_bad[:8])}{' ...' if faces_bad.size > 8 else ''} "
                              f"did not reach rtol {rtol:g} after {max_refine} bisections (worst {worst:.1e} of the scale)")
-        solid.cache[("plan", polynomial, gauss_points)] = replace(plan, groups=tuple(d.group for d in done))
+        solid.cache[("plan", polynomial, gauss_points, refine)] = replace(plan, groups=tuple(d.group for d in done))
     rows = done[0].hi.shape[0] if done else 1
     per_face = np.zeros((plan.n_faces, rows))
     value = np.zeros(rows)
@@ -179,11 +184,16 @@ def integrate_faces(
     gap = np.zeros(rows)
     for d in done:
         kept = d.lo if fixed else d.hi
+        flag = d.group.blocks.gap
+        gap += np.abs(kept[:, flag > 0]).sum(axis=1)
+        if np.any(flag == PROBE):  # blocks that only measure a gap take no part in the value
+            counted = flag != PROBE
+            kept, d = kept[:, counted], _Evaluated(replace(d.group, blocks=d.group.blocks.take(np.flatnonzero(counted))),
+                                                   d.lo[:, counted], d.hi[:, counted], d.ab[:, counted])
         np.add.at(per_face, d.group.blocks.face, kept.T)
         value += kept.sum(axis=1)
         diff += np.abs(d.hi - d.lo).sum(axis=1)
         abs_sum += d.ab.sum(axis=1)
-        gap += np.abs(kept[:, d.group.blocks.gap]).sum(axis=1)
     factor = 2.0 if fixed else 1.0
     error = factor * diff + ROUNDOFF_FACTOR * EPS * abs_sum + gap
     n_points = sum(_points(d.group, True) for d in done)
