@@ -4,13 +4,18 @@ process, on the same solids.
 
 Groups: the built-in suite (RIM on the native NURBS solid, OCCT on the analytic build123d twin
 and on the NURBS solid handed to OCCT), the plane section of the paper's C-beam (``propgeo
-section``, and sectionproperties when installed), every valid closed solid of the STEP corpus,
-and two scaling series (a section with N fillets; a plate with N holes).
+section``, and sectionproperties when installed), every valid closed solid of the STEP corpus
+(each file in a fresh worker process, whose peak memory is recorded), and three scaling series
+(a section with N fillets; a plate with N holes; one B-spline surface of N × N spans trimmed by
+a loop of M arcs).
 
 Times are medians of repeated runs (``--repeat``; a run longer than a second is not repeated).
-Errors are relative (volume, area to themselves, centroid to the box diagonal, inertia to the
-largest entry): against the closed form where there is one, else against OCCT at eps 1e-12 and
-against our own run with a higher fixed rule.
+RIM is always timed on its first call on a fresh solid object, as a user's first call would be
+(its quadrature plan is then built); the same call on the same object again, with the plan kept
+on the solid, is reported apart as ``rim_cached``. Errors are relative (volume, area to
+themselves, centroid to the box diagonal, inertia to the largest entry): against the closed form
+where there is one, else against OCCT at eps 1e-12, against our own run with every block
+bisected once more (the estimate must cover the difference) and with a fixed 28-point rule.
 
     python scripts/bench.py [--out bench-results] [--corpus ../shared/corpus] [--quick]
 
@@ -36,12 +41,29 @@ sys.path.insert(0, str(ROOT))
 
 from propgeo_occ.errors import PropgeoError  # noqa: E402
 from propgeo_occ.properties import mass_properties  # noqa: E402
+from propgeo_occ.solids import Solid  # noqa: E402
 from propgeo_occ.validate.compare import relative_differences  # noqa: E402
 from propgeo_occ.validate.report import write_atomic  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
 HIGH_ORDER = 28  # our own reference: a fixed 28-point rule on every span
+
+
+def timed_fresh(solid, repeat: int, **kw):
+    """RIM on a fresh copy of ``solid`` every time (its plan built anew): (props, median
+    seconds), and the seconds of one more call on the last copy (the kept plan)."""
+    last = []
+
+    def first():
+        s = Solid(solid.faces, solid.name)
+        last[:] = [s]
+        return mass_properties(s, **kw)
+
+    props, t = timed(first, repeat)
+    t0 = time.perf_counter()
+    mass_properties(last[0], **kw)
+    return props, t, time.perf_counter() - t0
 
 
 def timed(fn, repeat: int):
@@ -108,13 +130,14 @@ def bench_suite(repeat: int, names=None) -> list[dict]:
         exact = case.exact()
         box = solid.control_box()
         size = float(np.linalg.norm(box[1] - box[0]))
-        mass_properties(solid)  # first call: Gauss tables and imports, not the solid's cost
-        rim, t_rim = timed(lambda: mass_properties(solid), repeat)
+        mass_properties(Solid(solid.faces))  # warm-up: Gauss tables and imports, not the solid's cost
+        rim, t_rim, t_cached = timed_fresh(solid, repeat)
         twin = build123d_solid(case.section, case.operation).wrapped
         native = solid_to_occ(solid)
         row = {"group": "suite", "name": case.name, "faces": len(solid.faces),
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, exact, size),
-                                   "estimate": _estimate(rim, exact, size)}}}
+                                   "estimate": _estimate(rim, exact, size)},
+                           "rim_cached": {"seconds": t_cached}}}
         row["engines"].update(_strip(occ_rows(twin, repeat, exact, size)))
         row["engines"].update({f"nurbs_{k}": v for k, v in _strip(occ_rows(native, repeat, exact, size)).items()})
         row["engines"].update(_mesh_rows(twin, size, exact, repeat))
@@ -169,16 +192,22 @@ def bench_section(repeat: int) -> list[dict]:
 
 
 def _corpus_file(args) -> list[dict]:
-    """All valid closed solids of one STEP file (run in a worker process)."""
+    """All valid closed solids of one STEP file (run in a fresh worker process)."""
+    import resource
+
     path, repeat = args
     from propgeo_occ.occ.load import load_step
-    from propgeo_occ.solids import Solid
 
     rows = []
     try:
         model = load_step(path)
     except PropgeoError as exc:
         return [{"group": "corpus", "name": Path(path).name, "skipped": str(exc)}]
+    if model.bodies:  # warm-up (imports, Gauss tables) on the first body, not counted
+        try:
+            mass_properties(Solid(model.bodies[0].faces), closure_tol=1e-7)
+        except PropgeoError:
+            pass
     for body in model.bodies:
         if not (body.has_volume and body.faces and not body.diagnostics):
             continue
@@ -187,7 +216,7 @@ def _corpus_file(args) -> list[dict]:
         size = float(np.linalg.norm(box[1] - box[0]))
         name = f"{Path(path).name}:{body.name}"[:70]
         try:
-            rim, t_rim = timed(lambda: mass_properties(solid, closure_tol=1e-7), repeat)
+            rim, t_rim, t_cached = timed_fresh(solid, repeat, closure_tol=1e-7)
         except PropgeoError as exc:
             rows.append({"group": "corpus", "name": name, "skipped": str(exc)})
             continue
@@ -195,19 +224,32 @@ def _corpus_file(args) -> list[dict]:
         tight = occ["occt_1e-12"]["props"]
         for v in occ.values():
             v["error"] = worst(v["props"], tight, size)
+        fine = mass_properties(Solid(solid.faces), closure_tol=1e-7, refine=1)
+        high = mass_properties(Solid(solid.faces), closure_tol=1e-7, gauss_points=HIGH_ORDER)
         row = {"group": "corpus", "name": name, "faces": len(solid.faces),
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
-                                   "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure)}}}
-        if t_rim < 0.5:  # our own higher-order run, where affordable
-            try:
-                high = mass_properties(solid, gauss_points=HIGH_ORDER, closure_tol=1e-7)
-                row["engines"]["rim"]["vs_high_order"] = worst(rim, high, size)
-            except PropgeoError:
-                pass
+                                   "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure),
+                                   "loop_gaps": float(rim.error.gaps), "notes": list(rim.notes), "points": rim.n_points,
+                                   "vs_refined": worst(rim, fine, size), "refined_covered": _covered(rim, fine, size),
+                                   "vs_high_order": worst(rim, high, size)},
+                           "rim_cached": {"seconds": t_cached}}}
         row["engines"].update(_strip(occ))
         row["engines"].update(_mesh_rows(body.shape, size, tight, 1))
         rows.append(row)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MB (Linux: KB)
+    for r in rows:
+        r["peak_mb_file"] = peak
     return rows
+
+
+def _covered(a, b, size) -> bool:
+    """|a − b| within the two estimates, for volume, area, centroid and inertia."""
+    ea, eb = a.error, b.error
+    scale = max(float(np.abs(a.inertia).max()), 1e-300)
+    return bool(abs(a.volume - b.volume) <= ea.volume + eb.volume + 1e-15 * abs(a.volume)
+                and abs(a.area - b.area) <= ea.area + eb.area + 1e-15 * a.area
+                and np.all(np.abs(a.centroid - b.centroid) <= ea.centroid + eb.centroid + 1e-15 * size)
+                and np.all(np.abs(a.inertia - b.inertia) <= ea.inertia + eb.inertia + 1e-15 * scale))
 
 
 def bench_corpus(folder: Path, repeat: int, workers: int) -> list[dict]:
@@ -216,8 +258,9 @@ def bench_corpus(folder: Path, repeat: int, workers: int) -> list[dict]:
     import multiprocessing
 
     # spawn, not fork: the parent has OCCT and BLAS threads running, and a forked child can
-    # inherit their locks held
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    # inherit their locks held; one file per process, so that its peak memory is its own
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             max_tasks_per_child=1) as pool:
         for rows in pool.map(_corpus_file, [(str(f), repeat) for f in files]):
             for r in rows:
                 if "skipped" not in r:
@@ -254,6 +297,51 @@ def _plate_section(n: int):
     return Section.from_table(pts, segs)
 
 
+def _bumpy_face(n: int, m: int):
+    """A bicubic B-spline surface of n × n spans over [0, 1]² (a smooth bump field, non-planar)
+    trimmed by a circle of radius 0.4 written as m arcs."""
+    from propgeo_occ.nurbs import NurbsSurface, make_arc
+    from propgeo_occ.solids import TrimmedFace
+
+    p = 3
+    knots = np.concatenate([np.zeros(p), np.linspace(0, 1, n + 1), np.ones(p)])
+    g = np.array([knots[i + 1 : i + 1 + p].mean() for i in range(n + p)])  # Greville abscissae
+    u, v = np.meshgrid(g, g, indexing="ij")
+    ctrl = np.stack([10 * u, 10 * v, 0.5 * np.sin(2 * np.pi * u) * np.cos(3 * np.pi * v)], axis=-1)
+    surface = NurbsSurface(p, p, knots, knots, ctrl, np.ones(u.shape))
+    arcs = tuple(make_arc(np.array([0.5, 0.5]), 0.4, 2 * np.pi * k / m, 2 * np.pi / m) for k in range(m))
+    return TrimmedFace(surface, (arcs,), name=f"bump {n}x{n}, {m} arcs")
+
+
+def bench_trim_scaling(repeat: int, quick: bool) -> list[dict]:
+    """RIM on one trimmed B-spline face of N × N spans and M trimming arcs, against OCCT's
+    BRepGProp (default rule, volume and area) on the same face."""
+    from propgeo_occ.occ.gprop import run_gprops
+    from propgeo_occ.occ.to_occ import face_to_occ
+    from propgeo_occ.quadrature import integrate_faces, moment_terms
+
+    out = []
+    ns = (4, 8, 16, 32) if quick else (4, 8, 16, 32, 64)
+    ms = (8, 32, 128) if quick else (8, 32, 128, 512)
+    for series, pairs in (("trim_N", [(n, 16) for n in ns]), ("trim_M", [(16, m) for m in ms])):
+        for n, m in pairs:
+            face = _bumpy_face(n, m)
+            origin = np.array([5.0, 5.0, 0.0])
+
+            def run():
+                return integrate_faces(Solid((face,)), origin, moment_terms, polynomial=True)
+
+            sums, t_rim = timed(run, repeat)
+            occ_face = face_to_occ(face, 1e-7)
+            _, t_occ = timed(lambda: run_gprops(occ_face, None), repeat)
+            out.append({"group": f"scaling_{series}", "name": f"{face.name}", "faces": 1, "n": n, "m": m,
+                        "spans": n if series == "trim_N" else m,
+                        "engines": {"rim": {"seconds": t_rim, "points": sums.n_points}, "occt_default": {"seconds": t_occ}}})
+            print(f"  scaling {series} N={n:3d} M={m:4d} RIM {t_rim * 1e3:9.2f} ms ({sums.n_points} points)"
+                  f"  OCCT default {t_occ * 1e3:8.2f} ms", flush=True)
+    return out
+
+
 def bench_scaling(repeat: int, quick: bool) -> list[dict]:
     from propgeo_occ.nurbs.bezier import bezier_patches
     from propgeo_occ.occ.gprop import run_gprops
@@ -268,7 +356,7 @@ def bench_scaling(repeat: int, quick: bool) -> list[dict]:
             solid = extrude(section, 5.0)
             spans = sum(bezier_patches(f.surface)[0].shape[0] for f in solid.faces if not f.is_trimmed) + \
                 sum(len(loop.segments) for loop in section.loops) * 2
-            rim, t_rim = timed(lambda: mass_properties(solid), repeat)
+            rim, t_rim, _ = timed_fresh(solid, repeat)
             twin = build123d_solid(section, ("extrude", 5.0)).wrapped
             _, t_occ = timed(lambda: run_gprops(twin, None), repeat)
             out.append({"group": f"scaling_{series}", "name": f"{series} N={n}", "faces": len(solid.faces),
@@ -303,15 +391,35 @@ def summary(rows: list[dict]) -> list[str]:
                             "inertia are not always converged at 1e-12)"))
         if g == "corpus":
             rims = [r["engines"]["rim"] for r in rs]
-            within = sum(e["estimate"] <= 1e-10 for e in rims)
-            tight = [e for e in rims if e["closure"] <= 1e-11]
-            lines.append(f"{g}: RIM error estimate <= 1e-10 on {within} of {len(rims)} solids; on "
-                         f"{sum(e['estimate'] <= 1e-10 for e in tight)} of the {len(tight)} that close to round-off "
-                         f"(the others' estimates carry the file's own gaps between faces)")
-            high = [e["vs_high_order"] for e in rims if "vs_high_order" in e]
-            if high:
-                lines.append(f"{g}: RIM vs its own 28-point rule: worst {max(high):.1e} ({len(high)} solids)")
-        if g.startswith("scaling") and len(rs) >= 3:
+            tight = [e for e in rims if e["closure"] <= 1e-12 and e["loop_gaps"] == 0]
+            over = [e for e in tight if e["estimate"] > 1e-12 or e["notes"]]
+            lines.append(f"target {g}: RIM error estimate <= 1e-12 (volume, area, centroid, inertia) with no limit hit "
+                         f"on {len(tight) - len(over)} of the {len(tight)} solids that close to round-off (vector area "
+                         f"<= 1e-12 of the area, no gaps between trimming curves); worst of them "
+                         f"{max((e['estimate'] for e in tight), default=0):.1e}")
+            gapped = [e for e in rims if e not in tight]
+            if gapped:
+                lines.append(f"{g}: the other {len(gapped)} solids close only to their file's precision; their estimates "
+                             f"carry it (median {statistics.median(e['estimate'] for e in gapped):.1e}, "
+                             f"worst {max(e['estimate'] for e in gapped):.1e})")
+            lines.append(f"{g}: estimate covers the difference to a rule twice as fine (every block bisected once more) "
+                         f"on {sum(e['refined_covered'] for e in rims)} of {len(rims)} solids; worst difference "
+                         f"{max(e['vs_refined'] for e in rims):.1e}")
+            lines.append(f"{g}: RIM vs its own fixed 28-point rule: worst {max(e['vs_high_order'] for e in rims):.1e} "
+                         f"({len(rims)} solids)")
+            limited = [r["name"] for r in rs if r["engines"]["rim"]["notes"]]
+            lines.append(f"{g}: quadrature limits hit (in words, on the result): {len(limited)} solids"
+                         + (f" ({', '.join(limited[:5])})" if limited else ""))
+            peaks = [r["peak_mb_file"] for r in rs if "peak_mb_file" in r]
+            if peaks:
+                lines.append(f"target {g}: peak memory of a file's worker process: max {max(peaks):.0f} MB (target <= 1024 MB)")
+        if g == "scaling_trim_N" and len(rs) >= 3:
+            lines.append(f"target {g}: fitted exponent of RIM time vs N (N x N spans, M = {rs[0]['m']} arcs): "
+                         f"{fitted_exponent(rs):.2f} (target <= 2.1; cells grow as N^2)")
+        elif g == "scaling_trim_M" and len(rs) >= 3:
+            lines.append(f"target {g}: fitted exponent of RIM time vs M arcs (N = {rs[0]['n']}): "
+                         f"{fitted_exponent(rs):.2f} (target <= 1.1)")
+        elif g.startswith("scaling") and len(rs) >= 3:
             lines.append(f"{g}: fitted exponent of RIM time vs spans: {fitted_exponent(rs):.2f}")
     cb = [r for r in rows if r["group"] == "suite" and r["name"] == "c_beam"]
     if cb:
@@ -319,10 +427,30 @@ def summary(rows: list[dict]) -> list[str]:
         lines.append(f"target C-beam: RIM {e['rim']['seconds'] * 1e3:.3f} ms vs OCCT default (twin) "
                      f"{e['occt_default']['seconds'] * 1e3:.3f} ms: ratio {e['rim']['seconds'] / e['occt_default']['seconds']:.2f} "
                      f"(target <= 0.5), RIM error {e['rim']['error']:.1e}")
+    suite = [r for r in rows if r["group"] == "suite"]
+    if suite:
+        ratios = [r["engines"]["rim"]["seconds"] / r["engines"]["occt_default"]["seconds"] for r in suite]
+        lines.append(f"target suite: median RIM / OCCT default = {statistics.median(ratios):.2f} (target <= 2), "
+                     f"worst {max(ratios):.1f} ({suite[int(np.argmax(ratios))]['name']})")
+        cached = [r["engines"]["rim_cached"]["seconds"] / r["engines"]["occt_default"]["seconds"] for r in suite]
+        lines.append(f"suite: with the plan kept on the solid (the same solid asked again): median RIM / OCCT default "
+                     f"{statistics.median(cached):.2f}")
     corp = [r for r in rows if r["group"] == "corpus" and "engines" in r]
     if corp:
+        t_rim = sum(r["engines"]["rim"]["seconds"] for r in corp)
+        t_occ = sum(r["engines"]["occt_1e-9"]["seconds"] for r in corp)
         ratios = [r["engines"]["rim"]["seconds"] / r["engines"]["occt_1e-9"]["seconds"] for r in corp]
-        lines.append(f"target corpus: median RIM / OCCT adaptive (1e-9) = {statistics.median(ratios):.2f} (target <= 1.0)")
+        k = int(np.argmax(ratios))
+        lines.append(f"target corpus: total RIM time {t_rim:.2f} s / total OCCT adaptive (1e-9) {t_occ:.2f} s = "
+                     f"{t_rim / t_occ:.2f} (target <= 0.5) over {len(corp)} solids")
+        lines.append(f"target corpus: worst single solid RIM / OCCT adaptive (1e-9) = {ratios[k]:.2f} (target <= 2): "
+                     f"{corp[k]['name']} ({corp[k]['engines']['rim']['seconds'] * 1e3:.1f} ms vs "
+                     f"{corp[k]['engines']['occt_1e-9']['seconds'] * 1e3:.1f} ms); median {statistics.median(ratios):.2f}")
+        t_def = sum(r["engines"]["occt_default"]["seconds"] for r in corp)
+        t_12 = sum(r["engines"]["occt_1e-12"]["seconds"] for r in corp)
+        t_cached = sum(r["engines"]["rim_cached"]["seconds"] for r in corp)
+        lines.append(f"corpus: totals OCCT default {t_def:.2f} s, OCCT 1e-12 {t_12:.2f} s; RIM with the plan kept "
+                     f"(the same solid asked again) {t_cached:.2f} s")
     return lines
 
 
@@ -418,6 +546,7 @@ def main(argv=None) -> int:
     if "scaling" in groups:
         print("scaling:", flush=True)
         rows += bench_scaling(args.repeat, args.quick)
+        rows += bench_trim_scaling(args.repeat, args.quick)
     seconds = time.perf_counter() - t0
     lines = summary(rows)
     print("\n".join(lines))

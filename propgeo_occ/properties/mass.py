@@ -33,12 +33,13 @@ class MassErrors:
     inertia: np.ndarray
     principal_moments: np.ndarray
     closure: float = 0.0  # |∮ n dS| / area: how far the faces are from closing (0 for OCCT)
+    gaps: float = 0.0  # area the pieces closing gaps between trimming curves may be worth, / area
 
     def to_dict(self) -> dict:
         return {
             "volume": self.volume, "area": self.area, "mass": self.mass,
             "centroid": self.centroid.tolist(), "inertia": self.inertia.tolist(),
-            "principal_moments": self.principal_moments.tolist(), "closure": self.closure,
+            "principal_moments": self.principal_moments.tolist(), "closure": self.closure, "gaps": self.gaps,
         }
 
 
@@ -220,7 +221,7 @@ def mass_properties(
     errors = MassErrors(
         float(e["volume"]), float(e["area"]), float(e["mass"]),
         _frozen(e["centroid"]), _frozen(e["inertia"]), _frozen(pm_err),
-        float(np.linalg.norm(sums.value[11:14]) / sums.value[0]),
+        float(np.linalg.norm(sums.value[11:14]) / sums.value[0]), float(sums.gap[0] / sums.value[0]),
     )
     return MassProperties(
         volume=float(d["volume"]), area=float(d["area"]), mass=float(d["mass"]),
@@ -237,7 +238,7 @@ def scaled(props: MassProperties, factor: float) -> MassProperties:
     f = float(factor)
     e = props.error
     err = MassErrors(e.volume * f**3, e.area * f**2, e.mass * f**3, _frozen(e.centroid * f),
-                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5), e.closure)
+                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5), e.closure, e.gaps)
     return MassProperties(
         volume=props.volume * f**3, area=props.area * f**2, mass=props.mass * f**3,
         centroid=_frozen(props.centroid * f), inertia=_frozen(props.inertia * f**5),
@@ -265,6 +266,7 @@ def combined(parts: list[MassProperties]) -> MassProperties:
         sum(p.error.volume for p in parts), sum(p.error.area for p in parts), sum(p.error.mass for p in parts),
         _frozen(sum(p.error.centroid for p in parts)), _frozen(sum(p.error.inertia for p in parts)),
         _frozen(sum(p.error.principal_moments for p in parts)), max(p.error.closure for p in parts),
+        max(p.error.gaps for p in parts),
     )
     shift = mass * (c @ c * np.eye(3) - np.outer(c, c))
     return MassProperties(

@@ -82,9 +82,15 @@ def _evaluate(group: BlockGroup, origin, terms, need_lo: bool) -> _Evaluated:
     return _Evaluated(group, lo, hi, ab)
 
 
+def _excess(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
+    """Per block, how far the two rules' difference exceeds the tolerance and round-off (> 1:
+    too coarse)."""
+    return (np.abs(d.hi - d.lo) / np.maximum(tol, 4 * ROUNDOFF_FACTOR * EPS * d.ab + np.finfo(float).tiny)).max(axis=0)
+
+
 def _too_coarse(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
     """Blocks whose two rules differ by more than the tolerance and more than round-off."""
-    return np.any(np.abs(d.hi - d.lo) > np.maximum(tol, 4 * ROUNDOFF_FACTOR * EPS * d.ab), axis=0)
+    return _excess(d, tol) > 1.0
 
 
 def _points(group: BlockGroup, need_lo: bool) -> int:
@@ -133,7 +139,9 @@ def integrate_faces(
     if not fixed and done:
         hi_tot = sum(d.hi.sum(axis=1) for d in done)
         ab_tot = sum(d.ab.sum(axis=1) for d in done)
-        scale = _row_scales(solid, hi_tot, ab_tot)[:, None]
+        # never judged against less than the row's sum of |contributions| (a row whose value
+        # nearly cancels, like the volume of an open face, would otherwise refine without end)
+        scale = np.maximum(_row_scales(solid, hi_tot, ab_tot), ab_tot)[:, None]
         for _ in range(max_refine + 2):  # rounds: only the blocks still too coarse change
             changed = False
             nxt = []
@@ -141,7 +149,8 @@ def integrate_faces(
                 if d.group.rule.is_exact:
                     nxt.append(d)
                     continue
-                bad = _too_coarse(d, rtol * scale)
+                excess = _excess(d, rtol * scale)
+                bad = excess > 1.0
                 blocks = d.group.blocks
                 can = bad if d.group.escalate else bad & (blocks.level < max_refine)
                 if not np.any(can):
@@ -156,6 +165,15 @@ def integrate_faces(
                 else:  # then bisection
                     children = moved.split(tuple(not e for e in d.group.rule.exact))
                     ev = _evaluate(BlockGroup(d.group.kind, d.group.rule, children), origin, terms, True)
+                    # a bisection that does not halve the rules' difference has stalled (round-off
+                    # or a singular integrand): those children are not split again, and say so
+                    per_parent = _excess(ev, rtol * scale).reshape(-1, int(can.sum())).sum(axis=0)
+                    stalled = np.tile(per_parent > 0.5 * excess[can], len(children) // int(can.sum()))
+                    if np.any(stalled):
+                        level = children.level.copy()
+                        level[stalled] = max_refine
+                        children = replace(children, level=level)
+                        ev = replace(ev, group=replace(ev.group, blocks=children))
                     merged = concat_blocks([blocks.take(np.flatnonzero(keep)), children])
                 lo, hi, ab = d.lo[:, keep], d.hi[:, keep], d.ab[:, keep]
                 if ev is not None:
