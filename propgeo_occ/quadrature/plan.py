@@ -14,7 +14,7 @@ pieces); on a curved surface it is smooth but of high degree, and is checked.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 from math import ceil
 
@@ -75,8 +75,6 @@ class BlockGroup:
 class SolidPlan:
     groups: tuple[BlockGroup, ...]
     n_faces: int
-    n_cells: int = 0  # cells of trimmed faces that carry work (rectangles or pieces)
-    notes: tuple[str, ...] = field(default=())
 
 
 def _poly_order(total_degree: int) -> int:
@@ -247,7 +245,6 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
                               np.zeros(f.size, int))
             parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
     tids = np.flatnonzero(trimmed)
-    n_cells = 0
     if tids.size:
         knots = []
         for f in tids:  # over trimmed faces: their knot lines in trimming space
@@ -257,10 +254,6 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
         cells = solid_cells([faces[f] for f in tids], knots)
         items = [("rect", tids[cells.rect_face], cells.rect_cell_box, None)] + \
                 [("line", tids[lp.face], lp.cell_box, lp) for lp in cells.lines]
-        span = int(max(np.diff(cells.u_start).max(), np.diff(cells.v_start).max()))
-        used = np.concatenate([(cells.rect_face * span + cells.rect_cell[:, 0]) * span + cells.rect_cell[:, 1]]
-                              + [(lp.face * span + lp.cell[:, 0]) * span + lp.cell[:, 1] for lp in cells.lines])
-        n_cells = int(np.unique(used).size)
         for kind, fidx, box, lp in items:
             for g in np.unique(where[fidx, 0]):
                 sg = sgroups[g]
@@ -305,4 +298,4 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
             groups.append(BlockGroup(key[0], Rule(START_ORDER, rule.b, rule.exact), blocks, escalate=rule))
         else:
             groups.append(BlockGroup(key[0], rule, blocks))
-    return SolidPlan(tuple(groups), n, n_cells)
+    return SolidPlan(tuple(groups), n)
