@@ -182,3 +182,14 @@ def test_the_result_does_not_depend_on_the_knot_lines():
     coarse = integrals(TrimmedFace(plane([], []), loops))
     fine = integrals(TrimmedFace(plane(np.linspace(0, 1, 37)[1:-1], np.sort(np.random.default_rng(3).random(23))), loops))
     assert np.abs(coarse - fine).max() <= 1e-13 * np.abs(coarse).max()
+
+
+@pytest.mark.parametrize("angle", [1e-12, 1e-9, 1e-6])
+def test_almost_iso_parametric_trims_are_not_snapped(angle):
+    """Edges a hair off the knot lines (a rotated rectangle): treating them as lying on the
+    lines would lose slivers worth angle × size² (seen at 1e-13 on a rotated section)."""
+    c, s = math.cos(angle), math.sin(angle)
+    square = np.array([(0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)]) - 0.5
+    pts = [tuple(np.array([[c, -s], [s, c]]) @ p + 0.5) for p in square]
+    face = TrimmedFace(plane(GRID, GRID), (polygon(pts),))
+    assert_moments(face, polygon_moments(pts))

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..nurbs.bezier import bernstein, bernstein_roots, bezier_segments_stacked, split_intervals
 
-ON_LINE_RTOL = 1e-12  # a piece within this (times the loops' box) of a line lies along it
+ON_LINE_RTOL = 64 * 2.220446049250313e-16  # a piece this close (times the loops' box) to a line lies on it: round-off only, since anything it moves is lost from the integral
 
 
 class CellStatus(IntEnum):
