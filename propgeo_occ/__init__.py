@@ -5,12 +5,13 @@ The core (NURBS, sections, solids, quadrature, properties) needs numpy only; eve
 touches OCP/build123d/cadquery lives in :mod:`propgeo_occ.occ`.
 """
 
+from .brep import Solid, TrimmedFace
 from .errors import GeometryError, NurbsError, PropgeoError, SectionError
 from .properties import IntegralResult, MassProperties, integrate, mass_properties
 from .sections import Section
-from .solids import Solid, TrimmedFace, extrude, revolve
+from .solids import extrude, revolve
+from .version import __version__
 
-__version__ = "0.1.0"
 
 
 def load_step(path, units=None):

@@ -4,9 +4,10 @@ problem and where it is; never a traceback (``--debug`` shows one for internal e
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+
+from .io import dumps
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -37,11 +38,13 @@ def _props_table(props, title: str) -> str:
 def _props_json(props) -> str:
     d = props.to_dict()
     keys = ("volume", "area", "centroid", "inertia", "principal_moments", "principal_axes", "error")
-    return json.dumps({k: d[k] for k in keys}, indent=2)
+    return dumps({k: d[k] for k in keys}, indent=2)
 
 
 def _solid_command(args) -> int:
-    from . import Section, extrude, mass_properties, revolve
+    from .properties import mass_properties
+    from .sections import Section
+    from .solids import extrude, revolve
 
     section = Section.from_json(args.section)
     if args.command == "extrude":
@@ -78,7 +81,7 @@ SECTION_ROWS = (
 
 
 def _section_command(args) -> int:
-    from .sections.inputs import load_figure
+    from .analysis.figures import load_figure
     from .sections.properties import section_properties
 
     figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
@@ -95,7 +98,7 @@ def _section_command(args) -> int:
             d["frame"] = {k: list(map(float, v)) for k, v in zip(("origin", "x_axis", "y_axis"), figure.frame)}
         if plot:
             d["plot"] = str(plot)
-        print(json.dumps(d, indent=1))
+        print(dumps(d))
         return EXIT_OK
     unit = f" (lengths in {props.units})" if props.units else ""
     holes = sum(l.is_hole for l in figure.loops)
@@ -125,7 +128,7 @@ def _batch_command(args) -> int:
         units=args.units, mesh=not args.no_mesh, thumbnails=not args.no_thumbnails, progress=not args.quiet,
     )
     if args.json:
-        print(json.dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
+        print(dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
                           "statuses": summary.statuses, "verdicts": summary.verdicts,
                           "report": str(summary.report_dir)}, indent=1))
     else:
@@ -145,7 +148,7 @@ def _batch_command(args) -> int:
 
 def _validate_command(args) -> int:
     from .errors import PropgeoError
-    from .validate.run import run_suite
+    from .suite.run import run_suite
 
     if not (0 < args.eps < 1e-3):
         raise PropgeoError("--eps must be in (0, 1e-3): OCCT is not adaptive above that")
@@ -156,7 +159,7 @@ def _validate_command(args) -> int:
     out = None if args.no_report else Path(args.report)
     rows = run_suite(out, eps=args.eps, tolerance=args.tolerance)
     if args.json:
-        print(json.dumps(rows, indent=1))
+        print(dumps(rows))
         return EXIT_OK if all(r["verdict"] == "pass" for r in rows) else EXIT_FAIL
     cols = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
     print("worst relative error against the closed form, per engine:")
@@ -183,7 +186,7 @@ def _validate_command(args) -> int:
 
 
 def _props_command(args) -> int:
-    from .validate.step_props import analyse_step
+    from .analysis.files import analyse_step
 
     reports, failures = [], []
     for path in args.files:  # one failure never stops the others
@@ -195,7 +198,7 @@ def _props_command(args) -> int:
             msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
             failures.append(msg)
     if args.json:
-        print(json.dumps(reports[0] if len(args.files) == 1 and reports else reports, indent=1))
+        print(dumps(reports[0] if len(args.files) == 1 and reports else reports))
     else:
         for rep in reports:
             print(_props_report_text(rep))

@@ -25,7 +25,6 @@ writes bench.md, bench.json, time_vs_faces.png and error_vs_time.png under --out
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -41,9 +40,9 @@ sys.path.insert(0, str(ROOT))
 
 from propgeo_occ.errors import PropgeoError  # noqa: E402
 from propgeo_occ.properties import mass_properties  # noqa: E402
-from propgeo_occ.solids import Solid  # noqa: E402
-from propgeo_occ.validate.compare import relative_differences  # noqa: E402
-from propgeo_occ.validate.report import write_atomic  # noqa: E402
+from propgeo_occ.brep import Solid  # noqa: E402
+from propgeo_occ.properties.compare import relative_differences  # noqa: E402
+from propgeo_occ.io import dumps, write_atomic  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
@@ -120,7 +119,7 @@ def _strip(rows):
 def bench_suite(repeat: int, names=None) -> list[dict]:
     from propgeo_occ.occ.to_occ import solid_to_occ
     from propgeo_occ.occ.twin import build123d_solid
-    from propgeo_occ.validate.cases import builtin_cases
+    from propgeo_occ.suite.cases import builtin_cases
 
     out = []
     for case in builtin_cases():
@@ -156,8 +155,8 @@ def _estimate(props, ref, size) -> float:
 def bench_section(repeat: int) -> list[dict]:
     from propgeo_occ.sections.figure import PlaneFigure
     from propgeo_occ.sections.properties import section_properties
-    from propgeo_occ.validate import closed_form
-    from propgeo_occ.validate.cases import c_beam_section
+    from propgeo_occ.suite import closed_form
+    from propgeo_occ.suite.cases import c_beam_section
 
     section = c_beam_section()
     exact_area = closed_form.section_moment(section, 0, 0)
@@ -301,7 +300,7 @@ def _bumpy_face(n: int, m: int):
     """A bicubic B-spline surface of n × n spans over [0, 1]² (a smooth bump field, non-planar)
     trimmed by a circle of radius 0.4 written as m arcs."""
     from propgeo_occ.nurbs import NurbsSurface, make_arc
-    from propgeo_occ.solids import TrimmedFace
+    from propgeo_occ.brep import TrimmedFace
 
     p = 3
     knots = np.concatenate([np.zeros(p), np.linspace(0, 1, n + 1), np.ones(p)])
@@ -550,7 +549,7 @@ def main(argv=None) -> int:
     seconds = time.perf_counter() - t0
     lines = summary(rows)
     print("\n".join(lines))
-    write_atomic(out / "bench.json", json.dumps({"seconds": seconds, "summary": lines, "rows": rows}, indent=1, default=float))
+    write_atomic(out / "bench.json", dumps({"seconds": seconds, "summary": lines, "rows": rows}))
     write_atomic(out / "bench.md", markdown(rows, lines, seconds))
     plots(rows, out)
     print(f"wrote {out / 'bench.md'}, bench.json, time_vs_faces.png, error_vs_time.png ({seconds:.0f} s)")

@@ -12,10 +12,10 @@ import datetime as dt
 import sys
 from pathlib import Path
 
-from propgeo_occ.validate.cases import builtin_cases
-from propgeo_occ.validate.reference import reference_record
-from propgeo_occ.validate.report import write_json
-from propgeo_occ.validate.run import DEFAULT_EPS, run_case, versions
+from propgeo_occ.suite.cases import builtin_cases
+from propgeo_occ.suite.reference import reference_record
+from propgeo_occ.io import write_json
+from propgeo_occ.suite.run import DEFAULT_EPS, run_case, versions
 
 
 def main(argv=None) -> int:

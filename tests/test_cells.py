@@ -16,7 +16,7 @@ import pytest
 from propgeo_occ.nurbs import NurbsSurface, make_circle, make_line
 from propgeo_occ.quadrature import integrate_faces
 from propgeo_occ.quadrature.cells import CellStatus, face_cells
-from propgeo_occ.solids import Solid, TrimmedFace
+from propgeo_occ.brep import Solid, TrimmedFace
 
 SX, SY = 2.0, 3.0  # x = SX u, y = SY v
 

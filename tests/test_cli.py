@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from propgeo_occ.cli import main
-from propgeo_occ.validate.cases import c_beam_section
+from propgeo_occ.suite.cases import c_beam_section
 
 SQUARE = {"points": [[0, 0], [2, 0], [2, 2], [0, 2]], "segments": [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 1, 0]]}
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from propgeo_occ.errors import PropgeoError
-from propgeo_occ.validate.step_props import analyse_step
+from propgeo_occ.analysis.files import analyse_step
 
 
 def _corpus() -> Path:

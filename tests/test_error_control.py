@@ -10,10 +10,11 @@ import pytest
 from propgeo_occ.nurbs import NurbsSurface, insert_knot_surface
 from propgeo_occ.properties import mass_properties
 from propgeo_occ.sections.shapes import circle
-from propgeo_occ.solids import Solid, extrude
-from propgeo_occ.validate import closed_form
-from propgeo_occ.validate.cases import c_beam_section
-from propgeo_occ.validate.compare import compare
+from propgeo_occ.brep import Solid
+from propgeo_occ.solids import extrude
+from propgeo_occ.suite import closed_form
+from propgeo_occ.suite.cases import c_beam_section
+from propgeo_occ.suite.compare import compare
 
 
 def _check(solid, exact, tol=1e-13):

@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 from propgeo_occ import GeometryError, Solid, extrude, integrate, mass_properties, revolve
 from propgeo_occ.nurbs import insert_knot_surface
 from propgeo_occ.sections.shapes import circle, filleted_polygons, rectangle
-from propgeo_occ.validate import closed_form
-from propgeo_occ.validate.cases import builtin_cases, c_beam_section, ipe200_section, wheel_section
-from propgeo_occ.validate.compare import compare
+from propgeo_occ.suite import closed_form
+from propgeo_occ.suite.cases import builtin_cases, c_beam_section, ipe200_section, wheel_section
+from propgeo_occ.suite.compare import compare
 
 RTOL = 1e-13
 CASES = {c.name: c for c in builtin_cases()}
@@ -228,7 +228,7 @@ def test_open_and_inverted_solids_are_rejected():
 
 
 def test_core_imports_without_occ():
-    code = "import sys, propgeo_occ, propgeo_occ.validate.run, propgeo_occ.cli; " \
+    code = "import sys, propgeo_occ, propgeo_occ.suite.run, propgeo_occ.cli; " \
            "bad=[m for m in sys.modules if m.split('.')[0] in ('OCP','build123d','cadquery')]; " \
            "assert not bad, bad"
     subprocess.run([sys.executable, "-c", code], check=True)

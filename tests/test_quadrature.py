@@ -9,7 +9,7 @@ import pytest
 import propgeo_occ.quadrature.cells as cells
 from propgeo_occ.nurbs import NurbsSurface, design_matrix, make_circle
 from propgeo_occ.quadrature import gauss_legendre, integrate_faces
-from propgeo_occ.solids import Solid, TrimmedFace
+from propgeo_occ.brep import Solid, TrimmedFace
 
 KU = np.array([0, 0, 0, 0.3, 0.55, 1, 1, 1.0])
 XS = np.array([0.0, 0.05, 0.5, 0.8, 1.0])  # x(u): piecewise quadratic, only C1 at the knots

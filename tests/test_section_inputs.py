@@ -15,7 +15,7 @@ from propgeo_occ.errors import SectionError
 from propgeo_occ.sections.dxf import read_dxf
 from propgeo_occ.sections.properties import section_properties
 from propgeo_occ.sections.shapes import annulus
-from propgeo_occ.validate.cases import c_beam_section, ipe200_section
+from propgeo_occ.suite.cases import c_beam_section, ipe200_section
 
 KEYS = ("area", "perimeter", "cx", "cy", "ixx_c", "iyy_c", "ixy_c", "i11_c", "i22_c", "zxx_plus", "zyy_minus",
         "sxx", "syy", "s11", "s22")
@@ -248,7 +248,7 @@ def test_plot_is_written_and_shows_the_section(tmp_path):
 def test_cli_section_subprocess_table():
     from importlib import resources
 
-    src = resources.files("propgeo_occ.validate") / "data" / "c_beam.json"
+    src = resources.files("propgeo_occ.suite") / "data" / "c_beam.json"
     r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "section", str(src)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "plastic sxx" in r.stdout and "10.251061869541" in r.stdout

@@ -11,8 +11,8 @@ from propgeo_occ.sections import Section
 from propgeo_occ.sections.figure import PlaneFigure
 from propgeo_occ.sections.properties import SectionProperties, section_properties
 from propgeo_occ.sections.shapes import annulus, circle, filleted_polygons, rectangle
-from propgeo_occ.validate import closed_form
-from propgeo_occ.validate.cases import c_beam_section, ipe200_section, rounded_tube_section, wheel_section
+from propgeo_occ.suite import closed_form
+from propgeo_occ.suite.cases import c_beam_section, ipe200_section, rounded_tube_section, wheel_section
 
 EPS = np.finfo(float).eps
 

@@ -8,8 +8,8 @@ import pytest
 
 from propgeo_occ import Section, SectionError
 from propgeo_occ.sections.shapes import annulus, circle, filleted_polygons, rectangle
-from propgeo_occ.validate.cases import c_beam_section
-from propgeo_occ.validate.closed_form import perimeter, section_moment
+from propgeo_occ.suite.cases import c_beam_section
+from propgeo_occ.suite.closed_form import perimeter, section_moment
 
 SQUARE = [[0, 0], [2, 0], [2, 2], [0, 2]]
 SQUARE_SEGS = [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 1, 0]]

@@ -12,8 +12,8 @@ import propgeo_occ as pg
 from propgeo_occ.occ.export import export_solid
 from propgeo_occ.occ.step_io import StepReadError, write_step
 from propgeo_occ.occ.twin import build123d_solid
-from propgeo_occ.validate.cases import builtin_cases
-from propgeo_occ.validate.step_props import analyse_step
+from propgeo_occ.suite.cases import builtin_cases
+from propgeo_occ.analysis.files import analyse_step
 
 CASES = {c.name: c for c in builtin_cases()}
 IMPORT_RTOL = 1e-12  # STEP text carries 13-15 significant digits
@@ -127,7 +127,7 @@ def test_reversed_solid_in_a_file_gives_a_positive_volume(tmp_path):
 def test_reversed_faces_are_flipped_not_summed():
     import dataclasses
 
-    from propgeo_occ.validate.step_props import _rim_volume
+    from propgeo_occ.analysis.files import _rim_volume
 
     solid = CASES["box"].solid()
     flipped = tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces)

@@ -20,6 +20,8 @@ import threading
 import time
 from pathlib import Path
 
+from ..io import dumps
+
 
 def _limits(max_memory_mb: int | None):
     def apply():  # runs in the child before exec
@@ -76,7 +78,7 @@ class WorkerProcess:
             self._start()
         t0 = time.perf_counter()
         try:
-            self.proc.stdin.write((json.dumps(task) + "\n").encode())
+            self.proc.stdin.write((dumps(task, indent=None) + "\n").encode())
             self.proc.stdin.flush()
         except OSError:
             return self._crashed(t0)

@@ -12,7 +12,7 @@ import json
 import math
 from pathlib import Path
 
-from ..validate.report import write_atomic
+from ..io import dumps, write_atomic
 
 QUANTITIES = ("volume", "area", "centroid", "inertia")
 
@@ -233,12 +233,11 @@ def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", ba
     write_atomic(out / f"{batch_name}.md", markdown_report(srows, summary))
     slim = [{k: v for k, v in r.items() if k != "result"} | {"result": {k: v for k, v in r["result"].items() if k != "thumbnail"}}
             for r in rows]
-    write_atomic(out / f"{batch_name}.json", json.dumps({"summary": dict(_summary_items(summary, srows)), "files": slim},
-                                                 indent=1, default=float))
+    write_atomic(out / f"{batch_name}.json", dumps({"summary": dict(_summary_items(summary, srows)), "files": slim}))
     buf = io.StringIO()
     keys = list(dict.fromkeys(k for r in srows for k in r))
     w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore")
     w.writeheader()
     for r in srows:
-        w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+        w.writerow({k: (dumps(v, indent=None) if isinstance(v, list) else v) for k, v in r.items()})
     write_atomic(out / f"{batch_name}.csv", buf.getvalue())

@@ -11,6 +11,8 @@ import threading
 import time
 from pathlib import Path
 
+from ..io import dumps
+
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS results (
     key      TEXT PRIMARY KEY,   -- sha256 of (content hash, settings, version)
@@ -38,7 +40,7 @@ def file_hash(path: Path) -> str:
 
 
 def result_key(sha: str, settings: dict, version: str) -> str:
-    blob = json.dumps([sha, settings, version], sort_keys=True)
+    blob = json.dumps([sha, settings, version], sort_keys=True, allow_nan=False)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -63,9 +65,9 @@ class Store:
             return self._db.execute("SELECT 1 FROM results WHERE key = ?", (key,)).fetchone() is not None
 
     def put(self, key: str, *, sha256: str, settings: dict, version: str, path: str, result: dict, run_id: str) -> None:
-        row = (key, sha256, json.dumps(settings, sort_keys=True), version, path, result["status"],
+        row = (key, sha256, json.dumps(settings, sort_keys=True, allow_nan=False), version, path, result["status"],
                result.get("verdict", result["status"]), result.get("seconds"), result.get("faces"),
-               json.dumps(result, default=float), run_id, time.time())
+               dumps(result, indent=None), run_id, time.time())
         with self._lock:
             self._db.execute("BEGIN IMMEDIATE")
             try:

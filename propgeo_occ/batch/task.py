@@ -153,7 +153,7 @@ def process_file(path: str, settings: dict) -> dict:
     try:
         _fault_injection(path)
         from ..occ.load import load_step
-        from ..validate.step_props import analyse_step
+        from ..analysis.files import analyse_step
 
         model = load_step(path, settings.get("units"))
         report = analyse_step(path, eps=settings.get("eps", 1e-9), model=model)

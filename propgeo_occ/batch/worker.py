@@ -8,6 +8,8 @@ import json
 import os
 import sys
 
+from ..io import dumps
+
 
 def main() -> int:
     out = os.fdopen(os.dup(1), "w", buffering=1)
@@ -19,7 +21,7 @@ def main() -> int:
             continue
         task = json.loads(line)
         result = process_file(task["path"], task["settings"])
-        out.write(json.dumps({"id": task["id"], "result": result}, default=float) + "\n")
+        out.write(dumps({"id": task["id"], "result": result}, indent=None) + "\n")
         out.flush()
     return 0
 

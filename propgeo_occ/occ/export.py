@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..properties import MassProperties
-from ..solids import Solid
+from ..brep import Solid
 from .step_io import ValidationProperties, unit_factor, write_step
 from .to_occ import solid_to_occ
 

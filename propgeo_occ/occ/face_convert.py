@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface, make_arc, make_line
-from ..solids import TrimmedFace
+from ..brep import TrimmedFace
 from ..solids.revolve import revolved_surface
 
 APPROX_TOL = 1e-9  # relative to the face's size, for surfaces with no exact NURBS form

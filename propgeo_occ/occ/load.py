@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..solids import Solid
+from ..brep import Solid
 from ..stepfile import FileProperty, Part21Error, length_unit, read_part21, validation_properties
 from ..stepfile.part21 import check_references
 from .step_io import StepReadError, unit_factor

@@ -16,7 +16,7 @@ from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
 from ..nurbs.surface import affine_map
 from ..sections.figure import PlaneFigure
-from ..solids import TrimmedFace
+from ..brep import TrimmedFace
 from .face_convert import face_as_trimmed
 
 

@@ -18,14 +18,13 @@ existing file is never left half-written.
 from __future__ import annotations
 
 import contextlib
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import PropgeoError
+from ..io import atomic_path
 
 UNIT_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
 _OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH"}
@@ -93,17 +92,8 @@ def _static(name: str, value: str):
         Interface_Static.SetCVal_s(name, old)
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _atomic_target(path: Path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".step", dir=path.parent)
-    os.close(fd)
-    return Path(tmp)
+class _NoGeometry(Exception):
+    """OCCT wrote a file without faces (see write_step)."""
 
 
 def write_step(
@@ -139,28 +129,24 @@ def write_step(
         XCAFDoc_Area.Set_s(label, float(props.area))
         c = np.asarray(props.centroid, dtype=float) / factor  # OCCT writes it unconverted
         XCAFDoc_Centroid.Set_s(label, gp_Pnt(*c))
-    tmp = _atomic_target(path)
     try:
-        with quiet_occt(), _static("write.step.unit", _OCCT_UNIT[unit.lower()]), _static("write.step.schema", "AP214IS"):
-            writer = STEPCAFControl_Writer()
-            writer.SetPropsMode(props is not None)
-            writer.SetNameMode(True)
-            if not writer.Transfer(doc, STEPControl_AsIs):
-                raise StepWriteError(f"OCCT could not transfer {name!r} to STEP")
-            if writer.Write(str(tmp)) != IFSelect_RetDone:
-                raise StepWriteError(f"OCCT could not write {path}")
-        if "FACE(" not in tmp.read_text(encoding="latin-1"):
-            # OCCT 7.9 silently writes nothing for a face without wires (build123d's one-face
-            # torus has none); let ShapeFix give it its boundary (same geometry) and retry.
-            if not _retry:
-                tmp.unlink()
-                return write_step(_with_wires(shape), path, name=name, props=props, unit=unit, _retry=True)
-            raise StepWriteError(f"OCCT wrote no geometry for {name!r}")
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        with atomic_path(path, suffix=path.suffix or ".step") as tmp:
+            with quiet_occt(), _static("write.step.unit", _OCCT_UNIT[unit.lower()]), _static("write.step.schema", "AP214IS"):
+                writer = STEPCAFControl_Writer()
+                writer.SetPropsMode(props is not None)
+                writer.SetNameMode(True)
+                if not writer.Transfer(doc, STEPControl_AsIs):
+                    raise StepWriteError(f"OCCT could not transfer {name!r} to STEP")
+                if writer.Write(str(tmp)) != IFSelect_RetDone:
+                    raise StepWriteError(f"OCCT could not write {path}")
+            if "FACE(" not in tmp.read_text(encoding="latin-1"):
+                raise _NoGeometry
+    except _NoGeometry:
+        # OCCT 7.9 silently writes nothing for a face without wires (build123d's one-face
+        # torus has none); let ShapeFix give it its boundary (same geometry) and retry.
+        if not _retry:
+            return write_step(_with_wires(shape), path, name=name, props=props, unit=unit, _retry=True)
+        raise StepWriteError(f"OCCT wrote no geometry for {name!r}") from None
     return path
 
 

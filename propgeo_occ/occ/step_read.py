@@ -11,7 +11,7 @@ from pathlib import Path
 
 
 from ..errors import PropgeoError
-from ..solids import TrimmedFace
+from ..brep import TrimmedFace
 from .face_convert import face_as_trimmed
 from .step_io import StepReadError, quiet_occt
 

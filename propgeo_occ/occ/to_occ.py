@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from ..nurbs import NurbsCurve, NurbsSurface
-from ..solids import Solid, TrimmedFace
+from ..brep import Solid, TrimmedFace
 
 
 def _knots_mults(knots: np.ndarray):

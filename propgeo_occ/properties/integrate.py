@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import GeometryError
 from ..quadrature import gauss_legendre
 from ..quadrature.solid import integrate_faces
-from ..solids import Solid
+from ..brep import Solid
 from .mass import solid_origin
 
 RADIAL_POINTS = 12

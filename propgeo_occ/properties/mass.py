@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import GeometryError
 from ..quadrature import moment_terms
 from ..quadrature.solid import SolidSums, integrate_faces
-from ..solids import Solid
+from ..brep import Solid
 
 CLOSURE_TOL = 1e-9  # |∮ n dS| relative to the area above which the surface is not closed
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from ..quadrature.solid import integrate_faces
-from ..solids import Solid, TrimmedFace
+from ..brep import Solid, TrimmedFace
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,11 +5,11 @@ extreme fibres, so an engineer can check the numbers at a glance."""
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_path
 from .figure import PlaneFigure
 from .properties import SectionProperties
 
@@ -75,9 +75,8 @@ def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path,
         ax.set_title(title or f"A = {props.area:.6g}{unit}, centroid ({props.cx:.5g}, {props.cy:.5g})", fontsize=10)
         ax.legend(loc="best", fontsize=8, framealpha=0.8)
         ax.grid(True, lw=0.3)
-        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-        fig.savefig(tmp, format="png", dpi=PLOT_DPI)
-        os.replace(tmp, out)
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, format="png", dpi=PLOT_DPI)
     finally:
         plt.close(fig)
     return out

@@ -1,7 +1,6 @@
-"""Trimmed-NURBS solids: the B-rep data model and the extrude / revolve builders."""
+"""Solids from sections: the extrude and revolve builders (the B-rep model is :mod:`propgeo_occ.brep`)."""
 
-from .brep import Solid, TrimmedFace
 from .extrude import extrude
 from .revolve import revolve
 
-__all__ = ["Solid", "TrimmedFace", "extrude", "revolve"]
+__all__ = ["extrude", "revolve"]

@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import GeometryError
 from ..nurbs import NurbsCurve, NurbsSurface
 from ..sections import Section
-from .brep import Solid, TrimmedFace
+from ..brep import Solid, TrimmedFace
 from .planar import section_face
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..nurbs import NurbsSurface
 from ..sections import Section
-from .brep import TrimmedFace
+from ..brep import TrimmedFace
 
 CAP_MARGIN = 0.01  # the cap patch overhangs the section's box by 1 % on each side
 

@@ -1,4 +1,5 @@
-"""Comparison of computed properties with a reference: relative differences per quantity."""
+"""Comparison of computed properties with a closed form: relative differences and whether the
+estimates hold."""
 
 from __future__ import annotations
 
@@ -7,9 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..properties import MassProperties
+from ..properties.compare import QUANTITIES, relative_differences
 from .closed_form import ClosedForm
-
-QUANTITIES = ("volume", "area", "centroid", "inertia")
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,18 +27,6 @@ class Comparison:
         """True when every estimate bounds its true difference (with rounding slack for the
         reference itself)."""
         return all(self.diff[q] <= self.estimate[q] + slack for q in QUANTITIES)
-
-
-def relative_differences(a, b, size: float) -> dict:
-    """Relative differences of ``a`` from the reference ``b`` (anything with volume, area,
-    centroid and inertia): volume and area to themselves, centroid per ``size`` (a length of the
-    solid, its box diagonal), inertia per the reference's largest entry."""
-    return {
-        "volume": abs(a.volume - b.volume) / abs(b.volume),
-        "area": abs(a.area - b.area) / abs(b.area),
-        "centroid": float(np.abs(np.asarray(a.centroid) - b.centroid).max()) / size,
-        "inertia": float(np.abs(np.asarray(a.inertia) - b.inertia).max()) / float(np.abs(b.inertia).max()),
-    }
 
 
 def compare(props: MassProperties, ref: ClosedForm, size: float) -> Comparison:

@@ -10,8 +10,8 @@ import numpy as np
 
 from ..errors import GeometryError, PropgeoError
 from ..properties import combined, mass_properties, scaled, surface_properties
-from ..solids import Solid
-from .compare import relative_differences
+from ..brep import Solid
+from ..properties.compare import relative_differences
 
 TOLERANCE_DOMINATED = 1e-5  # largest edge/vertex tolerance per box diagonal beyond which we say so
 CLOSURE_TOL = 1e-7  # imported faces meet within the file's tolerance, not to round-off

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..properties import MassProperties, mass_properties
 from .cases import Case
-from .compare import relative_differences
+from ..properties.compare import relative_differences
 
 ENGINES = {
     "rim": "RIM (ours) on the native NURBS solid",

@@ -1,11 +1,7 @@
-"""Writing reports: atomic file writes and the Markdown form of a validation run."""
+"""The Markdown form of a run of the built-in suite."""
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
-from pathlib import Path
 
 SHORT = {
     "rim": "RIM",
@@ -14,36 +10,6 @@ SHORT = {
     "occt_nurbs_default": "OCCT default (NURBS)",
     "occt_nurbs_adaptive": "OCCT adaptive (NURBS)",
 }
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def write_json(path: Path, data) -> None:
-    write_atomic(path, json.dumps(data, indent=1) + "\n")
 
 
 def _e(x: float) -> str:

@@ -10,7 +10,8 @@ from typing import Callable
 
 from ..sections import Section
 from ..sections.shapes import annulus, circle, filleted_polygons, rectangle
-from ..solids import Solid, extrude, revolve
+from ..brep import Solid
+from ..solids import extrude, revolve
 from . import closed_form
 from .closed_form import ClosedForm
 
@@ -52,7 +53,7 @@ class Case:
 
 def c_beam_section() -> Section:
     """The paper's C-beam section (Tables 1-2 with P26 = (2.0, 1.7))."""
-    path = resources.files("propgeo_occ.validate") / "data" / "c_beam.json"
+    path = resources.files("propgeo_occ.suite") / "data" / "c_beam.json"
     with resources.as_file(path) as p:
         return Section.from_json(p)
 

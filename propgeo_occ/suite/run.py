@@ -11,13 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..errors import PropgeoError
 from ..properties import MassProperties
 from .cases import Case, builtin_cases
 from .compare import compare
 from .engines import ENGINES, run_engines
-from .report import markdown_report, write_atomic, write_json
+from ..io import write_atomic, write_json
+from .report import markdown_report
 
 TOLERANCE = 1e-13  # RIM vs closed form, every quantity
 TWIN_TOLERANCE = 1e-12  # build123d twin vs cadquery twin

@@ -1,0 +1,71 @@
+"""Writing files atomically: readers see the old file or the new one, never half of either."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; on leaving the block without an error it
+    replaces ``path`` (with the usual file mode), else it is removed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix if suffix is not None else path.suffix,
+                                dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def finite_or_none(data):
+    """``data`` with every float that is NaN or infinite replaced by None (JSON ``null``: a
+    value that was not computed, such as the error estimate OCCT's default rule does not give);
+    numpy scalars and arrays become Python numbers and lists."""
+    if isinstance(data, dict):
+        return {str(k): finite_or_none(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [finite_or_none(v) for v in data]
+    if hasattr(data, "tolist"):  # numpy arrays and scalars
+        return finite_or_none(data.tolist())
+    if isinstance(data, float) and not math.isfinite(data):
+        return None
+    return data
+
+
+def dumps(data, indent: int | None = 1) -> str:
+    """Strict JSON that any parser reads: NaN and infinities become null (see
+    :func:`finite_or_none`)."""
+    return json.dumps(finite_or_none(data), indent=indent, allow_nan=False)
+
+
+def write_json(path: str | Path, data) -> None:
+    """Strict JSON (see :func:`dumps`), written atomically."""
+    write_atomic(path, dumps(data) + "\n")
