@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from .io import dumps
@@ -80,10 +81,35 @@ SECTION_ROWS = (
 )
 
 
+def _list_faces(args) -> int:
+    from .analysis.figures import STEP_SUFFIXES
+    from .errors import SectionError
+
+    if Path(args.file).suffix.lower() not in STEP_SUFFIXES:
+        raise SectionError(f"{args.file}: --list-faces applies to STEP files only")
+    from .occ.plane_face import planar_faces
+
+    faces, unit = planar_faces(args.file, args.units)
+    if args.json:
+        print(dumps({"unit": unit, "planar_faces": [
+            {"face": f.number, "body": f.body, "area": f.area, "normal": list(f.normal), "centroid": list(f.centroid)}
+            for f in faces]}))
+        return EXIT_OK
+    print(f"{args.file}: {len(faces)} planar face(s) (areas in {unit}², centroids in {unit}); use --face N")
+    print(f"  {'face':>5s} {'area':>16s}  {'outward normal':30s}  {'area centroid':36s}  body")
+    for f in faces:
+        n = ", ".join(f"{x: .4f}" for x in f.normal)
+        c = ", ".join(f"{x:.6g}" for x in f.centroid)
+        print(f"  {f.number:5d} {f.area:16.10g}  ({n})  ({c})  {f.body}")
+    return EXIT_OK
+
+
 def _section_command(args) -> int:
     from .analysis.figures import load_figure
     from .sections.properties import section_properties
 
+    if args.list_faces:
+        return _list_faces(args)
     figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
     props = section_properties(figure)
     plot = None
@@ -115,18 +141,18 @@ def _section_command(args) -> int:
     return EXIT_OK
 
 
-BAD_STATUSES = ("bad input",)
-FAILED_VERDICTS = ("differs", "file differs", "error", "crashed", "timed out", "failed", "out of memory")
+def _batch_settings(args):
+    from .settings import BatchSettings
+
+    return BatchSettings(eps=args.eps, units=args.units, mesh=not args.no_mesh, thumbnails=not args.no_thumbnails,
+                         timeout=args.timeout, max_memory_mb=args.max_memory, workers=args.workers,
+                         scheduler=args.scheduler, force=args.force, progress=not args.quiet)
 
 
 def _batch_command(args) -> int:
     from .batch.run import run_batch
 
-    summary = run_batch(
-        args.paths, report_dir=args.report, db=args.db, workers=args.workers, timeout=args.timeout,
-        max_memory_mb=args.max_memory, force=args.force, scheduler=args.scheduler, eps=args.eps,
-        units=args.units, mesh=not args.no_mesh, thumbnails=not args.no_thumbnails, progress=not args.quiet,
-    )
+    summary = run_batch(args.paths, _batch_settings(args), report_dir=args.report, db=args.db)
     if args.json:
         print(dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
                           "statuses": summary.statuses, "verdicts": summary.verdicts,
@@ -141,9 +167,11 @@ def _batch_command(args) -> int:
             msg = r["result"].get("error", "")
             where = "" if msg.startswith(r["path"]) else f"{r['path']}: "
             print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
-    if any(r["status"] in BAD_STATUSES for r in summary.rows):
+    from .analysis.reports import Verdict
+
+    if any(r["verdict"] == Verdict.BAD_INPUT for r in summary.rows):
         return EXIT_BAD_INPUT
-    return EXIT_FAIL if any(r["verdict"] in FAILED_VERDICTS for r in summary.rows) else EXIT_OK
+    return EXIT_FAIL if any(Verdict(r["verdict"]).is_failure for r in summary.rows) else EXIT_OK
 
 
 def _validate_command(args) -> int:
@@ -178,120 +206,145 @@ def _validate_command(args) -> int:
         from .batch.run import run_batch
 
         # the exported STEP files, read back like user files: the same page as a batch run
-        run_batch([out / "step"], report_dir=out, workers=args.workers, timeout=args.timeout,
-                  max_memory_mb=args.max_memory, eps=args.eps, mesh=not args.no_mesh,
-                  thumbnails=not args.no_thumbnails, progress=False, preface=suite_table(rows), batch_name="batch")
+        run_batch([out / "step"], replace(_batch_settings(args), progress=False, force=False, scheduler=None, units=None),
+                  report_dir=out, preface=suite_table(rows), batch_name="batch")
         print(f"report: {out / 'report.html'} (and report.md, report.json, batch.*, step/)")
     return EXIT_OK if n_pass == len(rows) else EXIT_FAIL
 
 
 def _props_command(args) -> int:
     from .analysis.files import analyse_step
+    from .errors import PropgeoError
 
     reports, failures = [], []
     for path in args.files:  # one failure never stops the others
         try:
             reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine))
         except Exception as exc:  # noqa: BLE001 - each file gets a result or a one-line diagnostic
-            from .errors import PropgeoError
-
             msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
-            failures.append(msg)
+            failures.append((path, msg))
     if args.json:
-        print(dumps(reports[0] if len(args.files) == 1 and reports else reports))
+        items = [r.to_dict() for r in reports] + [{"file": str(p), "error": m} for p, m in failures]
+        print(dumps(items[0] if len(args.files) == 1 else items))
     else:
         for rep in reports:
             print(_props_report_text(rep))
-    for msg in failures:
+    for _, msg in failures:
         print(f"propgeo: error: {msg}", file=sys.stderr)
     return EXIT_BAD_INPUT if failures else EXIT_OK
 
 
-def _props_report_text(rep: dict) -> str:
-    u = rep["unit"]
-    lines = [f"{rep['file']}  (file unit {rep['file_unit']}, values in {u})"]
-    lines.append(f"  {'body':40s} {'status':10s} {'volume':>16s} {'area':>16s}  centroid")
-    for s in rep["solids"]:
-        src = s.get("rim") or s.get("rim_surface") or (s.get("occt") or {}).get("occt_adaptive")
-        if src is None:
-            lines.append(f"  {s['name'][:40]:40s} {s.get('status', ''):10s} " + "; ".join(s.get("diagnostics", []))[:200])
-            continue
-        vol = f"{src['volume']:16.10g}" if "volume" in src else f"{'(open)':>16s}"
-        c = ", ".join(f"{x:.6g}" for x in src["centroid"])
-        lines.append(f"  {s['name'][:40]:40s} {s.get('status', ''):10s} {vol} {src['area']:16.10g}  ({c})")
-        for d in s.get("diagnostics", []):
+def _props_report_text(rep) -> str:
+    """The console form of a :class:`~propgeo_occ.analysis.reports.FileReport`."""
+    import numpy as np
+
+    u = rep.unit
+    lines = [f"{rep.path}  (file unit {rep.file_unit}; lengths in {u}, areas in {u}², volumes in {u}³)"]
+    for b in rep.bodies:
+        src = b.rim if b.rim is not None else b.occt_adaptive
+        engine = "RIM" if b.rim is not None else "OCCT adaptive"
+        lines.append(f"  {b.name}  [{b.kind}, {b.faces} faces, {b.status}]")
+        if src is not None:
+            e = src.error
+            c = ", ".join(f"{x:.10g}" for x in src.centroid)
+            est = lambda x: f"± {x:.1e}" if np.isfinite(x) else "no estimate"  # noqa: E731
+            lines.append(f"      volume {src.volume:.12g} {u}³ ({est(e.volume)}), area {src.area:.12g} {u}² "
+                         f"({est(e.area)}), centroid ({c}) {u}   [{engine}]")
+        elif b.rim_surface is not None:
+            s_ = b.rim_surface
+            c = ", ".join(f"{x:.10g}" for x in s_.centroid)
+            lines.append(f"      area {s_.area:.12g} {u}² (± {s_.area_error:.1e}), area centroid ({c}) {u}   [RIM; no volume]")
+        for d in b.diagnostics:
             lines.append(f"      note: {d}")
-        if "comparison" in s:
-            cmp = s["comparison"]["occt_adaptive"]
-            lines.append("      RIM vs OCCT adaptive: " + ", ".join(f"{k} {v:.1e}" for k, v in cmp.items()))
-    if rep["total"]:
-        t = rep["total"]
-        lines.append(f"  {'total':40s} {'':10s} {t['volume']:16.10g} {t['area']:16.10g}  ("
-                     + ", ".join(f"{x:.6g}" for x in t["centroid"]) + ")")
-    if rep["validation_properties"]:
-        lines.append("  validation properties in the file (file value / ours / OCCT adaptive, relative differences):")
-        for v in rep["validation_properties"]:
-            fv = v["file_value"]
-            fv = ", ".join(f"{x:.6g}" for x in fv) if isinstance(fv, list) else f"{fv:.10g}"
-            ours = f"RIM diff {v['rim_rel_diff']:.1e}" if "rim_rel_diff" in v else "not matched to a body"
-            occ = f", OCCT diff {v['occt_rel_diff']:.1e}" if "occt_rel_diff" in v else ""
-            lines.append(f"    {v['kind']:8s} of {v['target'][:40]!r} ({v['attached_to']}): {fv}; {ours}{occ}")
+        cmp = b.comparison().get("occt_adaptive")
+        if cmp:
+            lines.append("      RIM vs OCCT adaptive (relative): " + ", ".join(f"{k} {v:.1e}" for k, v in cmp.items()))
+    if rep.total is not None and len([b for b in rep.bodies if b.rim is not None]) > 1:
+        t = rep.total
+        lines.append(f"  total: volume {t.volume:.12g} {u}³, area {t.area:.12g} {u}², centroid ("
+                     + ", ".join(f"{x:.10g}" for x in t.centroid) + f") {u}")
+    if rep.validation:
+        lines.append("  validation properties in the file (attached to; file value; relative difference of RIM / OCCT adaptive):")
+        for v in rep.validation:
+            fv = ", ".join(f"{x:.10g}" for x in v.file_value) if isinstance(v.file_value, tuple) else f"{v.file_value:.12g}"
+            if v.rim_rel_diff is None:
+                ours = "not matched to a body" + (f" ({v.note})" if v.note else "")
+            else:
+                ours = f"RIM {v.rim_rel_diff:.1e} (vs {v.matched})"
+                if v.occt_rel_diff is not None:
+                    ours += f", OCCT {v.occt_rel_diff:.1e}"
+            lines.append(f"    {v.kind} of {v.target!r} ({v.attached_to}): {fv}; {ours}")
     return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="propgeo", description="Exact geometric properties of NURBS solids (RIM), validated against OCCT.")
+    from .settings import TOL, BatchSettings
+    from .version import __version__
+
+    batch = BatchSettings()
+    p = _Parser(prog="propgeo", description="Exact geometric properties of NURBS solids (RIM), validated against OCCT.",
+                epilog="Exit codes: 0 done (validate: every file and case passes); 1 validate: something differs or "
+                       "failed; 2 bad input (one line on stderr names it); 3 internal error.")
+    p.add_argument("--version", action="version", version=f"propgeo {__version__}")
     p.add_argument("--debug", action="store_true", help="show a traceback on internal errors")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    units = ["mm", "cm", "m", "in"]
 
     def solid_opts(sp):
         sp.add_argument("section", help="section JSON file: {points, segments[, units]}")
-        sp.add_argument("--density", type=float, default=1.0)
-        sp.add_argument("--gauss-points", type=int, default=None, help="force N Gauss points per span (paper: 6)")
-        sp.add_argument("--json", action="store_true", help="print one JSON object")
+        sp.add_argument("--density", type=float, default=1.0, help="uniform density: mass = density × volume (default 1)")
+        sp.add_argument("--gauss-points", type=int, default=None,
+                        help="force N Gauss points per span in every direction (the paper used 6); default: chosen per block")
+        sp.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
         sp.add_argument("--step", metavar="OUT.step", help="also write the native NURBS solid as STEP with validation properties")
-        sp.add_argument("--step-units", default=None, choices=["mm", "cm", "m", "in"],
+        sp.add_argument("--step-units", default=None, choices=units,
                         help="length unit of the STEP file (default: the section's units, else mm)")
 
     e = sub.add_parser("extrude", help="extrude a section along +z and print its properties")
     solid_opts(e)
-    e.add_argument("--length", type=float, required=True)
+    e.add_argument("--length", type=float, required=True, help="extrusion length along +z (in the section's units)")
     r = sub.add_parser("revolve", help="revolve a section about an in-plane axis and print its properties")
     solid_opts(r)
-    r.add_argument("--axis", type=float, nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"))
-    r.add_argument("--angle", type=float, default=360.0, help="degrees (default 360)")
+    r.add_argument("--axis", type=float, nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"),
+                   help="the axis in the section's plane: a point (X0, Y0) and a direction (DX, DY)")
+    r.add_argument("--angle", type=float, default=360.0, help="revolution angle in degrees (default 360)")
     pr = sub.add_parser("props", help="properties of the solids in STEP files (RIM, OCCT, the file's own values)")
-    pr.add_argument("files", nargs="+", metavar="PART.step")
-    pr.add_argument("--json", action="store_true")
-    pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all")
-    pr.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
-    pr.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="unit of the results (default: the file's)")
+    pr.add_argument("files", nargs="+", metavar="PART.step", help="STEP files (AP203, AP214, AP242)")
+    pr.add_argument("--json", action="store_true", help="print JSON (one object for one file, else a list; null = not computed)")
+    pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all",
+                    help="rim: our quadrature only; occt: OCCT's BRepGProp only; all (default): both, compared")
+    pr.add_argument("--eps", type=float, default=TOL.occt_eps, help=f"OCCT adaptive-mode eps (default {TOL.occt_eps:g})")
+    pr.add_argument("--units", choices=units, default=None, help="unit of the results (default: the file's)")
     sc = sub.add_parser("section", help="exact section properties of a plane figure (JSON, DXF or a planar STEP face)")
     sc.add_argument("file", metavar="FILE", help="section .json, .dxf, or .step/.stp with --face N")
-    sc.add_argument("--face", type=int, default=None, help="STEP: the planar face to analyse (1-based)")
+    sc.add_argument("--face", type=int, default=None, help="STEP: the planar face to analyse (1-based; see --list-faces)")
+    sc.add_argument("--list-faces", action="store_true", help="STEP: list the planar faces with their areas and normals")
     sc.add_argument("--tol", type=float, default=None,
-                    help="DXF: absolute tolerance for joining curve ends (default 1e-6 of the drawing's size)")
-    sc.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="STEP: unit of the results")
-    sc.add_argument("--json", action="store_true")
+                    help=f"DXF: absolute tolerance for joining curve ends (default {TOL.dxf_join:g} of the drawing's size)")
+    sc.add_argument("--units", choices=units, default=None, help="STEP: unit of the results (default: the file's)")
+    sc.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     sc.add_argument("--plot", metavar="OUT.png", help="draw the section with its axes and fibres")
     v = sub.add_parser("validate", help="validate STEP files and folders (or, with no PATH, the built-in suite) and write a report")
     v.add_argument("paths", nargs="*", metavar="PATH", help="STEP files or folders (searched recursively for *.step, *.stp)")
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
                    help="report folder (default ./propgeo-report)")
     v.add_argument("--db", default=None, help="results store (SQLite; default DIR/results.sqlite)")
-    v.add_argument("--workers", type=int, default=None, help="worker processes (default: the number of cores)")
-    v.add_argument("--timeout", type=float, default=900.0, help="seconds per file before its worker is killed (default 900)")
-    v.add_argument("--max-memory", type=int, default=8192, metavar="MB", help="memory limit per worker (default 8192 MB)")
+    v.add_argument("--workers", type=int, default=batch.workers, help="worker processes (default: the number of cores)")
+    v.add_argument("--timeout", type=float, default=batch.timeout,
+                   help=f"seconds per file before its worker is killed (default {batch.timeout:g})")
+    v.add_argument("--max-memory", type=int, default=batch.max_memory_mb, metavar="MB",
+                   help=f"memory limit per worker (default {batch.max_memory_mb} MB)")
     v.add_argument("--force", action="store_true", help="recompute files already in the store")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed cluster (tcp://host:8786)")
-    v.add_argument("--units", choices=["mm", "cm", "m", "in"], default=None, help="unit of the results (default: each file's)")
+    v.add_argument("--units", choices=units, default=None, help="unit of the results (default: each file's)")
     v.add_argument("--no-mesh", action="store_true", help="skip the mesh cross-check")
     v.add_argument("--no-thumbnails", action="store_true", help="skip the part pictures")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
-    v.add_argument("--eps", type=float, default=1e-9, help="OCCT adaptive-mode eps (default 1e-9)")
-    v.add_argument("--no-report", action="store_true", help="print only, write no files")
-    v.add_argument("--tolerance", type=float, default=1e-13)
-    v.add_argument("--json", action="store_true")
+    v.add_argument("--eps", type=float, default=batch.eps, help=f"OCCT adaptive-mode eps (default {batch.eps:g})")
+    v.add_argument("--no-report", action="store_true", help="built-in suite: print only, write no files")
+    v.add_argument("--tolerance", type=float, default=TOL.suite,
+                   help=f"built-in suite: largest relative error of the RIM against a closed form (default {TOL.suite:g})")
+    v.add_argument("--json", action="store_true", help="print JSON instead of the table (null = not computed)")
     return p
 
 

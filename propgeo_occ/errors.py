@@ -18,3 +18,24 @@ class SectionError(PropgeoError):
 
 class GeometryError(PropgeoError):
     """A solid-building or integration request that makes no geometric sense."""
+
+
+class NotClosedError(GeometryError):
+    """A solid whose faces leave a gap: ``gap`` = |∮ n dS| and ``area``, so callers can decide
+    from the numbers (never from the message)."""
+
+    def __init__(self, message: str, *, gap: float, area: float):
+        super().__init__(message)
+        self.gap, self.area = gap, area
+
+    @property
+    def relative_gap(self) -> float:
+        return self.gap / self.area if self.area > 0 else float("inf")
+
+
+class InwardOrientedError(GeometryError):
+    """A closed surface whose faces point inward (non-positive volume ``volume``)."""
+
+    def __init__(self, message: str, *, volume: float):
+        super().__init__(message)
+        self.volume = volume

@@ -15,13 +15,14 @@ from pathlib import Path
 from propgeo_occ.suite.cases import builtin_cases
 from propgeo_occ.suite.reference import reference_record
 from propgeo_occ.io import write_json
-from propgeo_occ.suite.run import DEFAULT_EPS, run_case, versions
+from propgeo_occ.settings import TOL
+from propgeo_occ.suite.run import run_case, versions
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent.parent / "reference"))
-    ap.add_argument("--eps", type=float, default=DEFAULT_EPS)
+    ap.add_argument("--eps", type=float, default=TOL.occt_eps)
     args = ap.parse_args(argv)
     out = Path(args.out)
     header = {

@@ -19,6 +19,7 @@ import pytest
 
 from propgeo_occ.batch.discover import discover
 from propgeo_occ.batch.run import run_batch
+from propgeo_occ.settings import BatchSettings
 from propgeo_occ.batch.store import Store
 from propgeo_occ.cli import main
 
@@ -112,7 +113,7 @@ def test_crash_hang_and_out_of_memory_are_recorded(tmp_path, monkeypatch):
         _copy(REF / "box_twin.step", d / f"{name}.step").write_text(
             (REF / "box_twin.step").read_text().replace("FILE_NAME('", f"FILE_NAME('{name}", 1))
     monkeypatch.setenv("PROPGEO_FAULT", "crash:crash_me,hang:hang_me,oom:oom_me")
-    s = run_batch([d], report_dir=tmp_path / "rep", workers=2, timeout=20, max_memory_mb=3072, **FAST)
+    s = run_batch([d], BatchSettings(workers=2, timeout=20, max_memory_mb=3072, **FAST), report_dir=tmp_path / "rep")
     status = {Path(r["path"]).stem: r["status"] for r in s.rows}
     assert status == {"crash_me": "crashed", "hang_me": "timed out", "oom_me": "out of memory", "fine": "ok"}
     crash = next(r for r in s.rows if "crash_me" in r["path"])
@@ -208,7 +209,7 @@ def _mutants(tmp_path) -> Path:
 
 def test_mutated_step_files_never_stop_the_batch(tmp_path):
     d = _mutants(tmp_path)
-    s = run_batch([d], report_dir=tmp_path / "rep", workers=2, timeout=120, **FAST)
+    s = run_batch([d], BatchSettings(workers=2, timeout=120, **FAST), report_dir=tmp_path / "rep")
     assert s.files == 12
     for r in s.rows:  # every file has a result: numbers, or a diagnostic naming the problem
         assert r["status"] in ("ok", "bad input"), (r["path"], r["status"], r["result"].get("error"))
@@ -224,9 +225,9 @@ def test_dask_local_cluster(tmp_path):
     _copy(REF / "sphere_twin.step", d / "sphere.step")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, host="127.0.0.1",
                                   dashboard_address=None, local_directory=str(tmp_path / "dask")) as cluster:
-        s = run_batch([d], report_dir=tmp_path / "rep", scheduler=cluster.scheduler_address, **FAST)
+        s = run_batch([d], BatchSettings(scheduler=cluster.scheduler_address, **FAST), report_dir=tmp_path / "rep")
     assert s.computed == 2 and all(r["status"] == "ok" for r in s.rows)
-    local = run_batch([d], report_dir=tmp_path / "rep2", workers=1, **FAST)
+    local = run_batch([d], BatchSettings(workers=1, **FAST), report_dir=tmp_path / "rep2")
     vol = lambda rows: sorted(r["result"]["report"]["solids"][0]["rim"]["volume"] for r in rows)  # noqa: E731
     assert vol(s.rows) == vol(local.rows)
 
@@ -252,7 +253,7 @@ def test_report_opens_in_a_headless_browser(tmp_path):
     d = tmp_path / "in"
     _copy(REF / "c_beam_twin.step", d / "c_beam.step")
     _copy(REF / "torus_twin.step", d / "torus.step")
-    run_batch([d], report_dir=tmp_path / "rep", workers=2, progress=False)
+    run_batch([d], BatchSettings(workers=2, progress=False), report_dir=tmp_path / "rep")
     page = (tmp_path / "rep" / "report.html").as_uri()
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
              f"--user-data-dir={tmp_path / 'profile'}"]

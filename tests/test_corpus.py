@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif(not ENTRIES, reason="shared/corpus not found")
 
 def _analysis(name, eps=1e-9):
     try:
-        return analyse_step(CORPUS / name, eps=eps)
+        return analyse_step(CORPUS / name, eps=eps).to_dict()
     except PropgeoError as exc:
         return {"error": str(exc)}
 

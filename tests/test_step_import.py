@@ -71,12 +71,12 @@ def test_units_follow_the_file_and_convert_on_request(tmp_path):
     mm = pg.load_step(path, units="mm")
     assert pg.mass_properties(mm.solids()[0]).volume == pytest.approx(exact.volume, rel=rtol)
     report = analyse_step(path, units="cm")
-    assert report["unit"] == "cm" and report["file_unit"] == "in"
-    assert report["total"]["volume"] == pytest.approx(exact.volume / 1000, rel=rtol)
+    assert report.unit == "cm" and report.file_unit == "in"
+    assert report.total.volume == pytest.approx(exact.volume / 1000, rel=rtol)
     # the validation property we wrote is read back by our own reader and matched
-    vp = {v["kind"]: v for v in report["validation_properties"]}
-    assert vp["volume"]["file_value"] == pytest.approx(exact.volume / 1000, rel=1e-12)
-    assert vp["volume"]["rim_rel_diff"] < rtol and vp["centroid"]["rim_rel_diff"] < rtol
+    vp = {v.kind: v for v in report.validation}
+    assert vp["volume"].file_value == pytest.approx(exact.volume / 1000, rel=1e-12)
+    assert vp["volume"].rim_rel_diff < rtol and vp["centroid"].rim_rel_diff < rtol
 
 
 def test_assembly_placements_are_applied(tmp_path):
@@ -89,16 +89,16 @@ def test_assembly_placements_are_applied(tmp_path):
     path = tmp_path / "asm.step"
     asm.save(str(path))
     report = analyse_step(path)
-    ok = [s for s in report["solids"] if s["status"] == "ok"]
+    ok = [b for b in report.bodies if b.status == "ok"]
     assert len(ok) == 2
-    cents = sorted(tuple(np.round(s["rim"]["centroid"], 9)) for s in ok)
+    cents = sorted(tuple(np.round(b.rim.centroid, 9)) for b in ok)
     assert cents == [(0.0, 20.0, 0.0), (10.0, 0.0, 0.0)]
-    assert report["total"]["volume"] == pytest.approx(48.0, rel=1e-14)
-    np.testing.assert_allclose(report["total"]["centroid"], [5, 10, 0], atol=1e-12)
+    assert report.total.volume == pytest.approx(48.0, rel=1e-14)
+    np.testing.assert_allclose(report.total.centroid, [5, 10, 0], atol=1e-12)
     # the rotated instance's inertia is rotated: Ixx and Iyy swap
-    rot = next(s for s in ok if abs(s["rim"]["centroid"][1] - 20) < 1e-9)
+    rot = next(b for b in ok if abs(b.rim.centroid[1] - 20) < 1e-9)
     m = 24.0
-    assert rot["rim"]["inertia"][0][0] == pytest.approx(m * (2**2 + 4**2) / 12, rel=1e-13)
+    assert rot.rim.inertia[0][0] == pytest.approx(m * (2**2 + 4**2) / 12, rel=1e-13)
 
 
 def test_open_shell_gets_area_only(tmp_path):
@@ -108,20 +108,20 @@ def test_open_shell_gets_area_only(tmp_path):
     shell = Shell(box.faces()[:5])
     path = write_step(shell, tmp_path / "open.step")
     report = analyse_step(path)
-    (body,) = report["solids"]
-    assert body["kind"] == "open shell" and "volume" not in body.get("rim_surface", {})
-    assert body["rim_surface"]["area"] == pytest.approx(20.0, rel=1e-14)
-    assert "no volume" in body["note"]
-    assert report["total"] is None
+    (body,) = report.bodies
+    assert body.kind == "open shell" and body.rim is None
+    assert body.rim_surface.area == pytest.approx(20.0, rel=1e-14)
+    assert "no volume" in body.note
+    assert report.total is None
 
 
 def test_reversed_solid_in_a_file_gives_a_positive_volume(tmp_path):
     from build123d import Box
 
     path = write_step(Box(1, 2, 3).wrapped.Reversed(), tmp_path / "rev.step")
-    (body,) = analyse_step(path)["solids"]
+    (body,) = analyse_step(path).bodies
     # whether OCCT keeps the reversal through STEP or not, we never report -6
-    assert body["rim"]["volume"] == pytest.approx(6.0, rel=1e-14)
+    assert body.rim.volume == pytest.approx(6.0, rel=1e-14)
 
 
 def test_reversed_faces_are_flipped_not_summed():
@@ -136,8 +136,8 @@ def test_reversed_faces_are_flipped_not_summed():
         faces, name = flipped, "inside-out box"
 
     notes = []
-    props = _rim_volume(B, notes)
-    assert props.volume == pytest.approx(30.0, rel=1e-14)
+    props, flipped = _rim_volume(B, notes)
+    assert props.volume == pytest.approx(30.0, rel=1e-14) and flipped
     assert notes and "reversed orientation" in notes[0]
 
 

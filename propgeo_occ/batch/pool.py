@@ -20,6 +20,7 @@ import threading
 import time
 from pathlib import Path
 
+from ..analysis.reports import Verdict
 from ..io import dumps
 
 
@@ -90,7 +91,7 @@ class WorkerProcess:
                 left = timeout - (time.perf_counter() - t0)
                 if left <= 0 or not sel.select(left):
                     self.kill()
-                    return {"status": "timed out", "verdict": "timed out", "seconds": time.perf_counter() - t0,
+                    return {"status": "timed out", "verdict": str(Verdict.TIMED_OUT), "seconds": time.perf_counter() - t0,
                             "error": f"no result within the time limit ({timeout:g} s); the worker was killed"}
                 chunk = os.read(self.proc.stdout.fileno(), 1 << 20)
                 if not chunk:
@@ -110,8 +111,7 @@ class WorkerProcess:
                 why = f"killed by signal {-code}"
         else:
             why = f"exited with status {code}"
-        status = "crashed"
-        return {"status": status, "verdict": status, "seconds": time.perf_counter() - t0,
+        return {"status": "crashed", "verdict": str(Verdict.CRASHED), "seconds": time.perf_counter() - t0,
                 "error": f"the worker process {why} while working on this file"}
 
 
@@ -173,5 +173,5 @@ def run_dask(tasks: list[dict], on_result, *, address: str, timeout: float, max_
             try:
                 result = fut.result()
             except Exception as exc:  # noqa: BLE001 - a lost Dask worker is a crash of that file
-                result = {"status": "crashed", "verdict": "crashed", "error": f"Dask task failed: {type(exc).__name__}: {exc}"}
+                result = {"status": "crashed", "verdict": str(Verdict.CRASHED), "error": f"Dask task failed: {type(exc).__name__}: {exc}"}
             on_result(task, result)

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+from ..analysis.reports import ValueVerdict, Verdict
 from ..io import dumps, write_atomic
 
 QUANTITIES = ("volume", "area", "centroid", "inertia")
@@ -50,11 +51,11 @@ def solid_rows(rows: list[dict]) -> list[dict]:
             if mine:
                 row["file_values"] = "; ".join(f"{v['kind']} {_fmt_value(v['file_value'])} ({v.get('verdict', '')})"
                                                for v in mine)
-                judged = [v["rim_rel_diff"] for v in mine if v.get("verdict") in ("agrees", "differs")]
+                judged = [v["rim_rel_diff"] for v in mine if v.get("verdict") in (ValueVerdict.AGREES, ValueVerdict.DIFFERS)]
                 if judged:
                     row["rim_vs_file"] = max(judged)
-                if row["verdict"] == "pass" and any(v.get("verdict") == "differs" for v in mine):
-                    row["verdict"] = "file differs"
+                if row["verdict"] == Verdict.PASS and any(v.get("verdict") == ValueVerdict.DIFFERS for v in mine):
+                    row["verdict"] = str(Verdict.FILE_DIFFERS)
                     row["reason"] = "the file's own validation value disagrees with RIM and OCCT"
             for m in s.get("mesh", []) or []:
                 if "deflection" in m:
@@ -201,7 +202,7 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
     h.append("</table><h2>Parts</h2><div class='thumbs'>")
     for r in rows:
         res = r["result"]
-        bad = r["verdict"] not in ("pass", "area only")
+        bad = r["verdict"] not in (Verdict.PASS, Verdict.AREA_ONLY)
         name = html.escape(Path(res.get("path", r["path"])).name)
         img = (f"<img alt='{name}' src='data:image/png;base64,{res['thumbnail']}'>" if res.get("thumbnail")
                else "<div>(no picture)</div>")

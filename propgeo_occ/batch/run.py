@@ -11,12 +11,12 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..analysis.reports import Verdict
+from ..settings import BatchSettings
 from ..version import __version__
 from .discover import discover
 from .store import Store, file_hash, result_key
 
-DEFAULT_TIMEOUT = 900.0
-DEFAULT_MAX_MEMORY_MB = 8192
 
 
 @dataclass
@@ -60,16 +60,29 @@ class Progress:
                 print(line, file=sys.stderr, flush=True)
 
 
-def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, workers: int | None = None,
-              timeout: float = DEFAULT_TIMEOUT, max_memory_mb: int | None = DEFAULT_MAX_MEMORY_MB,
-              force: bool = False, scheduler: str | None = None, eps: float = 1e-9, units: str | None = None,
-              mesh: bool = True, thumbnails: bool = True, progress: bool = True, reports: bool = True,
-              preface: str = "", batch_name: str = "report") -> BatchSummary:
+def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | Path, db: str | Path | None = None,
+              reports: bool = True, preface: str = "", batch_name: str = "report") -> BatchSummary:
+    """Validate the STEP files in ``paths`` (files or folders) under ``run``'s settings.
+
+    Parameters
+    ----------
+    paths : files and folders (searched recursively for *.step, *.stp)
+    run : the run's settings (see :class:`~propgeo_occ.settings.BatchSettings`)
+    report_dir : where the reports (and, by default, the results store) go
+    db : the SQLite results store (default ``report_dir/results.sqlite``)
+    reports : write report.html/.md/.json/.csv
+    preface, batch_name : text above the results on the page; the stem of the text reports
+
+    Returns
+    -------
+    BatchSummary : counts, statuses, verdicts and the stored rows of every file
+    """
     t0 = time.perf_counter()
     report_dir = Path(report_dir)
     report_dir.mkdir(parents=True, exist_ok=True)
     store = Store(db or report_dir / "results.sqlite")
-    settings = {"eps": eps, "units": units, "mesh": mesh, "thumbnails": thumbnails}
+    settings = run.result_settings()
+    force, progress, timeout, max_memory_mb = run.force, run.progress, run.timeout, run.max_memory_mb
     run_id = uuid.uuid4().hex[:12]
     files = discover(paths)
     keys, tasks, hashes, queued = [], [], {}, set()
@@ -80,7 +93,7 @@ def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, wo
             sha = f"unreadable:{f}"
             key = result_key(sha, settings, __version__)
             store.put(key, sha256=sha, settings=settings, version=__version__, path=str(f), run_id=run_id,
-                      result={"status": "bad input", "verdict": "bad input", "error": f"{f}: {exc.strerror or exc}"})
+                      result={"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": f"{f}: {exc.strerror or exc}"})
             keys.append(key)
             continue
         key = result_key(sha, settings, __version__)
@@ -100,10 +113,10 @@ def run_batch(paths, *, report_dir: str | Path, db: str | Path | None = None, wo
     if tasks:
         from .pool import run_dask, run_local
 
-        if scheduler:
-            run_dask(tasks, on_result, address=scheduler, timeout=timeout, max_memory_mb=max_memory_mb)
+        if run.scheduler:
+            run_dask(tasks, on_result, address=run.scheduler, timeout=timeout, max_memory_mb=max_memory_mb)
         else:
-            run_local(tasks, on_result, workers=workers or os.cpu_count() or 1, timeout=timeout,
+            run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=timeout,
                       max_memory_mb=max_memory_mb, log=report_dir / "workers.log")
     rows = store.rows(list(dict.fromkeys(keys)))
     store.close()

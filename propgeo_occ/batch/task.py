@@ -13,9 +13,9 @@ import traceback
 
 import numpy as np
 
-UNCONVERGED = "pass (OCCT unconverged)"  # RIM stable, OCCT still moving towards it
-AGREE_TOL = 1e-6  # RIM vs OCCT adaptive (volume, area): beyond this a solid "differs"
-FILE_TOL = 1e-4  # RIM vs the file's own validation properties
+from ..analysis.reports import BodyReport, BodyStatus, ValidationMatch, ValueVerdict, Verdict
+from ..settings import TOL
+
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
 THUMB_PX = (200, 150)
 MAX_THUMB_TRIANGLES = 20000
@@ -97,101 +97,104 @@ def _rel(a: float, b: float) -> float:
     return abs(a - b) / abs(b) if b else math.inf
 
 
-def _solid_verdict(entry: dict, body, f: float) -> tuple[str, str]:
-    """pass: RIM and OCCT adaptive agree on volume and area within AGREE_TOL; where they do not
-    at eps 1e-9, OCCT is asked again at 1e-12 (its adaptive rule is often not converged on
-    rational faces at 1e-9) before the solid is said to differ."""
-    if entry.get("status") not in ("ok",):
-        return "error", "; ".join(entry.get("diagnostics", []))[:300] or entry.get("status", "")
-    if "rim" not in entry:
-        return "area only", entry.get("note", "")
-    cmp = entry.get("comparison", {}).get("occt_adaptive")
-    rim = entry["rim"]
-    # what RIM's own estimate allows (it carries the file's gaps between faces, if any)
-    tol = {q: max(AGREE_TOL, 2 * rim["error"][q] / abs(rim[q])) for q in ("volume", "area")}
+def solid_verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict | None]:
+    """(verdict, reason, RIM vs OCCT at the tight eps or None) of one body; ``f``: report units
+    per mm. pass: RIM and OCCT adaptive agree on volume and area within ``TOL.agree`` (or RIM's
+    own estimate, which carries the file's gaps); where they do not at the run's eps, OCCT is
+    asked again at ``TOL.occt_eps_tight`` (its adaptive rule is often not converged on rational
+    faces) before the solid is said to differ."""
+    if rep.status is not BodyStatus.OK:
+        return Verdict.ERROR, "; ".join(rep.diagnostics)[:300] or str(rep.status), None
+    rim = rep.rim
+    if rim is None:
+        return Verdict.AREA_ONLY, rep.note, None
+    cmp = rep.comparison().get("occt_adaptive")
+    err = {"volume": rim.error.volume, "area": rim.error.area}
+    tol = {q: max(TOL.agree, 2 * err[q] / abs(getattr(rim, q))) for q in err}
     if not cmp or all(cmp[q] <= tol[q] for q in tol):
-        return "pass", ""
+        return Verdict.PASS, "", None
     from ..occ.gprop import occ_mass_properties
 
-    tight = occ_mass_properties(body.shape, eps=1e-12)
+    tight = occ_mass_properties(body.shape, eps=TOL.occt_eps_tight)
     vol, area = abs(tight.volume) * f**3, tight.area * f**2
-    again = {"volume": _rel(rim["volume"], vol), "area": _rel(rim["area"], area)}
-    entry["comparison"]["occt_1e-12"] = again
+    again = {"volume": _rel(rim.volume, vol), "area": _rel(rim.area, area)}
     if all(again[q] <= tol[q] for q in tol):
-        return "pass", (f"OCCT adaptive at eps 1e-9 was {max(cmp['volume'], cmp['area']):.1e} off; "
-                        f"at 1e-12 it agrees ({max(again.values()):.1e}, within RIM's estimate)")
-    # OCCT still moving: if its own value changed between eps 1e-9 and 1e-12 by at least what
-    # still separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
-    occ9 = entry["occt"]["occt_adaptive"]
-    moved = {"volume": _rel(occ9["volume"], vol), "area": _rel(occ9["area"], area)}
+        return Verdict.PASS, (f"OCCT adaptive at eps {TOL.occt_eps:g} was {max(cmp['volume'], cmp['area']):.1e} off; "
+                              f"at {TOL.occt_eps_tight:g} it agrees ({max(again.values()):.1e}, within RIM's estimate)"), again
+    # OCCT still moving: if its own value changed between the two eps by at least what still
+    # separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
+    occ9 = rep.occt_adaptive
+    moved = {"volume": _rel(occ9.volume, vol), "area": _rel(occ9.area, area)}
     failing = [q for q in tol if again[q] > tol[q]]
     if all(moved[q] >= again[q] for q in failing):
-        return UNCONVERGED, ("OCCT adaptive not converged: between eps 1e-9 and 1e-12 its "
-                        + ", ".join(f"{q} moved {moved[q]:.1e} and is still {again[q]:.1e} from RIM" for q in failing))
-    return "differs", f"RIM vs OCCT adaptive (eps 1e-12): volume {again['volume']:.1e}, area {again['area']:.1e}"
+        return Verdict.PASS_UNCONVERGED, (
+            f"OCCT adaptive not converged: between eps {TOL.occt_eps:g} and {TOL.occt_eps_tight:g} its "
+            + ", ".join(f"{q} moved {moved[q]:.1e} and is still {again[q]:.1e} from RIM" for q in failing)), again
+    return Verdict.DIFFERS, (f"RIM vs OCCT adaptive (eps {TOL.occt_eps_tight:g}): volume {again['volume']:.1e}, "
+                             f"area {again['area']:.1e}"), again
 
 
-def _file_value_verdict(v: dict, single_body: bool) -> str:
+def file_value_verdict(v: ValidationMatch, single_body: bool) -> ValueVerdict:
     """Judge a validation property the file carries against our value. Volume and area do not
     depend on placement; a centroid is written in its product's own frame, which an assembly
     instance moves, so it is shown, not judged. A property matched only to the file's total is
     judged when the file has one body."""
-    if "rim_rel_diff" not in v:
-        return "not matched"
-    if v["kind"] == "centroid":
-        return "not judged (product frame)"
-    if v.get("matched") == "file total" and not single_body:
-        return "not judged (assembly total)"
-    return "differs" if v["rim_rel_diff"] > FILE_TOL else "agrees"
+    if v.rim_rel_diff is None:
+        return ValueVerdict.NOT_MATCHED
+    if v.kind == "centroid":
+        return ValueVerdict.NOT_JUDGED_FRAME
+    if v.matched == "file total" and not single_body:
+        return ValueVerdict.NOT_JUDGED_TOTAL
+    return ValueVerdict.DIFFERS if v.rim_rel_diff > TOL.file_values else ValueVerdict.AGREES
 
 
 def process_file(path: str, settings: dict) -> dict:
-    """The result record of one file (JSON-ready)."""
+    """The result record of one file (JSON-ready: the store and the reports read it)."""
     from ..errors import PropgeoError
 
     t0 = time.perf_counter()
     try:
         _fault_injection(path)
-        from ..occ.load import load_step
         from ..analysis.files import analyse_step
+        from ..occ.load import load_step
 
         model = load_step(path, settings.get("units"))
-        report = analyse_step(path, eps=settings.get("eps", 1e-9), model=model)
+        report = analyse_step(path, eps=settings.get("eps", TOL.occt_eps), model=model)
         f = 1.0 / model.unit[1]
-        sizes = []
-        for body, entry in zip(model.bodies, report["solids"]):
-            entry["verdict"], entry["reason"] = _solid_verdict(entry, body, f)
-            size = entry.get("size", 0.0) / f if entry.get("size") else 0.0
+        data = report.to_dict()
+        sizes, verdicts = [], set()
+        for body, rep, entry in zip(model.bodies, report.bodies, data["solids"]):
+            verdict, reason, again = solid_verdict(rep, body, f)
+            verdicts.add(verdict)
+            entry["verdict"], entry["reason"] = str(verdict), reason
+            if again is not None:
+                entry["comparison"]["occt_1e-12"] = again
+            size = rep.size / f
             sizes.append(size)
-            if settings.get("mesh", True) and size > 0 and entry.get("status") == "ok":
+            if settings.get("mesh", True) and size > 0 and rep.status is BodyStatus.OK:
                 try:
                     entry["mesh"] = _mesh_check(body, entry.get("rim"), size, f)
                 except Exception as exc:  # noqa: BLE001 - a mesh failure is itself a finding
                     entry["mesh"] = [{"error": f"{type(exc).__name__}: {exc}"}]
-        single = sum(1 for e in report["solids"] if "rim" in e) == 1
-        for v in report["validation_properties"]:
-            v["verdict"] = _file_value_verdict(v, single)
-        verdicts = {e["verdict"] for e in report["solids"]}
-        if any(v["verdict"] == "differs" for v in report["validation_properties"]):
-            verdicts.add("file differs")
-        order = ("differs", "file differs", UNCONVERGED, "pass", "area only", "error")
-        verdict = next((v for v in order if v in verdicts), "empty")
-        if verdict in ("area only",) and "error" in verdicts:
-            verdict = "error"
-        out = {"status": "ok", "verdict": verdict, "report": report,
-               "faces": sum(e.get("faces", 0) for e in report["solids"])}
+        single = sum(1 for b in report.bodies if b.rim is not None) == 1
+        for v, entry in zip(report.validation, data["validation_properties"]):
+            entry["verdict"] = str(file_value_verdict(v, single))
+        if any(e["verdict"] == ValueVerdict.DIFFERS for e in data["validation_properties"]):
+            verdicts.add(Verdict.FILE_DIFFERS)
+        out = {"status": "ok", "verdict": str(Verdict.worst(verdicts)), "report": data,
+               "faces": sum(b.faces for b in report.bodies)}
         if settings.get("thumbnails", True) and sizes and max(sizes) > 0:
             try:
                 out["thumbnail"] = thumbnail([b.shape for b in model.bodies], max(sizes))
             except Exception as exc:  # noqa: BLE001
                 out["thumbnail_error"] = f"{type(exc).__name__}: {exc}"
     except PropgeoError as exc:
-        out = {"status": "bad input", "verdict": "bad input", "error": str(exc)}
+        out = {"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": str(exc)}
     except MemoryError:
-        out = {"status": "out of memory", "verdict": "out of memory",
+        out = {"status": "out of memory", "verdict": str(Verdict.OUT_OF_MEMORY),
                "error": "the worker ran out of memory (--max-memory)"}
     except Exception as exc:  # noqa: BLE001 - every file gets a result
-        out = {"status": "failed", "verdict": "failed", "error": f"{type(exc).__name__}: {exc}",
+        out = {"status": "failed", "verdict": str(Verdict.FAILED), "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(limit=8)}
     out["seconds"] = time.perf_counter() - t0
     return out

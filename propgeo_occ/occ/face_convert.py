@@ -20,9 +20,8 @@ from ..errors import GeometryError
 from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface, make_arc, make_line
 from ..brep import TrimmedFace
 from ..solids.revolve import revolved_surface
+from ..settings import TOL
 
-APPROX_TOL = 1e-9  # relative to the face's size, for surfaces with no exact NURBS form
-ANGLE_SLACK = 1e-9
 
 
 def _pnt(p) -> np.ndarray:
@@ -103,7 +102,7 @@ def curve_as_nurbs(curve, t0: float, t1: float, size: float):
         return nurbs_from_bspline_curve(curve, 3), None, 0.0
     if isinstance(curve, Geom_BezierCurve):
         return nurbs_from_bspline_curve(GeomConvert.CurveToBSplineCurve_s(curve), 3), None, 0.0
-    tol = APPROX_TOL * size
+    tol = TOL.approx * size
     approx = GeomConvert_ApproxCurve(Geom_TrimmedCurve(curve, t0, t1), tol, GeomAbs_C2, 200, 14)
     if not approx.HasResult():
         raise GeometryError(f"cannot represent a {type(curve).__name__} as NURBS")
@@ -179,7 +178,7 @@ def surface_as_nurbs(surface, bounds, size: float):
         return nurbs_from_bspline_surface(surface), ident, 0.0
     if isinstance(surface, Geom_BezierSurface):
         return nurbs_from_bspline_surface(GeomConvert.SurfaceToBSplineSurface_s(surface)), ident, 0.0
-    tol = APPROX_TOL * size
+    tol = TOL.approx * size
     trimmed = Geom_RectangularTrimmedSurface(surface, u0, u1, v0, v1)
     approx = GeomConvert_ApproxSurface(trimmed, tol, GeomAbs_C2, GeomAbs_C2, 14, 14, 400, 0)
     if not approx.HasResult():
@@ -253,7 +252,7 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
         raise GeometryError(f"{name}: empty or unbounded parameter range")
     nurbs, maps, tol = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
     for m in maps:
-        if m is not None and abs(m.sweep) > 2 * math.pi * (1 + ANGLE_SLACK):
+        if m is not None and abs(m.sweep) > 2 * math.pi * (1 + TOL.angle_slack):
             raise GeometryError(f"{name}: its p-curves span more than one period ({math.degrees(m.sweep):.1f}°)")
     loops = _wire_loops(fwd, size, name)
     reversed_ = face.Orientation() == TopAbs_REVERSED

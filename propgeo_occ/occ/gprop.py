@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from ..properties.mass import MassErrors, MassProperties, _frozen, principal_frame
+from ..settings import TOL
 
-DEFAULT_EPS = 1e-9
 
 
 def run_gprops(shape, eps: float | None):

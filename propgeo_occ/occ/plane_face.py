@@ -8,15 +8,16 @@ control points and leaves the weights alone).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..brep import TrimmedFace
 from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
 from ..nurbs.surface import affine_map
 from ..sections.figure import PlaneFigure
-from ..brep import TrimmedFace
 from .face_convert import face_as_trimmed
 
 
@@ -77,3 +78,37 @@ def step_face_figure(path: str | Path, number: int, units: str | None = None) ->
         raise SectionError(f"{path}: no face {number} (the file has {len(faces)} faces)")
     face = faces[number - 1]
     return figure_from_face(_scaled(face, 1.0 / model.unit[1]), source=f"{path} face {number}", units=model.unit[0])
+
+
+@dataclass(frozen=True, slots=True)
+class PlanarFace:
+    """A planar face of a STEP file: its number (for ``--face``), body, area, outward unit
+    normal and area centroid, in the file's unit (or the one asked for)."""
+
+    number: int
+    body: str
+    area: float
+    normal: tuple[float, float, float]
+    centroid: tuple[float, float, float]
+
+
+def planar_faces(path: str | Path, units: str | None = None) -> tuple[list[PlanarFace], str]:
+    """Every planar face of a STEP file (numbered as ``step_face_figure`` counts them) and the
+    unit of the numbers."""
+    from ..properties import surface_properties
+    from .load import load_step
+
+    model = load_step(path, units)
+    f = 1.0 / model.unit[1]
+    out, number = [], 0
+    for body in model.bodies:
+        for face in body.faces:
+            number += 1
+            aff = affine_map(face.surface) if face.param_map == (None, None) else None
+            if aff is None:
+                continue
+            n = np.cross(aff[1][:, 0], aff[1][:, 1]) * face.sign
+            sp = surface_properties((face,))
+            out.append(PlanarFace(number, body.name, sp.area * f * f, tuple(float(x) for x in n / np.linalg.norm(n)),
+                                  tuple(float(x) * f for x in sp.centroid)))
+    return out, model.unit[0]

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import GeometryError
+from ..errors import GeometryError, InwardOrientedError, NotClosedError
 from ..quadrature import moment_terms
 from ..quadrature.solid import SolidSums, integrate_faces
 from ..brep import Solid
+from ..settings import TOL
 
-CLOSURE_TOL = 1e-9  # |∮ n dS| relative to the area above which the surface is not closed
 
 
 def _frozen(a) -> np.ndarray:
@@ -164,19 +164,17 @@ def solid_origin(solid: Solid) -> np.ndarray:
     return 0.5 * (box[0] + box[1])
 
 
-def check_closed(solid: Solid, sums: SolidSums, closure_tol: float = CLOSURE_TOL) -> None:
+def check_closed(solid: Solid, sums: SolidSums, closure_tol: float = TOL.closure) -> None:
     gap = float(np.linalg.norm(sums.value[11:14]))
     area = float(sums.value[0])
     if not area > 0 or gap > closure_tol * area + sums.error[11:14].sum():
-        raise GeometryError(
+        raise NotClosedError(
             f"{solid.name or 'solid'} is not closed: its faces leave a vector-area gap of "
-            f"{gap:.3g} against a surface area of {area:.6g}"
-        )
+            f"{gap:.3g} against a surface area of {area:.6g}", gap=gap, area=area)
     if sums.value[1] <= 0:
-        raise GeometryError(
+        raise InwardOrientedError(
             f"{solid.name or 'solid'} has non-positive volume {sums.value[1]:.6g}: its faces "
-            "are oriented inward"
-        )
+            "are oriented inward", volume=float(sums.value[1]))
 
 
 def mass_properties(
@@ -184,8 +182,8 @@ def mass_properties(
     density: float = 1.0,
     *,
     gauss_points: int | None = None,
-    rtol: float = 1e-15,
-    closure_tol: float = CLOSURE_TOL,
+    rtol: float = TOL.rtol,
+    closure_tol: float = TOL.closure,
     refine: int = 0,
 ) -> MassProperties:
     """Volume, area, centroid and inertia of ``solid`` by the 3D RIM (paper eq. 42-47).

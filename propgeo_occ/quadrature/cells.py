@@ -42,8 +42,8 @@ from enum import IntEnum
 import numpy as np
 
 from ..nurbs.bezier import bernstein, bernstein_roots, bezier_segments_stacked, split_intervals
+from ..settings import TOL
 
-ON_LINE_RTOL = 64 * 2.220446049250313e-16  # a piece this close (times the loops' box) to a line lies on it: round-off only, since anything it moves is lost from the integral
 
 
 class CellStatus(IntEnum):
@@ -270,12 +270,12 @@ def _crossed_lines(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return idx, first[idx] + offset, np.where(b > a, 1, -1)[idx]
 
 
-def face_cells(face, rtol: float = ON_LINE_RTOL) -> Cells:
+def face_cells(face, rtol: float = TOL.on_line) -> Cells:
     """The cell decomposition of one trimmed face (see :func:`solid_cells`)."""
     return solid_cells([face], [face.trim_knots()], rtol)
 
 
-def solid_cells(faces, knots, rtol: float = ON_LINE_RTOL) -> Cells:
+def solid_cells(faces, knots, rtol: float = TOL.on_line) -> Cells:
     """The cell decomposition of trimmed faces (see the module docstring).
 
     Parameters

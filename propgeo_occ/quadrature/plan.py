@@ -7,7 +7,7 @@ integrate it exactly; a plane patch (an affine map) makes it a polynomial of tot
 ``k + 1`` with a constant area element. The area element ``|S_u × S_v|`` is polynomial only
 along straight translational directions and on planes, so only there is a direction *exact*;
 every other direction (rational, curved, or mapped from an analytic angle) gets at least
-``RATIONAL_ORDER`` points and is checked by a second, higher rule. Along a trimming piece of
+``TOL.rational_order`` points and is checked by a second, higher rule. Along a trimming piece of
 degree p_c on a plane the nested integrand has degree ``p_c (k+3) − 1`` (exact for polynomial
 pieces); on a curved surface it is smooth but of high degree, and is checked.
 """
@@ -24,13 +24,11 @@ from ..nurbs.bezier import bezier_patches_stacked
 from ..nurbs.parammap import forward_many, map_params
 from .blocks import LineBlocks, TensorBlocks, concat_blocks, restrict, restrict_patches, to_local
 from .cells import solid_cells
+from ..settings import TOL
 
 # Gauss points per span for a rational (or curved, non-polynomial) direction. Measured: the
 # second moments of 90° rational arcs reach round-off at 14-16 points per span.
-RATIONAL_ORDER = 16
-MAX_DEFAULT_ORDER = 24  # high-degree CAD surfaces: beyond this the a-posteriori check decides
 MOMENT_DEGREE = 2  # highest monomial degree among the moments (second moments)
-START_ORDER = 8  # pieces on curved faces first try this many points along the piece (most are short)
 
 
 class BlockKind(Enum):
@@ -83,13 +81,13 @@ def _poly_order(total_degree: int) -> int:
 
 
 def tensor_rules(degrees: tuple[int, int], ctrl: np.ndarray, weights: np.ndarray,
-                 rational_order: int = RATIONAL_ORDER, moment_degree: int = MOMENT_DEGREE) -> np.ndarray:
+                 rational_order: int = TOL.rational_order, moment_degree: int = MOMENT_DEGREE) -> np.ndarray:
     """Rules for k surfaces of equal degrees and net shape: ctrl (k, nu, nv, 3), weights
     (k, nu, nv) → (k, 4) int rows ``(a, b, exact_u, exact_v)`` (:func:`as_rule`). Straight
     translational directions are exact (the moments are polynomial and the area element is
     constant along them)."""
     k3 = moment_degree + 3
-    cap = max(MAX_DEFAULT_ORDER, rational_order)
+    cap = max(TOL.max_order, rational_order)
     k = len(ctrl)
     tol = 1e-14 * weights.reshape(k, -1).max(axis=1)
     size = np.abs(ctrl.reshape(k, -1)).max(axis=1)
@@ -132,11 +130,11 @@ def plane_rule(moment_degree: int = MOMENT_DEGREE) -> Rule:
 
 
 def line_rule(tensor: Rule, plane: bool, curved: bool, piece_degree: int, rational_piece: bool,
-              rational_order: int = RATIONAL_ORDER, moment_degree: int = MOMENT_DEGREE) -> Rule:
+              rational_order: int = TOL.rational_order, moment_degree: int = MOMENT_DEGREE) -> Rule:
     """The rule of trimming pieces of one degree on a face whose rectangles take ``tensor``:
     ``plane`` an unmapped plane patch; ``curved`` its total degree (pu + pv) otherwise."""
     k3 = moment_degree + 3
-    cap = max(MAX_DEFAULT_ORDER, rational_order)
+    cap = max(TOL.max_order, rational_order)
     if plane:
         n = _poly_order(piece_degree * k3 - 1)
         if rational_piece:
@@ -294,8 +292,8 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
     for key, items in parts.items():
         rule, blocks = key[-1], concat_blocks(items) if len(items) > 1 else items[0]
         curved = key[0] is BlockKind.LINE and not key[4]  # pieces on planes take their own order
-        if curved and not rule.exact[0] and rule.a > START_ORDER and not gauss_points:
-            groups.append(BlockGroup(key[0], Rule(START_ORDER, rule.b, rule.exact), blocks, escalate=rule))
+        if curved and not rule.exact[0] and rule.a > TOL.start_order and not gauss_points:
+            groups.append(BlockGroup(key[0], Rule(TOL.start_order, rule.b, rule.exact), blocks, escalate=rule))
         else:
             groups.append(BlockGroup(key[0], rule, blocks))
     return SolidPlan(tuple(groups), n)

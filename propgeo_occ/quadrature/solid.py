@@ -19,10 +19,9 @@ import numpy as np
 
 from .blocks import PROBE, concat_blocks, line_sums, tensor_sums
 from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
+from ..settings import TOL
 
 EPS = np.finfo(float).eps
-ROUNDOFF_FACTOR = 16.0  # round-off bound: ulps of the sum of |contributions| (evaluation + summation)
-MAX_REFINE = 8  # bisections of one block (2^8 per direction)
 
 
 def _row_scales(solid, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
@@ -85,7 +84,7 @@ def _evaluate(group: BlockGroup, origin, terms, need_lo: bool) -> _Evaluated:
 def _excess(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
     """Per block, how far the two rules' difference exceeds the tolerance and round-off (> 1:
     too coarse)."""
-    return (np.abs(d.hi - d.lo) / np.maximum(tol, 4 * ROUNDOFF_FACTOR * EPS * d.ab + np.finfo(float).tiny)).max(axis=0)
+    return (np.abs(d.hi - d.lo) / np.maximum(tol, 4 * TOL.roundoff * EPS * d.ab + np.finfo(float).tiny)).max(axis=0)
 
 
 def _too_coarse(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
@@ -120,8 +119,8 @@ def integrate_faces(
     terms,
     *,
     gauss_points: int | None = None,
-    rtol: float = 1e-15,
-    max_refine: int = MAX_REFINE,
+    rtol: float = TOL.rtol,
+    max_refine: int = TOL.max_refine,
     polynomial: bool = False,
     refine: int = 0,
 ) -> SolidSums:
@@ -213,7 +212,7 @@ def integrate_faces(
         diff += np.abs(d.hi - d.lo).sum(axis=1)
         abs_sum += d.ab.sum(axis=1)
     factor = 2.0 if fixed else 1.0
-    error = factor * diff + ROUNDOFF_FACTOR * EPS * abs_sum + gap
+    error = factor * diff + TOL.roundoff * EPS * abs_sum + gap
     n_points = sum(_points(d.group, True) for d in done)
     return SolidSums(value, error, abs_sum, per_face, gap, n_points, tuple(notes))
 

@@ -5,7 +5,7 @@ rational circle) and SPLINE (its own control points, knots and weights) are read
 object coordinate systems and mapped to world coordinates through the OCS matrix, so arcs drawn
 with extrusion (0, 0, -1) come out right. All entities must lie in one plane z = const.
 Curve ends are joined when closer than the chaining tolerance (default
-:data:`CHAIN_REL_TOL` times the drawing's size, or an absolute ``tol``), and snapped together.
+:data:`TOL.dxf_join` times the drawing's size, or an absolute ``tol``), and snapped together.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 from ..errors import SectionError
 from ..nurbs import NurbsCurve, make_arc, make_circle, make_line
 from .figure import PlaneFigure
+from ..settings import TOL
 
-CHAIN_REL_TOL = 1e-6
 SUPPORTED = ("LINE", "ARC", "CIRCLE", "LWPOLYLINE", "POLYLINE", "ELLIPSE", "SPLINE")
 
 
@@ -151,7 +151,7 @@ def read_dxf(path: str | Path, tol: float | None = None) -> PlaneFigure:
         raise SectionError(f"{path}: no boundary curves in the model space")
     ctrl = np.concatenate([c.ctrl for c in curves])
     size = float(np.linalg.norm(ctrl.max(0) - ctrl.min(0)))
-    tol = CHAIN_REL_TOL * size if tol is None else float(tol)
+    tol = TOL.dxf_join * size if tol is None else float(tol)
     z = ctrl[:, 2]
     for c, name in zip(curves, labels):  # the plane check: every control point at one z
         off = np.abs(c.ctrl[:, 2] - z[0])

@@ -30,14 +30,9 @@ from ..nurbs.bezier import (
 from ..quadrature.rules import gauss_bernstein, gauss_legendre
 from .figure import PlaneFigure
 from .section import Section
+from ..settings import TOL
 
 EPS = np.finfo(float).eps
-RATIONAL_ORDER = 16  # Gauss points on a rational piece (and the check rule: + CHECK_EXTRA)
-CHECK_EXTRA = 8
-PIECE_RTOL = 1e-15  # a piece is bisected while its two rules differ by more than this (relative)
-MAX_BISECTIONS = 12
-ROUNDOFF = 16.0  # round-off bound: ROUNDOFF · eps · Σ|terms|
-ISOTROPY_RTOL = 1e-12  # |I11 − I22| below this (relative) → principal axes undefined
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +160,7 @@ def _pieces(figure: PlaneFigure, origin: np.ndarray) -> list[_Pieces]:
 def _order(p: int, rational: bool) -> int:
     """Gauss points: exact for polynomial pieces (degree ≤ 4p − 1 integrands), else the fixed
     rational order (checked by the second rule and bisection)."""
-    return RATIONAL_ORDER if rational or p > 1 else 2 * p
+    return TOL.rational_order if rational or p > 1 else 2 * p
 
 
 def _kernels(h: np.ndarray, dh: np.ndarray) -> np.ndarray:
@@ -203,13 +198,13 @@ def _boundary_integrals(groups: list[_Pieces], n_loops: int, outer: np.ndarray) 
         pw, loop = g.pw, g.loop
         n = _order(pw.shape[1] - 1, g.rational)
         exact = not g.rational and pw.shape[1] == 2
-        for level in range(MAX_BISECTIONS + 1):  # bisect pieces whose two rules disagree
-            hi = _piece_integrals(pw, n + CHECK_EXTRA)
+        for level in range(TOL.section_max_bisections + 1):  # bisect pieces whose two rules disagree
+            hi = _piece_integrals(pw, n + TOL.section_check_extra)
             lo = hi if exact else _piece_integrals(pw, n)
             diff = np.abs(hi - lo)
             scale = np.maximum(np.abs(hi).sum(0), 1e-300)
-            bad = np.any(diff > PIECE_RTOL * scale, axis=1)
-            if exact or not np.any(bad) or level == MAX_BISECTIONS:
+            bad = np.any(diff > TOL.section_rtol * scale, axis=1)
+            if exact or not np.any(bad) or level == TOL.section_max_bisections:
                 break
             left, right = split_bezier(pw[bad])
             pw = np.concatenate([pw[~bad], left, right])
@@ -220,8 +215,8 @@ def _boundary_integrals(groups: list[_Pieces], n_loops: int, outer: np.ndarray) 
         absum += np.abs(hi).sum(0)
         is_outer = outer[loop]
         outer_len += [hi[is_outer, 6].sum(), lo[is_outer, 6].sum(), np.abs(hi[is_outer, 6]).sum()]
-    return _Integrals(hi_sum, lo_sum, ROUNDOFF * EPS * absum,
-                      (outer_len[0], outer_len[1], ROUNDOFF * EPS * outer_len[2]), refined)
+    return _Integrals(hi_sum, lo_sum, TOL.roundoff * EPS * absum,
+                      (outer_len[0], outer_len[1], TOL.roundoff * EPS * outer_len[2]), refined)
 
 
 # --- extreme fibres ---------------------------------------------------------------------------
@@ -359,7 +354,7 @@ def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
     half = 0.5 * (ixx - iyy)
     delta = math.hypot(half, ixy)
     mean = 0.5 * (ixx + iyy)
-    defined = delta > max(ISOTROPY_RTOL * mean, 4 * e_sec)
+    defined = delta > max(TOL.isotropy * mean, 4 * e_sec)
     note = ""
     if defined:
         d_minus = -ixy * ixy / (half + delta) if half >= 0 else half - delta  # ixx − i11, stable
@@ -399,11 +394,11 @@ def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
 
     # plastic moduli about the area-bisecting axes
     groups_c = [_Pieces(_shift(g.pw, c_o), g.loop, g.rational) for g in ints.pieces]
-    rules = (RATIONAL_ORDER + CHECK_EXTRA, RATIONAL_ORDER)
+    rules = (TOL.rational_order + TOL.section_check_extra, TOL.rational_order)
     for name, axis, d in (("sxx", "y", dirs["y"]), ("syy", "x", dirs["x"]), ("s11", "2", e2), ("s22", "1", e1)):
         mod, s = _plastic(groups_c, d, A, fibres[axis][0], rules)
         props[name] = float(mod[0])
-        err[name] = float(abs(mod[0] - mod[1])) + ROUNDOFF * EPS * abs(props[name]) * 4 + \
+        err[name] = float(abs(mod[0] - mod[1])) + TOL.roundoff * EPS * abs(props[name]) * 4 + \
             props[name] * err["area"] / A
         if name == "sxx":
             props["y_pc"], err["y_pc"] = cy + s, err["cy"] + 8 * EPS * size

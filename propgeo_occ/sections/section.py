@@ -14,8 +14,8 @@ import numpy as np
 from ..errors import SectionError
 from ..nurbs import NurbsCurve
 from .segments import TWO_PI, Segment, contact_points
+from ..settings import TOL
 
-DEFAULT_REL_TOL = 1e-9
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -63,7 +63,7 @@ class Section:
 
     # --- constructors -----------------------------------------------------------------------
     @classmethod
-    def from_table(cls, points, segments, *, units: str | None = None, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+    def from_table(cls, points, segments, *, units: str | None = None, rel_tol: float = TOL.section_join) -> "Section":
         """Build from a point table and a segment table (1-based point numbers).
 
         ``rel_tol`` (default 1e-9) times the bounding-box diagonal of the points is the absolute
@@ -82,7 +82,7 @@ class Section:
         return cls(pts, segs, loops, units, tol)
 
     @classmethod
-    def from_dict(cls, data: dict, *, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+    def from_dict(cls, data: dict, *, rel_tol: float = TOL.section_join) -> "Section":
         """Build from ``{"points": [[x, y], ...], "segments": [[i, j, r], ...], "units": "mm"}``."""
         if not isinstance(data, dict) or "points" not in data or "segments" not in data:
             raise SectionError('section data must be an object with "points" and "segments"')
@@ -92,7 +92,7 @@ class Section:
         return cls.from_table(data["points"], data["segments"], units=units, rel_tol=rel_tol)
 
     @classmethod
-    def from_json(cls, path: str | Path, *, rel_tol: float = DEFAULT_REL_TOL) -> "Section":
+    def from_json(cls, path: str | Path, *, rel_tol: float = TOL.section_join) -> "Section":
         """Read a section JSON file (see :meth:`from_dict` for the form)."""
         path = Path(path)
         try:

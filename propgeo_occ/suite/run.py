@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..version import __version__
+from ..analysis.reports import Verdict
 from ..errors import PropgeoError
 from ..properties import MassProperties
 from .cases import Case, builtin_cases
@@ -19,10 +20,8 @@ from .compare import compare
 from .engines import ENGINES, run_engines
 from ..io import write_atomic, write_json
 from .report import markdown_report
+from ..settings import TOL
 
-TOLERANCE = 1e-13  # RIM vs closed form, every quantity
-TWIN_TOLERANCE = 1e-12  # build123d twin vs cadquery twin
-DEFAULT_EPS = 1e-9
 
 QUANTITIES = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
 _INERTIA_INDEX = {"Ixx": (0, 0), "Iyy": (1, 1), "Izz": (2, 2), "Ixy": (0, 1), "Iyz": (1, 2), "Ixz": (0, 2)}
@@ -77,7 +76,7 @@ def _engine_entry(props: MassProperties, seconds: float) -> dict:
     }
 
 
-def run_case(case: Case, *, eps: float = DEFAULT_EPS, step_dir: Path | None = None, tolerance: float = TOLERANCE) -> dict:
+def run_case(case: Case, *, eps: float = TOL.occt_eps, step_dir: Path | None = None, tolerance: float = TOL.suite) -> dict:
     """One case as a report entry; a failure is recorded in the entry, never raised."""
     entry = {"name": case.name, "description": case.description, "operation": case.describe_operation(),
              "section": case.section.to_dict()}
@@ -96,7 +95,7 @@ def run_case(case: Case, *, eps: float = DEFAULT_EPS, step_dir: Path | None = No
     errors = {k: quantity_errors(e["values"], ref, size, inertia_scale) for k, e in engines.items()}
     rim_cmp = compare(run.engines["rim"].props, exact, size)
     rim_ok = max(errors["rim"].values()) <= tolerance and rim_cmp.estimate_holds()
-    twin_ok = max(run.twin_agreement.values()) <= TWIN_TOLERANCE
+    twin_ok = max(run.twin_agreement.values()) <= TOL.twins
     entry.update(
         faces=len(solid.faces),
         reference="closed form: " + case.closed_form_source,
@@ -106,7 +105,7 @@ def run_case(case: Case, *, eps: float = DEFAULT_EPS, step_dir: Path | None = No
         rim_estimate_holds=rim_cmp.estimate_holds(),
         twin_agreement=run.twin_agreement,
         tolerance=tolerance,
-        verdict="pass" if rim_ok and twin_ok else "fail",
+        verdict=str(Verdict.PASS if rim_ok and twin_ok else Verdict.DIFFERS),
     )
     if step_dir is not None:
         entry["step_files"] = export_case_step(case, run, step_dir)
@@ -128,8 +127,8 @@ def export_case_step(case: Case, run, step_dir: Path) -> list[str]:
 def run_suite(
     report_dir: Path | None,
     *,
-    eps: float = DEFAULT_EPS,
-    tolerance: float = TOLERANCE,
+    eps: float = TOL.occt_eps,
+    tolerance: float = TOL.suite,
     cases: list[Case] | None = None,
     export_step: bool = True,
 ) -> list[dict]:
@@ -139,7 +138,7 @@ def run_suite(
     if report_dir is not None:
         header = {
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "versions": versions(), "eps": eps, "tolerance": tolerance, "twin_tolerance": TWIN_TOLERANCE,
+            "versions": versions(), "eps": eps, "tolerance": tolerance, "twin_tolerance": TOL.twins,
             "engines": ENGINES,
         }
         write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows})

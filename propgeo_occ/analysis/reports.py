@@ -1,0 +1,243 @@
+"""Typed results of analysing a user's file: :class:`BodyReport` per body, :class:`FileReport`
+per file, the vocabulary as enums (:class:`BodyKind`, :class:`BodyStatus`, :class:`Verdict`).
+They are serialised only at the edges (``to_dict`` for JSON, the results store, reports)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from ..properties import MassProperties, SurfaceProperties
+from ..properties.compare import relative_differences
+
+
+class BodyKind(StrEnum):
+    """What a body of a file is."""
+
+    SOLID = "solid"
+    CLOSED_SHELL = "closed shell"  # no solid entity, treated as one
+    OPEN_SHELL = "open shell"
+    FREE_FACES = "free faces"
+
+    @property
+    def has_volume(self) -> bool:
+        return self in (BodyKind.SOLID, BodyKind.CLOSED_SHELL)
+
+
+class BodyStatus(StrEnum):
+    """How far the analysis of a body got."""
+
+    OK = "ok"  # numbers (volume, or area only for open bodies)
+    NOT_CLOSED = "not closed"  # meant to bound a volume, does not: area only
+    INCOMPLETE = "incomplete"  # faces could not be read: no numbers (they would be wrong)
+    UNREADABLE = "unreadable"  # no face at all could be read
+    ERROR = "error"  # an analysis step failed (named in the diagnostics)
+
+
+class Verdict(StrEnum):
+    """The one verdict vocabulary, for bodies, files and pairs (batch, suite, compare)."""
+
+    PASS = "pass"
+    PASS_UNCONVERGED = "pass (OCCT unconverged)"  # RIM stable, OCCT still moving towards it
+    DIFFERS = "differs"
+    FILE_DIFFERS = "file differs"  # a value the CAD system wrote disagrees with RIM and OCCT
+    AREA_ONLY = "area only"
+    ERROR = "error"
+    EMPTY = "empty"
+    BAD_INPUT = "bad input"
+    FAILED = "failed"
+    CRASHED = "crashed"
+    TIMED_OUT = "timed out"
+    OUT_OF_MEMORY = "out of memory"
+
+    @property
+    def is_failure(self) -> bool:
+        """A verdict that makes ``propgeo validate`` exit 1."""
+        return self in (Verdict.DIFFERS, Verdict.FILE_DIFFERS, Verdict.ERROR, Verdict.FAILED, Verdict.CRASHED,
+                        Verdict.TIMED_OUT, Verdict.OUT_OF_MEMORY)
+
+    @classmethod
+    def worst(cls, verdicts) -> "Verdict":
+        """The verdict of a file from its bodies' (and values'): the most severe one."""
+        present = set(verdicts)
+        for v in (cls.DIFFERS, cls.FILE_DIFFERS, cls.PASS_UNCONVERGED, cls.PASS, cls.AREA_ONLY, cls.ERROR):
+            if v in present:
+                return cls.ERROR if v is cls.AREA_ONLY and cls.ERROR in present else v
+        return cls.EMPTY
+
+
+class ValueVerdict(StrEnum):
+    """How a validation property the file carries compares with our value."""
+
+    AGREES = "agrees"
+    DIFFERS = "differs"
+    NOT_MATCHED = "not matched"
+    NOT_JUDGED_FRAME = "not judged (product frame)"  # centroids live in their product's frame
+    NOT_JUDGED_TOTAL = "not judged (assembly total)"
+
+
+def mass_dict(p: MassProperties) -> dict:
+    """The JSON form of mass properties in reports (the error estimates with them)."""
+    return {"volume": p.volume, "area": p.area, "centroid": p.centroid.tolist(), "inertia": p.inertia.tolist(),
+            "principal_moments": p.principal_moments.tolist(), "error": p.error.to_dict()}
+
+
+@dataclass(frozen=True, slots=True)
+class BodyReport:
+    """One body of a file, in the report's unit.
+
+    Attributes
+    ----------
+    name, product : where it is (product path in the assembly)
+    kind : what it is; status : how far the analysis got
+    faces, approximated_faces : face counts (approximated: no exact NURBS form)
+    diagnostics : what was met on the way, in words (file precision, tolerances, corrections)
+    size : the bounding-box diagonal (the scale of centroid differences)
+    rim : RIM mass properties (bodies with a volume); rim_surface : area and area centroid
+        (open bodies, or closed ones whose volume is meaningless)
+    occt_default, occt_adaptive : OCCT's ``BRepGProp`` in its two modes (bodies with a volume)
+    occt_surface : OCCT's adaptive (area, area centroid) of open bodies
+    note : one line on what the numbers are (e.g. "open: area and area centroid only")
+    reversed : its faces were oriented inward and were flipped
+    """
+
+    name: str
+    product: str
+    kind: BodyKind
+    status: BodyStatus
+    faces: int = 0
+    approximated_faces: int = 0
+    diagnostics: tuple[str, ...] = ()
+    size: float = 0.0
+    rim: MassProperties | None = None
+    rim_surface: SurfaceProperties | None = None
+    occt_default: MassProperties | None = None
+    occt_adaptive: MassProperties | None = None
+    occt_surface: tuple[float, tuple[float, float, float]] | None = None
+    note: str = ""
+    reversed: bool = False
+    rim_seconds: float = 0.0
+    occt_seconds: tuple[float, float] = (0.0, 0.0)
+
+    def occt(self) -> dict[str, MassProperties]:
+        """OCCT's results by mode name ("occt_default", "occt_adaptive")."""
+        out = {}
+        if self.occt_default is not None:
+            out["occt_default"] = self.occt_default
+        if self.occt_adaptive is not None:
+            out["occt_adaptive"] = self.occt_adaptive
+        return out
+
+    def comparison(self) -> dict[str, dict[str, float]]:
+        """RIM against each OCCT mode: relative differences per quantity."""
+        if self.rim is None:
+            return {}
+        return {k: relative_differences(self.rim, v, self.size) for k, v in self.occt().items()}
+
+    def to_dict(self) -> dict:
+        d: dict = {"name": self.name, "product": self.product, "kind": str(self.kind), "faces": self.faces,
+                   "approximated_faces": self.approximated_faces, "diagnostics": list(self.diagnostics),
+                   "status": str(self.status)}
+        if self.size:
+            d["size"] = self.size
+        if self.rim is not None:
+            d["rim_seconds"] = self.rim_seconds
+            d["rim"] = mass_dict(self.rim)
+            if self.rim.notes:
+                d["rim"]["notes"] = list(self.rim.notes)
+        occ = self.occt()
+        if occ:
+            d["occt"] = {k: mass_dict(v) for k, v in occ.items()}
+            d["occt_seconds"] = {"occt_default": self.occt_seconds[0], "occt_adaptive": self.occt_seconds[1]}
+        if self.rim is not None and occ:
+            d["comparison"] = self.comparison()
+        if self.note:
+            d["note"] = self.note
+        if self.rim_surface is not None:
+            s = self.rim_surface
+            d["rim_surface"] = {"area": s.area, "centroid": s.centroid.tolist(),
+                                "error": {"area": s.area_error, "centroid": s.centroid_error.tolist()}}
+        if self.occt_surface is not None:
+            d["occt_surface"] = {"area": self.occt_surface[0], "centroid": list(self.occt_surface[1])}
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationMatch:
+    """A validation property the file carries, next to our value for what it is attached to.
+
+    kind : "volume", "area" or "centroid"; file_value : the file's number (a 3-tuple for a
+    centroid), in the report's unit; attached_to, target, entity, note : where it is attached
+    (as the file says); matched : the body (or "file total") it was compared with, None when it
+    could not be; rim, rim_rel_diff : our value and the relative difference; occt_adaptive,
+    occt_rel_diff : OCCT's.
+    """
+
+    kind: str
+    file_value: float | tuple[float, ...]
+    attached_to: str
+    target: str
+    entity: str
+    note: str = ""
+    matched: str | None = None
+    rim: float | tuple[float, ...] | None = None
+    rim_rel_diff: float | None = None
+    occt_adaptive: float | tuple[float, ...] | None = None
+    occt_rel_diff: float | None = None
+
+    def to_dict(self) -> dict:
+        d = {"kind": self.kind, "file_value": _plain(self.file_value), "attached_to": self.attached_to,
+             "target": self.target, "entity": self.entity, "matched": self.matched, "note": self.note}
+        for k in ("rim", "rim_rel_diff", "occt_adaptive", "occt_rel_diff"):
+            v = getattr(self, k)
+            if v is not None:
+                d[k] = _plain(v)
+        return d
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+@dataclass(frozen=True, slots=True)
+class FileReport:
+    """Everything ``propgeo props`` reports for one file (values in ``unit``)."""
+
+    path: str
+    file_unit: str
+    unit: str
+    bodies: tuple[BodyReport, ...]
+    products: dict[str, MassProperties] = field(default_factory=dict)
+    total: MassProperties | None = None
+    validation: tuple[ValidationMatch, ...] = ()
+
+    def worst_rim_vs_occt(self) -> dict[str, float] | None:
+        """The largest RIM-vs-OCCT-adaptive difference per quantity over the bodies compared."""
+        cmp = [b.comparison()["occt_adaptive"] for b in self.bodies if "occt_adaptive" in b.comparison()]
+        if not cmp:
+            return None
+        return {q: max(c[q] for c in cmp) for q in ("volume", "area", "centroid", "inertia")}
+
+    def statuses(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for b in self.bodies:
+            out[str(b.status)] = out.get(str(b.status), 0) + 1
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "file": self.path, "file_unit": self.file_unit, "unit": self.unit,
+            "solids": [b.to_dict() for b in self.bodies],
+            "products": {k: mass_dict(v) for k, v in self.products.items()},
+            "total": mass_dict(self.total) if self.total is not None else None,
+            "validation_properties": [v.to_dict() for v in self.validation],
+            "comparison": {"solids_compared": sum(1 for b in self.bodies if "occt_adaptive" in b.comparison()),
+                           "worst_rim_vs_occt_adaptive": self.worst_rim_vs_occt(), "statuses": self.statuses()},
+        }
+
+
+def centroid_scale(p: MassProperties) -> float:
+    """The length a centroid difference is judged against: |centroid| or the volume's cube root."""
+    return max(float(np.linalg.norm(p.centroid)), abs(p.volume) ** (1 / 3))

@@ -1,0 +1,134 @@
+"""Every tolerance and default the library judges with, in one place (like trimesh's
+``constants.tol``): :data:`TOL` holds the defaults, documented field by field, and every
+function that uses one takes it as an explicit argument whose default is read from here.
+:class:`BatchSettings` is the one settings object of a collection run (``propgeo validate``).
+
+Relative tolerances are relative to the quantity itself unless the field says otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+EPS = 2.220446049250313e-16  # float64 machine epsilon
+
+
+@dataclass(frozen=True, slots=True)
+class Tolerances:
+    """The library's tolerances and quadrature defaults.
+
+    Quadrature
+    ----------
+    rtol : a block is refined while its two rules differ by more than this times the row's scale
+        (area, volume, volume·L, volume·L², never less than the row's sum of |contributions|).
+    roundoff : round-off bound in ulps of the sum of |contributions| (evaluation + summation).
+    rational_order : Gauss points per span in a rational or curved direction (the second moments
+        of 90° rational arcs reach round-off at 14-16).
+    max_order : cap of the degree-based orders of high-degree CAD surfaces (the a-posteriori
+        check decides beyond).
+    start_order : points a trimming piece on a curved face tries first along the piece.
+    max_refine : bisections of one block at most (2^max_refine per direction).
+    on_line : a trimming piece this close to a knot line (times its loops' box) lies on it; it is
+        round-off only, since anything it moves is lost from the integral.
+
+    Closure of solids
+    -----------------
+    closure : ``mass_properties``: |∮ n dS| / area beyond which a surface is not closed.
+    file_closure : imported solids: closed to their file's precision up to this.
+    loose_closure : imported solids beyond ``file_closure``: still computed (the gap is in the
+        error estimate) up to this.
+    closed_to_round_off : |∮ n dS| / area below which a solid counts as closed to round-off.
+    tolerance_dominated : largest edge/vertex tolerance per box diagonal beyond which a file's
+        geometry is said to be tolerance-dominated.
+
+    Comparisons and verdicts
+    ------------------------
+    occt_eps : OCCT ``BRepGProp`` adaptive-mode eps (its default mode takes none).
+    occt_eps_tight : the eps OCCT is asked again at before a solid is said to differ.
+    agree : RIM vs OCCT adaptive (volume, area) within this: the solid passes.
+    file_values : RIM vs the validation properties a CAD system wrote into the file.
+    suite : RIM vs the closed form, every quantity (the built-in suite).
+    twins : build123d twin vs cadquery twin.
+
+    Input geometry
+    --------------
+    section_join : section points closer than this (times the points' box diagonal) are one.
+    dxf_join : DXF curve ends closer than this (times the drawing's size) are joined.
+    approx : surfaces with no exact NURBS form are approximated to this (times the face's size).
+    angle_slack : an analytic face's angle range may exceed its nominal bounds by this (radians).
+
+    Plane figures
+    -------------
+    section_rtol : a boundary piece is bisected while its two rules differ by more than this.
+    section_check_extra : points the check rule adds to a piece's rule.
+    section_max_bisections : bisections of one piece at most.
+    isotropy : |I11 − I22| below this (relative) leaves the principal axes undefined.
+    """
+
+    rtol: float = 1e-15
+    roundoff: float = 16.0
+    rational_order: int = 16
+    max_order: int = 24
+    start_order: int = 8
+    max_refine: int = 8
+    on_line: float = 64 * EPS
+    closure: float = 1e-9
+    file_closure: float = 1e-7
+    loose_closure: float = 1e-3
+    closed_to_round_off: float = 1e-11
+    tolerance_dominated: float = 1e-5
+    occt_eps: float = 1e-9
+    occt_eps_tight: float = 1e-12
+    agree: float = 1e-6
+    file_values: float = 1e-4
+    suite: float = 1e-13
+    twins: float = 1e-12
+    section_join: float = 1e-9
+    dxf_join: float = 1e-6
+    approx: float = 1e-9
+    angle_slack: float = 1e-9
+    section_rtol: float = 1e-15
+    section_check_extra: int = 8
+    section_max_bisections: int = 12
+    isotropy: float = 1e-12
+
+
+TOL = Tolerances()
+
+
+@dataclass(frozen=True, slots=True)
+class BatchSettings:
+    """One collection run (``propgeo validate PATH...``).
+
+    What changes a result (and so keys the results store): eps, units, mesh, thumbnails. What
+    only limits a run: timeout, max_memory_mb, workers, scheduler; force recomputes stored rows.
+
+    Attributes
+    ----------
+    eps : OCCT's adaptive-mode eps.
+    units : unit of the results (mm, cm, m, in); None: each file's own.
+    mesh : cross-check on OCCT tessellations (trimesh) at two deflections.
+    thumbnails : a picture of every part on the report.
+    timeout : seconds one file may take before its worker is killed.
+    max_memory_mb : memory limit of a worker (address space); None: no limit.
+    workers : local worker processes; None: the number of cores.
+    scheduler : a Dask distributed scheduler address instead of local workers.
+    force : recompute files already in the store.
+    progress : a progress line on stderr.
+    """
+
+    eps: float = TOL.occt_eps
+    units: str | None = None
+    mesh: bool = True
+    thumbnails: bool = True
+    timeout: float = 900.0
+    max_memory_mb: int | None = 8192
+    workers: int | None = None
+    scheduler: str | None = None
+    force: bool = False
+    progress: bool = True
+
+    def result_settings(self) -> dict:
+        """The settings that change a file's result (what the store keys on)."""
+        d = asdict(self)
+        return {k: d[k] for k in ("eps", "units", "mesh", "thumbnails")}
