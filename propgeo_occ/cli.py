@@ -4,6 +4,7 @@ problem and where it is; never a traceback (``--debug`` shows one for internal e
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -31,15 +32,22 @@ def _props_table(props, title: str) -> str:
         "  inertia about the centroid (OCCT convention, off-diagonals = -products):",
     ]
     lines += [f"    {fmt(row)}" for row in props.inertia]
-    lines += [f"                     (± {e.inertia.max():.1e})", f"  principal moments  {fmt(props.principal_moments)}", "  principal axes (rows):"]
-    lines += [f"    {fmt(row)}" for row in props.principal_axes]
+    lines += [f"                     (± {e.inertia.max():.1e})", f"  principal moments  {fmt(props.principal_moments)}"]
+    if props.principal_axes_defined:
+        lines.append("  principal axes (rows):")
+        lines += [f"    {fmt(row)}" for row in props.principal_axes]
+    else:
+        lines.append("  principal axes: not unique (two or more principal moments are equal within their estimate)")
     return "\n".join(lines)
 
 
 def _props_json(props) -> str:
     d = props.to_dict()
     keys = ("volume", "area", "centroid", "inertia", "principal_moments", "principal_axes", "error")
-    return dumps({k: d[k] for k in keys}, indent=2)
+    out = {k: d[k] for k in keys}
+    if not props.principal_axes_defined:
+        out["principal_axes"] = None  # not unique: equal principal moments
+    return dumps(out, indent=2)
 
 
 def _solid_command(args) -> int:
@@ -153,20 +161,20 @@ def _batch_command(args) -> int:
     from .batch.run import run_batch
 
     summary = run_batch(args.paths, _batch_settings(args), report_dir=args.report, db=args.db)
+    for r in summary.rows:  # one line per file that could not be validated, before the summary
+        if r["status"] != "ok":
+            msg = r["result"].get("error", "")
+            where = "" if msg.startswith(r["path"]) else f"{r['path']}: "
+            print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
     if args.json:
         print(dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
                           "statuses": summary.statuses, "verdicts": summary.verdicts,
                           "report": str(summary.report_dir)}, indent=1))
     else:
-        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store) in "
-              f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
         print(f"report: {summary.report_dir / 'report.html'} (and report.md, report.json, report.csv; "
               f"store {args.db or summary.report_dir / 'results.sqlite'})")
-    for r in summary.rows:  # one line per file that could not be validated
-        if r["status"] != "ok":
-            msg = r["result"].get("error", "")
-            where = "" if msg.startswith(r["path"]) else f"{r['path']}: "
-            print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
+        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store) in "
+              f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
     from .analysis.reports import Verdict
 
     if any(r["verdict"] == Verdict.BAD_INPUT for r in summary.rows):
@@ -176,7 +184,7 @@ def _batch_command(args) -> int:
 
 def _validate_command(args) -> int:
     from .errors import PropgeoError
-    from .suite.run import run_suite
+    from .suite.run import validate_builtin
 
     if not (0 < args.eps < 1e-3):
         raise PropgeoError("--eps must be in (0, 1e-3): OCCT is not adaptive above that")
@@ -184,32 +192,27 @@ def _validate_command(args) -> int:
         raise PropgeoError("--timeout must be positive (seconds)")
     if args.paths:
         return _batch_command(args)
-    out = None if args.no_report else Path(args.report)
-    rows = run_suite(out, eps=args.eps, tolerance=args.tolerance)
+    suite = validate_builtin(None if args.no_report else Path(args.report), _batch_settings(args), tolerance=args.tolerance)
     if args.json:
-        print(dumps(rows))
-        return EXIT_OK if all(r["verdict"] == "pass" for r in rows) else EXIT_FAIL
+        print(dumps(suite.rows))
+        return EXIT_OK if suite.ok else EXIT_FAIL
     cols = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
-    print("worst relative error against the closed form, per engine:")
+    print("worst relative error against the closed form, per engine (RIM: ours on the native NURBS solid; OCCT def/ad: "
+          "BRepGProp default and adaptive on the build123d twin; NURBS def/ad: the same on our NURBS solid handed to OCCT; "
+          "b123d/cq: build123d twin vs cadquery twin):")
     print(f"{'case':15s} {'faces':>5s} {'RIM':>8s} {'OCCT def':>8s} {'OCCT ad':>8s} {'NURBS def':>9s} {'NURBS ad':>8s} {'b123d/cq':>8s}  verdict")
-    for r in rows:
+    for r in suite.rows:
         if "errors" not in r:
             print(f"{r['name']:15s} error: {r.get('error', '')}")
             continue
         w = [max(r["errors"][k].values()) for k in cols]
         print(f"{r['name']:15s} {r['faces']:5d} {w[0]:8.1e} {w[1]:8.1e} {w[2]:8.1e} {w[3]:9.1e} {w[4]:8.1e} "
               f"{max(r['twin_agreement'].values()):8.1e}  {r['verdict']}")
-    n_pass = sum(r["verdict"] == "pass" for r in rows)
-    print(f"{n_pass} of {len(rows)} cases: RIM within {args.tolerance:.0e} of the closed form, twins agree")
-    if out is not None:
-        from .batch.report import suite_table
-        from .batch.run import run_batch
-
-        # the exported STEP files, read back like user files: the same page as a batch run
-        run_batch([out / "step"], replace(_batch_settings(args), progress=False, force=False, scheduler=None, units=None),
-                  report_dir=out, preface=suite_table(rows), batch_name="batch")
-        print(f"report: {out / 'report.html'} (and report.md, report.json, batch.*, step/)")
-    return EXIT_OK if n_pass == len(rows) else EXIT_FAIL
+    if suite.report_dir is not None:
+        print(f"report: {suite.report_dir / 'report.html'} (and report.md, report.json, batch.*, step/)")
+    print(f"{suite.passed} of {len(suite.rows)} cases pass: RIM within {args.tolerance:.0e} of the closed form with an "
+          "estimate that holds, twins agree")
+    return EXIT_OK if suite.ok else EXIT_FAIL
 
 
 def _props_command(args) -> int:
@@ -355,12 +358,18 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         if args.command in ("extrude", "revolve"):
-            return _solid_command(args)
-        if args.command == "props":
-            return _props_command(args)
-        if args.command == "section":
-            return _section_command(args)
-        return _validate_command(args)
+            code = _solid_command(args)
+        elif args.command == "props":
+            code = _props_command(args)
+        elif args.command == "section":
+            code = _section_command(args)
+        else:
+            code = _validate_command(args)
+        sys.stdout.flush()  # a reader that went away (``| head``) is met here, not at exit
+        return code
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at interpreter exit
+        return EXIT_OK
     except PropgeoError as exc:
         print(f"propgeo: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

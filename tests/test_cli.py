@@ -81,7 +81,7 @@ def test_validate_writes_report_and_passes(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["validate", "--report", str(out), "--eps", "1e-9"]) == 0
     text = capsys.readouterr().out
-    assert "13 of 13 cases: RIM within 1e-13 of the closed form" in text
+    assert "13 of 13 cases pass: RIM within 1e-13 of the closed form" in text
     data = json.loads((out / "report.json").read_text())
     assert {c["name"] for c in data["cases"]} >= {"c_beam", "wheel", "sphere", "torus", "cone", "ipe200"}
     assert all(c["verdict"] == "pass" for c in data["cases"])

@@ -159,22 +159,6 @@ def _summary_items(summary, srows) -> list[tuple[str, str]]:
             ("computation time of the stored results", f"{sum(r['result'].get('seconds') or 0 for r in summary.rows):.1f} s")]
 
 
-def suite_table(cases: list[dict]) -> str:
-    """The built-in suite's closed-form comparison (rows of ``run_suite``) as an HTML table."""
-    engines = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
-    h = ["<h2>Built-in suite: worst relative error against the closed form</h2><table id='suite'><tr><th>case</th>"
-         "<th>faces</th>" + "".join(f"<th>{e}</th>" for e in engines) + "<th>verdict</th></tr>"]
-    for r in cases:
-        if "errors" not in r:
-            h.append(f"<tr class='error'><td>{html.escape(r['name'])}</td><td colspan='7'>{html.escape(str(r.get('error', '')))}</td></tr>")
-            continue
-        cells = "".join(f"<td>{max(r['errors'][e].values()):.1e}</td>" for e in engines)
-        h.append(f"<tr class='{html.escape(r['verdict'])}'><td>{html.escape(r['name'])}</td><td>{r['faces']}</td>{cells}"
-                 f"<td class='v'>{html.escape(r['verdict'])}</td></tr>")
-    h.append("</table><p>Below: the suite's exported STEP files read back and validated like any user file.</p>")
-    return "\n".join(h)
-
-
 def html_report(rows, srows, summary, pics, preface: str = "") -> str:
     css = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px}"
            "td,th{border:1px solid #ccc;padding:3px 6px;vertical-align:top}th{background:#f0f0f0}"

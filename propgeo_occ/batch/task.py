@@ -15,29 +15,11 @@ import numpy as np
 
 from ..analysis.reports import BodyReport, BodyStatus, ValidationMatch, ValueVerdict, Verdict
 from ..settings import TOL
+from .faults import FAULT_ENV
 
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
 THUMB_PX = (200, 150)
 MAX_THUMB_TRIANGLES = 20000
-
-
-def _fault_injection(path: str) -> None:
-    """Test hook: PROPGEO_FAULT="crash:NAME" (or hang:, oom:) makes the worker misbehave on files
-    whose name contains NAME, to prove that the batch survives it."""
-    spec = os.environ.get("PROPGEO_FAULT", "")
-    for item in filter(None, spec.split(",")):
-        kind, _, name = item.partition(":")
-        if name and name in os.path.basename(path):
-            if kind == "crash":
-                import signal
-
-                os.kill(os.getpid(), signal.SIGSEGV)
-            if kind == "hang":
-                time.sleep(3600)
-            if kind == "oom":
-                blocks = []
-                while True:  # until the memory limit stops it
-                    blocks.append(np.ones(1 << 27))
 
 
 def _mesh_check(body, rim: dict | None, size: float, f: float) -> list[dict]:
@@ -154,7 +136,10 @@ def process_file(path: str, settings: dict) -> dict:
 
     t0 = time.perf_counter()
     try:
-        _fault_injection(path)
+        if os.environ.get(FAULT_ENV):  # the test hook, fenced: inert unless the variable is set
+            from .faults import inject
+
+            inject(path, os.environ[FAULT_ENV])
         from ..analysis.files import analyse_step
         from ..occ.load import load_step
 

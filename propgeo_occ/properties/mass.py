@@ -78,6 +78,15 @@ class MassProperties:
     n_points: int = 0
     notes: tuple[str, ...] = ()
 
+    @property
+    def principal_axes_defined(self) -> bool:
+        """False when two principal moments are equal within their error estimate (a sphere, a
+        cube, a cylinder's two transverse moments): the axes are then not unique, only the
+        eigenspaces are, and the ones returned are arbitrary."""
+        m = self.principal_moments
+        gap = float(np.min(np.diff(m))) if m.size > 1 else float("inf")
+        return gap > max(TOL.isotropy * float(np.abs(m).max()), 2 * float(np.max(self.error.principal_moments)))
+
     def to_dict(self) -> dict:
         return {
             "volume": self.volume, "area": self.area, "mass": self.mass, "density": self.density,

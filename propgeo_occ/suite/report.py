@@ -1,6 +1,8 @@
-"""The Markdown form of a run of the built-in suite."""
+"""The Markdown form of a run of the built-in suite, and its table on the HTML report."""
 
 from __future__ import annotations
+
+import html
 
 
 SHORT = {
@@ -66,3 +68,19 @@ def markdown_report(rows: list[dict], header: dict) -> str:
             lines.append(f"| {q} | {ref:.15g} | " + " | ".join(cells) + f" | {ok} |")
         lines.append("")
     return "\n".join(lines)
+
+
+def suite_table(cases: list[dict]) -> str:
+    """The built-in suite's closed-form comparison (rows of ``run_suite``) as an HTML table."""
+    engines = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
+    h = ["<h2>Built-in suite: worst relative error against the closed form</h2><table id='suite'><tr><th>case</th>"
+         "<th>faces</th>" + "".join(f"<th>{e}</th>" for e in engines) + "<th>verdict</th></tr>"]
+    for r in cases:
+        if "errors" not in r:
+            h.append(f"<tr class='error'><td>{html.escape(r['name'])}</td><td colspan='7'>{html.escape(str(r.get('error', '')))}</td></tr>")
+            continue
+        cells = "".join(f"<td>{max(r['errors'][e].values()):.1e}</td>" for e in engines)
+        h.append(f"<tr class='{html.escape(r['verdict'])}'><td>{html.escape(r['name'])}</td><td>{r['faces']}</td>{cells}"
+                 f"<td class='v'>{html.escape(r['verdict'])}</td></tr>")
+    h.append("</table><p>Below: the suite's exported STEP files read back and validated like any user file.</p>")
+    return "\n".join(h)

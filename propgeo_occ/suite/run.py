@@ -7,20 +7,21 @@ from __future__ import annotations
 
 import datetime as _dt
 import platform
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..version import __version__
 from ..analysis.reports import Verdict
 from ..errors import PropgeoError
+from ..io import write_atomic, write_json
 from ..properties import MassProperties
+from ..settings import TOL
+from ..version import __version__
 from .cases import Case, builtin_cases
 from .compare import compare
 from .engines import ENGINES, run_engines
-from ..io import write_atomic, write_json
 from .report import markdown_report
-from ..settings import TOL
 
 
 QUANTITIES = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
@@ -144,3 +145,48 @@ def run_suite(
         write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows})
         write_atomic(Path(report_dir) / "report.md", markdown_report(rows, header))
     return rows
+
+
+@dataclass(frozen=True, slots=True)
+class SuiteRun:
+    """A run of ``propgeo validate`` without PATH: the cases, and the batch run of their
+    exported STEP files (None without a report folder)."""
+
+    rows: list[dict]
+    tolerance: float
+    report_dir: Path | None = None
+    batch: object | None = None
+
+    @property
+    def passed(self) -> int:
+        return sum(r["verdict"] == Verdict.PASS for r in self.rows)
+
+    @property
+    def ok(self) -> bool:
+        return self.passed == len(self.rows)
+
+
+def validate_builtin(report_dir: Path | None, run=None, *, tolerance: float = TOL.suite) -> SuiteRun:
+    """Every built-in case against its closed form and the engines; with ``report_dir``, the
+    report files, the exported STEP files, and those files read back and validated like any
+    user file (:func:`~propgeo_occ.batch.run.run_batch`) onto the same report page.
+
+    Parameters
+    ----------
+    report_dir : where report.md/.json/.html and step/ go; None: compute and return only
+    run : :class:`~propgeo_occ.settings.BatchSettings` of the batch part (eps is used for OCCT)
+    tolerance : largest relative error of the RIM against a closed form
+    """
+    from dataclasses import replace
+
+    from ..batch.run import run_batch
+    from ..settings import BatchSettings
+    from .report import suite_table
+
+    run = run or BatchSettings()
+    rows = run_suite(report_dir, eps=run.eps, tolerance=tolerance)
+    batch = None
+    if report_dir is not None:
+        batch = run_batch([Path(report_dir) / "step"], replace(run, progress=False, force=False, scheduler=None, units=None),
+                          report_dir=report_dir, preface=suite_table(rows), batch_name="batch")
+    return SuiteRun(rows, tolerance, Path(report_dir) if report_dir is not None else None, batch)
