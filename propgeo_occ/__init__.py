@@ -5,23 +5,53 @@ The core (NURBS, sections, solids, quadrature, properties) needs numpy only; eve
 touches OCP/build123d/cadquery lives in :mod:`propgeo_occ.occ`.
 """
 
+from __future__ import annotations
+
+from os import PathLike
+from typing import TYPE_CHECKING
+
+from .analysis.figures import load_figure
 from .brep import Solid, TrimmedFace
-from .errors import GeometryError, NurbsError, PropgeoError, SectionError
-from .properties import IntegralResult, MassProperties, integrate, mass_properties
+from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,
+                     StepReadError, StepWriteError)
+from .properties import (IntegralResult, MassErrors, MassProperties, SurfaceProperties, integrate, mass_properties,
+                         surface_properties)
 from .sections import Section
+from .sections.figure import PlaneFigure
+from .sections.properties import SectionProperties, section_properties
+from .settings import TOL, BatchSettings, Tolerances
 from .solids import extrude, revolve
 from .version import __version__
 
+if TYPE_CHECKING:
+    from .occ.load import StepModel
 
 
-def load_step(path, units=None):
-    """Read a STEP file as our trimmed-NURBS solids (see :func:`propgeo_occ.occ.load.load_step`);
-    ``load_step(p).solids()`` are ready for :func:`mass_properties`. Imports OCCT on first use."""
+def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
+    """Read a STEP file as our trimmed-NURBS solids; imports OCCT on first use.
+
+    Parameters
+    ----------
+    path : the STEP file (AP203, AP214, AP242)
+    units : unit of the numbers we compute from it (mm, cm, m, in); default the file's own
+
+    Returns
+    -------
+    StepModel : its bodies, units and validation properties; ``.solids()`` are ready for
+        :func:`mass_properties`
+
+    Raises
+    ------
+    StepReadError : the file is missing, not STEP, truncated, has bad numbers or no geometry
+    """
     from .occ.load import load_step as _load
 
     return _load(path, units)
 
 __all__ = [
-    "GeometryError", "IntegralResult", "MassProperties", "NurbsError", "PropgeoError", "Section",
-    "SectionError", "Solid", "TrimmedFace", "extrude", "integrate", "load_step", "mass_properties", "revolve",
+    "TOL", "BatchSettings", "GeometryError", "IntegralResult", "InwardOrientedError", "MassErrors", "MassProperties",
+    "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
+    "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
+    "extrude", "integrate", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
+    "surface_properties",
 ]

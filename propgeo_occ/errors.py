@@ -16,6 +16,14 @@ class SectionError(PropgeoError):
     """A 2D section that cannot bound a region: bad arc radius, open loop, self-intersection ..."""
 
 
+class StepReadError(PropgeoError):
+    """A STEP file could not be read (missing, unreadable, truncated, bad numbers, no shape)."""
+
+
+class StepWriteError(PropgeoError):
+    """OCCT could not transfer or write a shape to STEP."""
+
+
 class GeometryError(PropgeoError):
     """A solid-building or integration request that makes no geometric sense."""
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from ..errors import InwardOrientedError, NotClosedError, PropgeoError
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
 from ..settings import TOL
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport, ValidationMatch, centroid_scale
+
+if TYPE_CHECKING:
+    from ..occ.step_read import Body
 
 
 def _flip(faces):
@@ -118,7 +122,7 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bod
                       occt_adaptive=occ_adaptive, occt_surface=occ_surface, note=note, **base)
 
 
-def _match_validation(props, bodies: list[tuple[object, BodyReport]], total, f: float) -> list[ValidationMatch]:
+def _match_validation(props, bodies: list[tuple[Body, BodyReport]], total, f: float) -> list[ValidationMatch]:
     """Each file validation property next to our value and OCCT's for what it is attached to."""
     out = []
     by_product: dict[str, list] = {}

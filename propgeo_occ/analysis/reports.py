@@ -115,7 +115,7 @@ class BodyReport:
     rim_surface: SurfaceProperties | None = None
     occt_default: MassProperties | None = None
     occt_adaptive: MassProperties | None = None
-    occt_surface: tuple[float, tuple[float, float, float]] | None = None
+    occt_surface: tuple[float, tuple[float, ...]] | None = None
     note: str = ""
     reversed: bool = False
     rim_seconds: float = 0.0

@@ -68,7 +68,7 @@ class TrimmedFace:
         """Points (n, 3) and oriented normals ``S_u × S_v`` (n, 3) at trim-space parameters,
         through the parameter maps (chain rule) and the face orientation. ``derivatives(u, v)``
         may stand in for the surface's own evaluator (the quadrature's Bezier-patch form)."""
-        jac = self.sign
+        jac: np.ndarray | float = self.sign
         if self.param_map[0] is not None:
             u, du = self.param_map[0].forward(u)
             jac = jac * du

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .construct import arc_span_count
 
@@ -57,10 +58,12 @@ def map_params(m: ArcParamMap | None) -> tuple[float, float, int]:
     return m.theta0, m.sweep / n, n
 
 
-def forward_many(theta: np.ndarray, theta0: np.ndarray, delta: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward_many(theta: npt.ArrayLike, theta0: npt.ArrayLike, delta: npt.ArrayLike,
+                 n: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`ArcParamMap.forward` for many maps at once: ``theta0``, ``delta`` (sweep per span)
     and ``n`` (spans; 0 = identity) broadcast against ``theta``. Returns the NURBS parameters and
     their derivatives."""
+    theta, theta0, delta, n = (np.asarray(a) for a in (theta, theta0, delta, n))
     ident = n == 0
     nn = np.where(ident, 1, n)
     delta = np.where(ident, 1.0, delta)  # identity entries: any finite span (their result is θ)

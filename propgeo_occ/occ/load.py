@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from os import PathLike
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +41,7 @@ class StepModel:
         return out
 
 
-def load_step(path: str | Path, units: str | None = None) -> StepModel:
+def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     """Read ``path``: its bodies (every face converted to a trimmed NURBS face), its length unit
     and its geometric validation properties. ``units`` (mm, cm, m, in) is the unit of the
     numbers we compute; default the file's own. Raises :class:`StepReadError` for a file that

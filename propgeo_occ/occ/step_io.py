@@ -23,19 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PropgeoError
+from ..errors import PropgeoError, StepReadError, StepWriteError
 from ..io import atomic_path
 
 UNIT_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
 _OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH"}
-
-
-class StepWriteError(PropgeoError):
-    """OCCT could not transfer or write a shape to STEP."""
-
-
-class StepReadError(PropgeoError):
-    """A STEP file could not be read (missing, unreadable, truncated, no shape)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,12 +8,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 
 from ..errors import PropgeoError
 from ..brep import TrimmedFace
 from .face_convert import face_as_trimmed
 from .step_io import StepReadError, quiet_occt
+
+if TYPE_CHECKING:
+    from OCP.TopoDS import TopoDS_Shape
 
 
 @dataclass(frozen=True)
@@ -29,7 +33,7 @@ class Body:
     product: str
     kind: str
     faces: tuple[TrimmedFace, ...]
-    shape: object
+    shape: "TopoDS_Shape"
     diagnostics: tuple[str, ...] = ()
     approximated_faces: int = 0
 

@@ -59,6 +59,21 @@ def integrate(
 
     The error estimate compares this rule with a higher one in both the surface and the radial
     direction.
+
+    Parameters
+    ----------
+    solid : the solid
+    f : the integrand, vectorised: ``f(x, y, z)`` with arrays of one shape, same shape out
+    radial_points : Gauss points along each radius
+    gauss_points : force this many points per span on the surface (default: chosen per block)
+
+    Returns
+    -------
+    IntegralResult : ``value`` and its estimated absolute ``error``
+
+    Raises
+    ------
+    GeometryError : ``f`` is not callable or returns NaN/inf inside the solid's box
     """
     if not callable(f):
         raise GeometryError("integrate needs a callable f(x, y, z)")

@@ -208,6 +208,17 @@ def mass_properties(
     refine : start from every quadrature block bisected this many times (a rule 2^refine
         times finer everywhere): for checking the error estimate against a finer rule.
 
+    Returns
+    -------
+    MassProperties : every quantity with its error estimate (``error``), the points used and,
+        in ``notes``, any limit the quadrature met
+
+    Raises
+    ------
+    NotClosedError : the faces leave a gap beyond ``closure_tol`` (``gap`` and ``area`` on it)
+    InwardOrientedError : the faces point inward (non-positive volume)
+    GeometryError : a non-positive density or an invalid ``gauss_points``
+
     The polynomial moment integrands are exact for polynomial faces at the default orders;
     rational faces converge geometrically and are checked by a second, higher-order rule,
     whose difference (plus a round-off bound) is reported in ``error``.
@@ -263,7 +274,7 @@ def combined(parts: list[MassProperties]) -> MassProperties:
         raise GeometryError("nothing to combine")
     mass = sum(p.mass for p in parts)
     vol = sum(p.volume for p in parts)
-    c = sum(p.mass * p.centroid for p in parts) / mass
+    c: np.ndarray = np.sum([p.mass * p.centroid for p in parts], axis=0) / mass
     inertia = np.zeros((3, 3))
     for p in parts:
         d = p.centroid - c

@@ -33,7 +33,21 @@ def _area_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
 
 def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: int | None = None) -> SurfaceProperties:
-    """Area and area centroid of a set of faces (no closure needed)."""
+    """Area and area centroid of a set of faces (no closure needed).
+
+    Parameters
+    ----------
+    faces : trimmed faces, or a solid (its faces)
+    gauss_points : force this many points per span (default: chosen per block)
+
+    Returns
+    -------
+    SurfaceProperties : area and area centroid with their error estimates
+
+    Raises
+    ------
+    GeometryError : the faces have no area
+    """
     solid = faces if isinstance(faces, Solid) else Solid(tuple(faces), "faces")
     box = solid.control_box()
     origin = 0.5 * (box[0] + box[1])

@@ -61,6 +61,14 @@ class TensorBlocks:
     def take(self, idx) -> "TensorBlocks":
         return TensorBlocks(*(getattr(self, f.name)[idx] for f in fields(self)))
 
+    def sums(self, na: int, nb: int, origin: np.ndarray, terms, with_abs: bool = True):
+        """:func:`tensor_sums` of these blocks."""
+        return tensor_sums(self, na, nb, origin, terms, with_abs)
+
+    def points(self, na: int, nb: int) -> int:
+        """Surface evaluations of an na × nb rule on these blocks."""
+        return na * nb * len(self)
+
     def split(self, directions: tuple[bool, bool]) -> "TensorBlocks":
         """Every patch halved in the marked directions (2 or 4 children each)."""
         out = self
@@ -105,6 +113,14 @@ class LineBlocks:
     def take(self, idx) -> "LineBlocks":
         return LineBlocks(*(getattr(self, f.name)[idx] for f in fields(self)))
 
+    def sums(self, na: int, nb: int, origin: np.ndarray, terms, with_abs: bool = True):
+        """:func:`line_sums` of these pieces."""
+        return line_sums(self, na, nb, origin, terms, with_abs)
+
+    def points(self, na: int, nb: int) -> int:
+        """Surface evaluations of an na × nb rule on these pieces (composite parts counted)."""
+        return int(na * nb * self.parts.sum())
+
     def split(self, directions: tuple[bool, bool]) -> "LineBlocks":
         """Every piece halved (direction 0) and its horizontal rule doubled (direction 1)."""
         out = self
@@ -125,6 +141,7 @@ def to_local(theta: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     m (k, 5) = (theta0, span sweep, n_spans, lo, hi)."""
     shape = (-1,) + (1,) * (theta.ndim - 1)
     col = lambda i: m[:, i].reshape(shape)  # noqa: E731
+    ds: np.ndarray | float
     if np.any(m[:, 2]):
         s, ds = forward_many(theta, col(0), col(1), col(2))
     else:

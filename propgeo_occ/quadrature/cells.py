@@ -253,8 +253,9 @@ def piece_crossings(pw: np.ndarray, knots_u: np.ndarray, knots_v: np.ndarray) ->
     lo = ctrl.reshape(-1, 2).min(axis=0) - 1.0
     hi = ctrl.reshape(-1, 2).max(axis=0) + 1.0
     tol = np.zeros(1)
-    grids = tuple(_grids(lo[d : d + 1], hi[d : d + 1], [np.asarray(k, float)], tol) for d, k in enumerate((knots_u, knots_v)))
-    return _crossings(pw, np.zeros(pw.shape[0], int), grids)
+    gu = _grids(lo[:1], hi[:1], [np.asarray(knots_u, float)], tol)
+    gv = _grids(lo[1:], hi[1:], [np.asarray(knots_v, float)], tol)
+    return _crossings(pw, np.zeros(pw.shape[0], int), (gu, gv))
 
 
 def _crossed_lines(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -292,8 +293,8 @@ def solid_cells(faces, knots, rtol: float = TOL.on_line) -> Cells:
     np.maximum.at(hi, cface, ctrl)
     np.maximum.at(big, cface, np.abs(ctrl).max(axis=1))
     tol = rtol * np.maximum(np.max(hi - lo, axis=1), big)
-    groups, widest_gap = close_gaps(groups, tol, n)
-    groups = [groups[p] for p in sorted(groups)]
+    closed, widest_gap = close_gaps(groups, tol, n)
+    by_degree = [closed[p] for p in sorted(closed)]
     gu = _grids(lo[:, 0], hi[:, 0], [np.asarray(k[0], float) for k in knots], tol)
     gv = _grids(lo[:, 1], hi[:, 1], [np.asarray(k[1], float) for k in knots], tol)
 
@@ -301,8 +302,8 @@ def solid_cells(faces, knots, rtol: float = TOL.on_line) -> Cells:
     # to decide exactly whether it is straight (a rational function of degree p that takes one
     # value at p + 2 points is constant).
     subs = []
-    ns_max = max(max(5, pw.shape[1] + 1) | 1 for pw, _ in groups)
-    for g, (pw, order) in enumerate(groups):
+    ns_max = max(max(5, pw.shape[1] + 1) | 1 for pw, _ in by_degree)
+    for g, (pw, order) in enumerate(by_degree):
         p = pw.shape[1] - 1
         rows, t = _crossings(pw, order[:, 0], (gu, gv))
         owner, t0, t1 = split_intervals(pw.shape[0], rows, t)
@@ -390,7 +391,7 @@ def solid_cells(faces, knots, rtol: float = TOL.on_line) -> Cells:
 
     general = rest & ~vertical & ~horizontal
     lines = []
-    for g, (pw, _) in enumerate(groups):
+    for g, (pw, _) in enumerate(by_degree):
         s = general & (gid == g)
         if np.any(s):
             k, r, f = strip[s], row[s], face[s]

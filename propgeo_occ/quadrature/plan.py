@@ -177,13 +177,13 @@ def _surface_groups(faces, mapped: np.ndarray) -> list[_SurfaceGroup]:
         groups.setdefault(_signature(face.surface), []).append(f)
     out = []
     plane_row = np.array([*(lambda r: (r.a, r.b, *r.exact))(plane_rule())])
-    for ids in groups.values():
-        s0 = faces[ids[0]].surface
-        ctrl = np.stack([faces[f].surface.ctrl for f in ids])
-        w = np.stack([faces[f].surface.weights for f in ids])
+    for members in groups.values():
+        s0 = faces[members[0]].surface
+        ctrl = np.stack([faces[f].surface.ctrl for f in members])
+        w = np.stack([faces[f].surface.weights for f in members])
         net = np.concatenate([ctrl * w[..., None], w[..., None]], axis=3)
         pw, bu, bv = bezier_patches_stacked(s0.degree_u, s0.degree_v, s0.knots_u, s0.knots_v, net)
-        ids = np.array(ids)
+        ids = np.array(members)
         rules = tensor_rules((s0.degree_u, s0.degree_v), ctrl, w)
         rules[:, 2:] &= ~mapped[ids]  # an angle map makes a direction inexact
         plane = _planes(ctrl, w) & ~mapped[ids].any(axis=1)
@@ -207,6 +207,49 @@ def _item_maps(maps: np.ndarray, box: np.ndarray, bu: np.ndarray, bv: np.ndarray
         out.append((i, m))
     (iu, umap), (iv, vmap) = out
     return iu, iv, umap, vmap
+
+
+def _rect_blocks(cells, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dict, rule_for) -> None:
+    """Tensor blocks of the rectangles ``sel`` (all on faces of surface group ``sg``): each
+    patch restricted to its rectangle, grouped by rule."""
+    f = tids[cells.rect_face[sel]]
+    iu, iv, umap, vmap = _item_maps(maps[f], cells.rect_cell_box[sel], sg.bu, sg.bv)
+    pw = sg.pw[where[f, 1], iu * (sg.bv.size - 1) + iv]
+    pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
+    r = cells.rects[sel]
+    local = np.column_stack([to_local(r[:, 0], umap)[0], to_local(r[:, 1], umap)[0],
+                             to_local(r[:, 2], vmap)[0], to_local(r[:, 3], vmap)[0]])
+    rows, inv = _unique_rows(sg.rules[where[f, 1]])
+    for ri, row in enumerate(rows):
+        s = inv == ri
+        tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
+                          np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
+        parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(as_rule(row))), []).append(tb)
+
+
+def _line_blocks(lp, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dict, rule_for) -> None:
+    """Line blocks of the pieces ``sel`` of ``lp`` (all on faces of surface group ``sg``): each
+    piece restricted to its part in the cell, grouped by (plane, rationality, rule)."""
+    f = tids[lp.face[sel]]
+    iu, iv, umap, vmap = _item_maps(maps[f], lp.cell_box[sel], sg.bu, sg.bv)
+    pw = sg.pw[where[f, 1], iu * (sg.bv.size - 1) + iv]
+    pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
+    t = lp.t[sel]
+    piece = restrict(lp.pw[sel].transpose(2, 1, 0), t[:, 0], t[:, 1]).transpose(2, 1, 0)
+    w = piece[..., 2]
+    rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
+    plane = sg.plane[where[f, 1]]
+    left = to_local(lp.cell_box[sel, 0], umap)[0]
+    p_c = piece.shape[1] - 1
+    rows, inv = _unique_rows(np.column_stack([sg.rules[where[f, 1]], plane, rational]))
+    for ri, row in enumerate(rows):
+        s = inv == ri
+        on_plane, rat = bool(row[4]), bool(row[5])
+        rule = line_rule(as_rule(row[:4]), on_plane, pu + pv, p_c, rat)
+        mm = int(s.sum())
+        lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], left[s], umap[s], vmap[s],
+                        np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
+        parts.setdefault((BlockKind.LINE, pu, pv, p_c, on_plane, rule_for(rule)), []).append(lb)
 
 
 def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> SolidPlan:
@@ -245,55 +288,25 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
     tids = np.flatnonzero(trimmed)
     if tids.size:
         knots = []
-        for f in tids:  # over trimmed faces: their knot lines in trimming space
-            sg = sgroups[where[f, 0]]
+        for t in tids:  # over trimmed faces: their knot lines in trimming space
+            sg = sgroups[where[t, 0]]
             inner = [sg.bu[1:-1], sg.bv[1:-1]]
-            knots.append(tuple(k if m is None else m.inverse(k) for k, m in zip(inner, faces[f].param_map)))
-        cells = solid_cells([faces[f] for f in tids], knots)
-        items = [("rect", tids[cells.rect_face], cells.rect_cell_box, None)] + \
-                [("line", tids[lp.face], lp.cell_box, lp) for lp in cells.lines]
-        for kind, fidx, box, lp in items:
-            for g in np.unique(where[fidx, 0]):
-                sg = sgroups[g]
-                sel = np.flatnonzero(where[fidx, 0] == g)
-                f = fidx[sel]
-                iu, iv, umap, vmap = _item_maps(maps[f], box[sel], sg.bu, sg.bv)
-                pw = sg.pw[where[f, 1], iu * (sg.bv.size - 1) + iv]
-                pu, pv = pw.shape[1] - 1, pw.shape[2] - 1
-                frule = sg.rules[where[f, 1]]
-                if kind == "rect":
-                    r = cells.rects[sel]
-                    local = np.column_stack([to_local(r[:, 0], umap)[0], to_local(r[:, 1], umap)[0],
-                                             to_local(r[:, 2], vmap)[0], to_local(r[:, 3], vmap)[0]])
-                    rows, inv = _unique_rows(frule)
-                    for ri, row in enumerate(rows):
-                        rule, s = as_rule(row), inv == ri
-                        tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
-                                          np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
-                        parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
-                    continue
-                t = lp.t[sel]
-                piece = restrict(lp.pw[sel].transpose(2, 1, 0), t[:, 0], t[:, 1]).transpose(2, 1, 0)
-                w = piece[..., 2]
-                rational = np.ptp(w, axis=1) > 1e-14 * w.max(axis=1)
-                plane = sg.plane[where[f, 1]]
-                left = to_local(box[sel, 0], umap)[0]
-                p_c = piece.shape[1] - 1
-                rows, inv = _unique_rows(np.column_stack([frule, plane, rational]))
-                for ri, row in enumerate(rows):
-                    s = inv == ri
-                    key = (as_rule(row[:4]), bool(row[4]), bool(row[5]))
-                    rule = line_rule(key[0], key[1], pu + pv, p_c, key[2])
-                    mm = int(s.sum())
-                    lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], left[s], umap[s], vmap[s],
-                                    np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
-                    parts.setdefault((BlockKind.LINE, pu, pv, p_c, key[1], rule_for(rule)), []).append(lb)
+            knots.append(tuple(k if m is None else m.inverse(k) for k, m in zip(inner, faces[t].param_map)))
+        cells = solid_cells([faces[t] for t in tids], knots)
+        for g, sg in enumerate(sgroups):  # items of the faces of each surface group, vectorised
+            on = where[tids[cells.rect_face], 0] == g
+            if np.any(on):
+                _rect_blocks(cells, np.flatnonzero(on), tids, sg, where, maps, sign, parts, rule_for)
+            for lp in cells.lines:
+                on = where[tids[lp.face], 0] == g
+                if np.any(on):
+                    _line_blocks(lp, np.flatnonzero(on), tids, sg, where, maps, sign, parts, rule_for)
     groups = []
-    for key, items in parts.items():
-        rule, blocks = key[-1], concat_blocks(items) if len(items) > 1 else items[0]
-        curved = key[0] is BlockKind.LINE and not key[4]  # pieces on planes take their own order
-        if curved and not rule.exact[0] and rule.a > TOL.start_order and not gauss_points:
-            groups.append(BlockGroup(key[0], Rule(TOL.start_order, rule.b, rule.exact), blocks, escalate=rule))
+    for gkey, members in parts.items():
+        grule, blocks = gkey[-1], concat_blocks(members) if len(members) > 1 else members[0]
+        curved = gkey[0] is BlockKind.LINE and not gkey[4]  # pieces on planes take their own order
+        if curved and not grule.exact[0] and grule.a > TOL.start_order and not gauss_points:
+            groups.append(BlockGroup(gkey[0], Rule(TOL.start_order, grule.b, grule.exact), blocks, escalate=grule))
         else:
-            groups.append(BlockGroup(key[0], rule, blocks))
+            groups.append(BlockGroup(gkey[0], grule, blocks))
     return SolidPlan(tuple(groups), n)

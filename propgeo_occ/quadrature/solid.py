@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .blocks import PROBE, concat_blocks, line_sums, tensor_sums
+from .blocks import PROBE, concat_blocks
 from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
 from ..settings import TOL
 
@@ -74,10 +74,9 @@ class _Evaluated:
 
 
 def _evaluate(group: BlockGroup, origin, terms, need_lo: bool) -> _Evaluated:
-    f = tensor_sums if group.kind is BlockKind.TENSOR else line_sums
     hi_rule = group.rule.raised()
-    hi, ab = f(group.blocks, hi_rule.a, hi_rule.b, origin, terms)
-    lo = f(group.blocks, group.rule.a, group.rule.b, origin, terms, False)[0] if need_lo and not group.rule.is_exact else hi
+    hi, ab = group.blocks.sums(hi_rule.a, hi_rule.b, origin, terms)
+    lo = group.blocks.sums(group.rule.a, group.rule.b, origin, terms, False)[0] if need_lo and not group.rule.is_exact else hi
     return _Evaluated(group, lo, hi, ab)
 
 
@@ -94,10 +93,7 @@ def _too_coarse(d: _Evaluated, tol: np.ndarray) -> np.ndarray:
 
 def _points(group: BlockGroup, need_lo: bool) -> int:
     r, h = group.rule, group.rule.raised()
-    per = h.a * h.b + (r.a * r.b if need_lo and not r.is_exact else 0)
-    if group.kind is BlockKind.LINE:
-        return int(per * group.blocks.parts.sum())
-    return per * len(group.blocks)
+    return group.blocks.points(h.a, h.b) + (group.blocks.points(r.a, r.b) if need_lo and not r.is_exact else 0)
 
 
 def solid_plan(solid, *, polynomial: bool, gauss_points: int | None, refine: int = 0) -> SolidPlan:
@@ -162,7 +158,8 @@ def integrate_faces(
                     nxt.append(_evaluate(BlockGroup(d.group.kind, d.group.escalate, moved), origin, terms, True))
                     merged, ev = d.group.blocks.take(np.flatnonzero(keep)), None
                 else:  # then bisection
-                    children = moved.split(tuple(not e for e in d.group.rule.exact))
+                    exact = d.group.rule.exact
+                    children = moved.split((not exact[0], not exact[1]))
                     ev = _evaluate(BlockGroup(d.group.kind, d.group.rule, children), origin, terms, True)
                     # a bisection that does not halve the rules' difference has stalled (round-off
                     # or a singular integrand): those children are not split again, and say so

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -45,12 +46,12 @@ def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path,
         for e, name in ((e1, "1"), (e2, "2")):
             seg = np.array([c - reach * e, c + reach * e])
             ax.plot(seg[:, 0], seg[:, 1], color="#cb181d", lw=1.0)
-            ax.annotate(name, c + reach * e, color="#cb181d", fontsize=10)
+            ax.annotate(name, tuple(c + reach * e), color="#cb181d", fontsize=10)
         label = (f"φ = {props.phi:.4f}° (± {props.errors['phi']:.0e})" if props.principal_axes_defined
                  else "I11 = I22: any axis is principal")
-        ax.annotate(label, c + 0.05 * size * (e1 + e2), color="#cb181d", fontsize=9)
+        ax.annotate(label, tuple(c + 0.05 * size * (e1 + e2)), color="#cb181d", fontsize=9)
         # plastic neutral axes: horizontal and vertical, and the principal ones
-        kw = dict(color="#238b45", lw=1.0, ls="--")
+        kw: dict[str, Any] = dict(color="#238b45", lw=1.0, ls="--")
         ax.plot([lo[0], hi[0]], [props.y_pc, props.y_pc], **kw, label="plastic neutral axes")
         ax.plot([props.x_pc, props.x_pc], [lo[1], hi[1]], **kw)
         for e, off, d in ((e1, props.pna_11, e2), (e2, props.pna_22, e1)):
@@ -58,7 +59,7 @@ def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path,
             seg = np.array([base - reach * e, base + reach * e])
             ax.plot(seg[:, 0], seg[:, 1], color="#238b45", lw=0.7, ls=":")
         # extreme fibres: the lines parallel to each principal axis through the farthest points
-        fib = dict(color="#6a51a3", lw=0.8, ls=(0, (1, 2)))
+        fib: dict[str, Any] = dict(color="#6a51a3", lw=0.8, ls=(0, (1, 2)))
         for along, key in ((e1, "2"), (e2, "1")):
             for dist, point in zip(props.extreme_fibres[key][0], props.extreme_fibres[key][1]):
                 base = np.asarray(point)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from types import MappingProxyType
+from typing import ClassVar
 
 import numpy as np
 
@@ -94,10 +95,10 @@ class SectionProperties:
     units: str | None = None
     note: str = ""
 
-    VALUE_NAMES = ()  # filled below
+    VALUE_NAMES: ClassVar[tuple[str, ...]] = ()  # filled below
 
     def as_dict(self) -> dict:
-        out = {f: getattr(self, f) for f in self.VALUE_NAMES}
+        out: dict[str, object] = {f: getattr(self, f) for f in self.VALUE_NAMES}
         out["principal_axes_defined"] = self.principal_axes_defined
         out["extreme_fibres"] = {
             k: {"min": v[0][0], "max": v[0][1], "at_min": list(v[1][0]), "at_max": list(v[1][1])}
@@ -115,7 +116,7 @@ class SectionProperties:
         moments, the polar moment for products). ``phi`` (degrees) is left out."""
         size = math.sqrt(self.area)
         floor = {"qx": self.area * size, "qy": self.area * size, "ixy_g": self.ip_c, "ixy_c": self.ip_c}
-        out = {}
+        out: dict[str, float] = {}
         for k in self.VALUE_NAMES:
             if k == "phi":
                 continue
@@ -300,7 +301,22 @@ def _plastic(groups, n_dir, area, lo_hi: tuple[float, float], rules):
 
 # --- the result ---------------------------------------------------------------------------------
 def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
-    """All section properties of ``figure`` (a :class:`Section` or :class:`PlaneFigure`)."""
+    """All section properties of a plane figure, each with an error estimate.
+
+    Parameters
+    ----------
+    figure : a :class:`Section` (points and signed radii) or a :class:`PlaneFigure` (from a DXF
+        drawing or a planar STEP face, see :func:`propgeo_occ.load_figure`)
+
+    Returns
+    -------
+    SectionProperties : area, centroid, second moments (global and centroidal), principal
+        moments and angle, radii of gyration, elastic and plastic moduli, with ``errors``
+
+    Raises
+    ------
+    SectionError : a figure that bounds no area
+    """
     if isinstance(figure, Section):
         figure = PlaneFigure.from_section(figure)
     if not figure.loops:
@@ -310,7 +326,8 @@ def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
     outer = np.array([not l.is_hole for l in figure.loops])
     groups = _pieces(figure, origin)
     ints = _boundary_integrals(groups, len(figure.loops), outer)
-    props, err = {}, {}
+    props: dict[str, float] = {}
+    err: dict[str, float] = {}
 
     def derive(v, outer_len):
         A, Sx, Sy, Mxx, Mxy, Myy, blen = v

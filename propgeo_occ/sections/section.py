@@ -93,7 +93,21 @@ class Section:
 
     @classmethod
     def from_json(cls, path: str | Path, *, rel_tol: float = TOL.section_join) -> "Section":
-        """Read a section JSON file (see :meth:`from_dict` for the form)."""
+        """Read a section JSON file (see :meth:`from_dict` for the form).
+
+        Parameters
+        ----------
+        path : the JSON file: ``{"points": [[x, y], ...], "segments": [[i, j, r], ...][, "units": "mm"]}``
+        rel_tol : points closer than this times their box diagonal are one point
+
+        Returns
+        -------
+        Section
+
+        Raises
+        ------
+        SectionError : an unreadable file or an invalid section, naming the segment and points
+        """
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")

@@ -45,7 +45,8 @@ def _fillet_loop(vertices: np.ndarray, radii: np.ndarray, first_point: int):
 def filleted_polygons(polygons, radii=None, *, units: str | None = None) -> Section:
     """A section from one or more polygons (outer boundaries and holes, any orientation), with
     an exact tangent fillet of the given radius at each vertex (0: sharp)."""
-    points, segments = [], []
+    points: list = []
+    segments: list = []
     for k, poly in enumerate(polygons):
         v = np.asarray(poly, dtype=float)
         r = np.zeros(len(v)) if radii is None or radii[k] is None else np.broadcast_to(np.asarray(radii[k], float), (len(v),))

@@ -28,6 +28,19 @@ def extrude(section: Section, length: float) -> Solid:
     Side faces are untrimmed ruled NURBS surfaces, one per boundary segment; with the loops
     oriented material-left, ``S_t × S_s`` points outward. The caps at z = 0 and z = length are
     planar faces trimmed by the section's loops, holes included.
+
+    Parameters
+    ----------
+    section : the section (its loops and holes)
+    length : the extrusion length (> 0)
+
+    Returns
+    -------
+    Solid : the exact trimmed-NURBS solid
+
+    Raises
+    ------
+    GeometryError : a non-positive or non-finite length
     """
     length = float(length)
     if not (math.isfinite(length) and length > 0):

@@ -44,6 +44,20 @@ def revolve(section: Section, axis_point, axis_direction, angle: float = 360.0) 
     touching it is allowed (a half disc becomes a sphere): a boundary segment lying on the axis
     sweeps no area and is skipped, and one ending on it gives a pole. A partial revolution gets
     two planar caps trimmed by the section's loops.
+
+    Parameters
+    ----------
+    section : the section (z = 0 plane)
+    axis_point : (2,) a point of the axis; axis_direction : (2,) its direction
+    angle : degrees, in (0, 360]
+
+    Returns
+    -------
+    Solid : the exact trimmed-NURBS solid
+
+    Raises
+    ------
+    GeometryError : an angle out of range, a zero direction, or a section on both sides of the axis
     """
     a2 = np.asarray(axis_point, dtype=float).ravel()
     d2 = np.asarray(axis_direction, dtype=float).ravel()
