@@ -520,7 +520,8 @@ def _finish(plt, fig, ax, xlabel: str, ylabel: str, path: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="bench-results")
-    ap.add_argument("--corpus", default=str(ROOT.parent / "shared" / "corpus"))
+    ap.add_argument("--corpus", default=os.environ.get("PROPGEO_CORPUS", str(ROOT.parent / "shared" / "corpus")),
+                    help="folder of STEP files (default $PROPGEO_CORPUS, else ../shared/corpus)")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="smaller scaling series, no corpus")

@@ -2,8 +2,10 @@
 diagnostic; never a crash, never a silent number. One test per file (each file is analysed once)."""
 
 import json
+import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from propgeo_occ.errors import PropgeoError
@@ -11,6 +13,10 @@ from propgeo_occ.analysis.files import analyse_step
 
 
 def _corpus() -> Path:
+    """$PROPGEO_CORPUS if set, else ../shared/corpus beside the repository (a folder of STEP
+    files with a manifest.json)."""
+    if os.environ.get("PROPGEO_CORPUS"):
+        return Path(os.environ["PROPGEO_CORPUS"]).expanduser().resolve()
     here = Path(__file__).resolve()
     for base in (here.parents[2], here.parents[1]):
         if (base / "shared" / "corpus" / "manifest.json").exists():
@@ -23,7 +29,7 @@ MANIFEST = json.loads((CORPUS / "manifest.json").read_text()) if (CORPUS / "mani
 ENTRIES = {f["file"]: f for f in MANIFEST["files"]}
 TOL = 1e-7
 
-pytestmark = pytest.mark.skipif(not ENTRIES, reason="shared/corpus not found")
+pytestmark = pytest.mark.skipif(not ENTRIES, reason=f"no corpus at {CORPUS} (set PROPGEO_CORPUS to a folder with a manifest.json)")
 
 
 def _analysis(name, eps=1e-9):
@@ -79,3 +85,30 @@ def test_corpus_file(name):
         assert rows, "the file carries validation properties: they must be read"
         matched = [r for r in rows if "rim_rel_diff" in r]
         assert matched, "at least one property is matched to our value"
+
+
+@pytest.mark.parametrize("name", sorted(ENTRIES))
+def test_estimate_covers_a_rule_twice_as_fine(name):
+    """On every solid of the file, the difference to a rule twice as fine (every quadrature block
+    bisected once more) is within the two error estimates, for volume, area, centroid and
+    inertia: the estimate never understates."""
+    from propgeo_occ import load_step, mass_properties
+    from propgeo_occ.brep import Solid
+
+    try:
+        model = load_step(CORPUS / name)
+    except PropgeoError:
+        return
+    for s in model.solids():
+        try:
+            a = mass_properties(Solid(s.faces, s.name), closure_tol=1e-3)
+        except PropgeoError:
+            continue
+        b = mass_properties(Solid(s.faces, s.name), closure_tol=1e-3, refine=1)
+        size = float(np.linalg.norm(np.subtract(*s.control_box()[::-1])))
+        imax = float(np.abs(b.inertia).max())
+        slack = 1e-15
+        assert abs(a.volume - b.volume) <= a.error.volume + b.error.volume + slack * abs(b.volume), s.name
+        assert abs(a.area - b.area) <= a.error.area + b.error.area + slack * b.area, s.name
+        assert np.all(np.abs(a.centroid - b.centroid) <= a.error.centroid + b.error.centroid + slack * size), s.name
+        assert np.all(np.abs(a.inertia - b.inertia) <= a.error.inertia + b.error.inertia + slack * imax), s.name
