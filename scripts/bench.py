@@ -127,8 +127,7 @@ def bench_suite(repeat: int, names=None) -> list[dict]:
             continue
         solid = case.solid()
         exact = case.exact()
-        box = solid.control_box()
-        size = float(np.linalg.norm(box[1] - box[0]))
+        size = solid.size
         mass_properties(Solid(solid.faces))  # warm-up: Gauss tables and imports, not the solid's cost
         rim, t_rim, t_cached = timed_fresh(solid, repeat)
         twin = build123d_solid(case.section, case.operation).wrapped
@@ -211,8 +210,7 @@ def _corpus_file(args) -> list[dict]:
         if not (body.has_volume and body.faces and not body.diagnostics):
             continue
         solid = Solid(body.faces, body.name)
-        box = solid.control_box()
-        size = float(np.linalg.norm(box[1] - box[0]))
+        size = solid.size
         name = f"{Path(path).name}:{body.name}"[:70]
         try:
             rim, t_rim, t_cached = timed_fresh(solid, repeat, closure_tol=1e-7)

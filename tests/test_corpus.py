@@ -105,7 +105,7 @@ def test_estimate_covers_a_rule_twice_as_fine(name):
         except PropgeoError:
             continue
         b = mass_properties(Solid(s.faces, s.name), closure_tol=1e-3, refine=1)
-        size = float(np.linalg.norm(np.subtract(*s.control_box()[::-1])))
+        size = s.size
         imax = float(np.abs(b.inertia).max())
         slack = 1e-15
         assert abs(a.volume - b.volume) <= a.error.volume + b.error.volume + slack * abs(b.volume), s.name

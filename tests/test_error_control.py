@@ -19,8 +19,7 @@ from propgeo_occ.suite.compare import compare
 
 def _check(solid, exact, tol=1e-13):
     props = mass_properties(solid)
-    box = solid.control_box()
-    cmp = compare(props, exact, float(np.linalg.norm(box[1] - box[0])))
+    cmp = compare(props, exact, solid.size)
     assert cmp.estimate_holds(), (cmp.diff, cmp.estimate)
     assert cmp.worst() <= tol, cmp.diff
     return props

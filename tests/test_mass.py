@@ -22,8 +22,7 @@ CASES = {c.name: c for c in builtin_cases()}
 
 
 def _size(solid):
-    box = solid.control_box()
-    return float(np.linalg.norm(box[1] - box[0]))
+    return solid.size
 
 
 @pytest.mark.parametrize("name", list(CASES))

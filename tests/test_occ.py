@@ -25,8 +25,7 @@ REFERENCE = Path(__file__).resolve().parent.parent / "reference"
 
 
 def _size(case):
-    box = case.solid().control_box()
-    return float(np.linalg.norm(box[1] - box[0]))
+    return case.solid().size
 
 
 def _plain_reimport(path):

@@ -20,8 +20,7 @@ IMPORT_RTOL = 1e-12  # STEP text carries 13-15 significant digits
 
 
 def _size(case):
-    box = case.solid().control_box()
-    return float(np.linalg.norm(box[1] - box[0]))
+    return case.solid().size
 
 
 def _check(props, exact, size, rtol=IMPORT_RTOL):

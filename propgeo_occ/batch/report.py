@@ -172,7 +172,10 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
     h.append("</table>" + preface + "<h2>Plots</h2><div class='thumbs'>")
     for key, data in pics.items():
         h.append(f"<img id='plot-{key}' alt='{key}' src='data:image/png;base64,{data}'>")
-    h.append("</div><h2>Files and solids</h2><table id='results'><tr>"
+    h.append("</div><h2>Files and solids</h2><p>Δ: relative differences (volume and area to themselves, "
+             "centroid to the part's bounding-box diagonal, inertia to its largest entry) of RIM against OCCT's "
+             "adaptive mode (OCCT ad.), its default rule (OCCT def.), the file's own validation values, and meshes "
+             "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size.</p><table id='results'><tr>"
              + "".join(f"<th>{html.escape(t)}</th>" for _, t in COLUMNS) + "</tr>")
     for r in srows:
         cls = html.escape(str(r.get("verdict", "")).replace(" ", "-"))

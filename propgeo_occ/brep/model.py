@@ -109,6 +109,13 @@ class Solid:
         )
         return Solid(faces, self.name)
 
+    @property
+    def size(self) -> float:
+        """The diagonal of :meth:`control_box`: the length a solid's centroid differences and
+        relative tolerances are judged against."""
+        box = self.control_box()
+        return float(np.linalg.norm(box[1] - box[0]))
+
     def control_box(self) -> np.ndarray:
         """(2, 3) box of all control points; it contains the solid (convex-hull property)."""
         box = self.cache.get("control_box")

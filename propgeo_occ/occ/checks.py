@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .step_read import _shape_size
+from .bounds import shape_diagonal
 
 
 def shape_checks(shape, tolerance_dominated: float) -> tuple[list[str], float]:
@@ -12,7 +12,7 @@ def shape_checks(shape, tolerance_dominated: float) -> tuple[list[str], float]:
     from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
 
     notes = []
-    size = _shape_size(shape)
+    size = shape_diagonal(shape)
     if not BRepCheck_Analyzer(shape).IsValid():
         notes.append("OCCT's BRepCheck finds the shape invalid")
     tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..properties.mass import MassErrors, MassProperties, _frozen, principal_frame
 from ..settings import TOL
+from .bounds import shape_diagonal
 
 
 
@@ -31,16 +32,6 @@ def _matrix(m) -> np.ndarray:
     return np.array([[m.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
 
 
-def _bbox_diagonal(shape) -> float:
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    box = Bnd_Box()
-    BRepBndLib.Add_s(shape, box)
-    x0, y0, z0, x1, y1, z1 = box.Get()
-    return math.dist((x0, y0, z0), (x1, y1, z1))
-
-
 def occ_mass_properties(shape, *, eps: float | None = None, density: float = 1.0) -> MassProperties:
     """``BRepGProp`` volume and surface properties of ``shape`` (a ``TopoDS_Shape`` or a
     build123d/cadquery object).
@@ -58,7 +49,7 @@ def occ_mass_properties(shape, *, eps: float | None = None, density: float = 1.0
     inertia = density * _matrix(vol.MatrixOfInertia())
     shift = density * v * (centroid @ centroid * np.eye(3) - np.outer(centroid, centroid))
     vals, axes = principal_frame(inertia)
-    size = _bbox_diagonal(shape)
+    size = shape_diagonal(shape, 0.0)
     imax = float(np.abs(inertia).max())
     errors = MassErrors(
         volume=abs(ev * v), area=abs(es * surf.Mass()), mass=abs(ev * v * density),

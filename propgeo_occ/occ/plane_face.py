@@ -18,6 +18,7 @@ from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
 from ..nurbs.surface import affine_map
 from ..sections.figure import PlaneFigure
+from .bounds import shape_diagonal
 from .face_convert import face_as_trimmed
 
 
@@ -53,13 +54,7 @@ def figure_from_face(face: TrimmedFace, *, source: str = "", units: str | None =
 def figure_from_occ_face(occ_face, *, name: str = "face", scale: float = 1.0, units: str | None = None) -> PlaneFigure:
     """A planar OCCT face (TopoDS_Face, e.g. a cap of a build123d solid) as a plane figure;
     ``scale`` multiplies lengths (mm → the unit of the result)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    box = Bnd_Box()
-    BRepBndLib.Add_s(occ_face, box)
-    x0, y0, z0, x1, y1, z1 = box.Get()
-    size = float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0]))
+    size = shape_diagonal(occ_face)
     try:
         face = face_as_trimmed(occ_face, name=name, size=size)
     except GeometryError as exc:

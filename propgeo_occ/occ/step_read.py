@@ -5,7 +5,6 @@ length unit and its validation properties."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -14,6 +13,7 @@ from typing import TYPE_CHECKING
 from ..errors import PropgeoError
 from ..brep import TrimmedFace
 from .face_convert import face_as_trimmed
+from .bounds import shape_diagonal
 from .step_io import StepReadError, quiet_occt
 
 if TYPE_CHECKING:
@@ -52,18 +52,6 @@ def _label_name(label) -> str:
     return attr.Get().ToExtString()
 
 
-def _shape_size(shape) -> float:
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    box = Bnd_Box()
-    BRepBndLib.Add_s(shape, box)
-    if box.IsVoid():
-        return 1.0
-    x0, y0, z0, x1, y1, z1 = box.Get()
-    return math.dist((x0, y0, z0), (x1, y1, z1)) or 1.0
-
-
 def _convert_faces(shape, body_name: str, size: float):
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
@@ -90,7 +78,7 @@ def _bodies_of(shape, product: str, out: list) -> None:
     from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
 
-    size = _shape_size(shape)
+    size = shape_diagonal(shape)
     parts = []
     exp = TopExp_Explorer(shape, TopAbs_SOLID)
     while exp.More():

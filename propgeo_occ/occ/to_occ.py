@@ -147,8 +147,7 @@ def solid_to_occ(solid: Solid, *, rel_tol: float = 1e-7):
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS, TopoDS_Shell
 
-    box = solid.control_box()
-    tol = rel_tol * float(np.linalg.norm(box[1] - box[0]))
+    tol = rel_tol * solid.size
     sewing = BRepBuilderAPI_Sewing(tol)
     for face in solid.faces:
         sewing.Add(face_to_occ(face, tol * 1e-3))

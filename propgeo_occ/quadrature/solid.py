@@ -33,8 +33,7 @@ def _row_scales(solid, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
     the area rows (area and its first moments) area and area·L. Rows of any other integrand
     use their absolute sums.
     """
-    box = solid.control_box()
-    size = float(np.linalg.norm(box[1] - box[0]))
+    size = solid.size
     if total.size == 4:  # area and its first moments
         return np.array([abs(total[0])] + [abs(total[0]) * size] * 3)
     if total.size != 14:

@@ -64,7 +64,6 @@ def run_engines(case: Case, eps: float) -> CaseRun:
         engines[f"{key}_default"] = EngineRun(p, t)
         p, t = _timed(lambda: occ_mass_properties(shape, eps=eps))
         engines[f"{key}_adaptive"] = EngineRun(p, t)
-    box = solid.control_box()
-    size = float(np.linalg.norm(box[1] - box[0]))
+    size = solid.size
     twin_agreement = relative_differences(occ_mass_properties(cq_twin.wrapped), engines["occt_default"].props, size)
     return CaseRun(solid, engines, twin_agreement, native, twin)

@@ -82,5 +82,9 @@ def suite_table(cases: list[dict]) -> str:
         cells = "".join(f"<td>{max(r['errors'][e].values()):.1e}</td>" for e in engines)
         h.append(f"<tr class='{html.escape(r['verdict'])}'><td>{html.escape(r['name'])}</td><td>{r['faces']}</td>{cells}"
                  f"<td class='v'>{html.escape(r['verdict'])}</td></tr>")
-    h.append("</table><p>Below: the suite's exported STEP files read back and validated like any user file.</p>")
+    h.append("</table><p>Columns: rim, ours on the native NURBS solid; occt_default / occt_adaptive, OCCT's "
+             "BRepGProp default rule and adaptive mode on the analytic build123d twin; occt_nurbs_default / "
+             "occt_nurbs_adaptive, the same on our NURBS solid handed to OCCT; each cell the worst relative error over "
+             "volume, area, centroid and inertia against the closed form.</p><p>Below: the suite's exported STEP files "
+             "read back and validated like any user file.</p>")
     return "\n".join(h)

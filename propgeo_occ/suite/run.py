@@ -88,8 +88,7 @@ def run_case(case: Case, *, eps: float = TOL.occt_eps, step_dir: Path | None = N
         entry.update(error=str(exc), verdict="error")
         return entry
     solid = run.solid
-    box = solid.control_box()
-    size = float(np.linalg.norm(box[1] - box[0]))
+    size = solid.size
     ref = quantity_values(exact.volume, exact.area, exact.centroid, exact.inertia)
     inertia_scale = float(np.abs(exact.inertia).max())
     engines = {k: _engine_entry(r.props, r.seconds) for k, r in run.engines.items()}
