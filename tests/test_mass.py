@@ -231,3 +231,34 @@ def test_core_imports_without_occ():
            "bad=[m for m in sys.modules if m.split('.')[0] in ('OCP','build123d','cadquery')]; " \
            "assert not bad, bad"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_closure_and_orientation_are_data_not_messages():
+    import dataclasses
+
+    from propgeo_occ.errors import InwardOrientedError, NotClosedError
+    from propgeo_occ.properties.mass import flipped
+
+    solid = extrude(rectangle(2, 3), 4.0)
+    open_box = Solid(solid.faces[:-1], "open box")
+    with pytest.raises(NotClosedError) as exc:
+        mass_properties(open_box)
+    assert exc.value.area == pytest.approx(2 * 3 + 2 * (2 + 3) * 4, rel=1e-13)  # a cap is missing
+    assert exc.value.gap == pytest.approx(6.0, rel=1e-13) and exc.value.relative_gap > 0.1
+    inside_out = Solid(tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces), "inside out")
+    with pytest.raises(InwardOrientedError) as exc2:
+        mass_properties(inside_out)
+    assert exc2.value.volume == pytest.approx(-24.0, rel=1e-13)
+    # the flipped solid reuses the sums (no second integration) and gives the true properties
+    again = flipped(inside_out)
+    assert any(k[0] == "moments" for k in again.cache if isinstance(k, tuple))
+    assert mass_properties(again).volume == pytest.approx(24.0, rel=1e-14)
+
+
+def test_the_same_solid_asked_again_reuses_its_integrals():
+    solid = extrude(rectangle(2, 3), 4.0)
+    a = mass_properties(solid)
+    sums = next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments")
+    b = mass_properties(solid, density=7.85)
+    assert next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments") is sums
+    assert b.mass == pytest.approx(7.85 * a.volume, rel=1e-15) and b.volume == a.volume

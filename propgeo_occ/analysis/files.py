@@ -13,15 +13,12 @@ import numpy as np
 from ..brep import Solid
 from ..errors import InwardOrientedError, NotClosedError, PropgeoError
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
+from ..properties.mass import flipped
 from ..settings import TOL
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport, ValidationMatch, centroid_scale
 
 if TYPE_CHECKING:
     from ..occ.step_read import Body
-
-
-def _flip(faces):
-    return tuple(dataclasses.replace(f, reversed=not f.reversed) for f in faces)
 
 
 def _rim_volume(body, notes: list[str]) -> tuple[MassProperties, bool]:
@@ -39,7 +36,7 @@ def _rim_volume(body, notes: list[str]) -> tuple[MassProperties, bool]:
                          "the gap's effect is included in the error estimate")
             return mass_properties(solid, closure_tol=TOL.loose_closure), False
     except InwardOrientedError:
-        props = mass_properties(Solid(_flip(body.faces), body.name), closure_tol=TOL.loose_closure)
+        props = mass_properties(flipped(solid), closure_tol=TOL.loose_closure)
         notes.append(f"reversed orientation (volume {-props.volume:.6g}): corrected by flipping its faces")
         return props, True
 

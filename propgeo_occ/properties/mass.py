@@ -3,6 +3,7 @@ tensor (OCCT's convention), principal moments and axes, with an error estimate p
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -173,6 +174,33 @@ def solid_origin(solid: Solid) -> np.ndarray:
     return 0.5 * (box[0] + box[1])
 
 
+def moment_sums(solid: Solid, *, gauss_points: int | None = None, rtol: float = TOL.rtol, refine: int = 0) -> SolidSums:
+    """The solid's moment integrals (:func:`~propgeo_occ.quadrature.moments.moment_terms` about
+    :func:`solid_origin`), computed once and kept on the immutable solid: asking again (another
+    density, another closure tolerance, the flipped solid) costs no integration."""
+    key = ("moments", gauss_points, rtol, refine)
+    sums = solid.cache.get(key)
+    if sums is None:
+        sums = integrate_faces(solid, solid_origin(solid), moment_terms, gauss_points=gauss_points, rtol=rtol,
+                               polynomial=True, refine=refine)
+        solid.cache[key] = sums
+    return sums
+
+
+def flipped(solid: Solid) -> Solid:
+    """The solid with every face's orientation reversed (a file whose faces point inward). Its
+    moment sums are those of ``solid`` negated (the area rows stay), so no integration is redone."""
+    out = Solid(tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces), solid.name)
+    for key, sums in list(solid.cache.items()):
+        if isinstance(key, tuple) and key[0] == "moments":
+            value = sums.value.copy()
+            value[1:] = -value[1:]
+            per_face = sums.per_face.copy()
+            per_face[:, 1:] = -per_face[:, 1:]
+            out.cache[key] = dataclasses.replace(sums, value=value, per_face=per_face)
+    return out
+
+
 def check_closed(solid: Solid, sums: SolidSums, closure_tol: float = TOL.closure) -> None:
     gap = float(np.linalg.norm(sums.value[11:14]))
     area = float(sums.value[0])
@@ -229,8 +257,7 @@ def mass_properties(
     if gauss_points is not None and not (isinstance(gauss_points, int) and 1 <= gauss_points <= 200):
         raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
     origin = solid_origin(solid)
-    sums = integrate_faces(solid, origin, moment_terms, gauss_points=gauss_points, rtol=rtol, polynomial=True,
-                           refine=refine)
+    sums = moment_sums(solid, gauss_points=gauss_points, rtol=rtol, refine=refine)
     check_closed(solid, sums, closure_tol)
     d, e = _propagate(sums.value, closure_error(solid, sums), origin, density)
     vals, axes = principal_frame(d["inertia"])
