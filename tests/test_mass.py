@@ -239,7 +239,7 @@ def test_closure_and_orientation_are_data_not_messages():
     from propgeo_occ.errors import InwardOrientedError, NotClosedError
     from propgeo_occ.properties.mass import flipped
 
-    solid = extrude(rectangle(2, 3), 4.0)
+    solid = extrude(filleted_polygons([rectangle(2, 3)]), 4.0)
     open_box = Solid(solid.faces[:-1], "open box")
     with pytest.raises(NotClosedError) as exc:
         mass_properties(open_box)
@@ -256,7 +256,7 @@ def test_closure_and_orientation_are_data_not_messages():
 
 
 def test_the_same_solid_asked_again_reuses_its_integrals():
-    solid = extrude(rectangle(2, 3), 4.0)
+    solid = extrude(filleted_polygons([rectangle(2, 3)]), 4.0)
     a = mass_properties(solid)
     sums = next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments")
     b = mass_properties(solid, density=7.85)
