@@ -19,6 +19,31 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+def _number(kind: str):
+    """An argparse type for a finite number, positive where ``kind`` says so; a bad value is a
+    one-line usage error (exit 2) that names the option's value."""
+    def parse(text: str):
+        import math
+
+        try:
+            value = int(text) if kind in ("count", "megabytes") else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+        if kind in ("positive", "count", "megabytes") and value <= 0:
+            raise argparse.ArgumentTypeError(f"{text!r} must be positive")
+        if kind == "eps" and not 0 < value < 1e-3:
+            raise argparse.ArgumentTypeError(f"{text!r}: OCCT's adaptive eps must be in (0, 1e-3)")
+        if kind == "angle" and not 0 < value <= 360:
+            raise argparse.ArgumentTypeError(f"{text!r}: the angle must be in (0, 360] degrees")
+        return value
+
+    parse.__name__ = {"positive": "positive number", "eps": "eps", "angle": "angle", "count": "positive integer",
+                      "megabytes": "megabytes", "finite": "number"}[kind]
+    return parse
+
+
 def _props_table(props, title: str) -> str:
     import numpy as np
 
@@ -183,13 +208,8 @@ def _batch_command(args) -> int:
 
 
 def _validate_command(args) -> int:
-    from .errors import PropgeoError
     from .suite.run import validate_builtin
 
-    if not (0 < args.eps < 1e-3):
-        raise PropgeoError("--eps must be in (0, 1e-3): OCCT is not adaptive above that")
-    if args.timeout is not None and not args.timeout > 0:
-        raise PropgeoError("--timeout must be positive (seconds)")
     if args.paths:
         return _batch_command(args)
     suite = validate_builtin(None if args.no_report else Path(args.report), _batch_settings(args), tolerance=args.tolerance)
@@ -295,8 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     def solid_opts(sp):
         sp.add_argument("section", help="section JSON file: {points, segments[, units]}")
-        sp.add_argument("--density", type=float, default=1.0, help="uniform density: mass = density × volume (default 1)")
-        sp.add_argument("--gauss-points", type=int, default=None,
+        sp.add_argument("--density", type=_number("positive"), default=1.0, help="uniform density: mass = density × volume (default 1)")
+        sp.add_argument("--gauss-points", type=_number("count"), default=None,
                         help="force N Gauss points per span in every direction (the paper used 6); default: chosen per block")
         sp.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
         sp.add_argument("--step", metavar="OUT.step", help="also write the native NURBS solid as STEP with validation properties")
@@ -305,24 +325,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("extrude", help="extrude a section along +z and print its properties")
     solid_opts(e)
-    e.add_argument("--length", type=float, required=True, help="extrusion length along +z (in the section's units)")
+    e.add_argument("--length", type=_number("positive"), required=True, help="extrusion length along +z (in the section's units)")
     r = sub.add_parser("revolve", help="revolve a section about an in-plane axis and print its properties")
     solid_opts(r)
-    r.add_argument("--axis", type=float, nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"),
+    r.add_argument("--axis", type=_number("finite"), nargs=4, required=True, metavar=("X0", "Y0", "DX", "DY"),
                    help="the axis in the section's plane: a point (X0, Y0) and a direction (DX, DY)")
-    r.add_argument("--angle", type=float, default=360.0, help="revolution angle in degrees (default 360)")
+    r.add_argument("--angle", type=_number("angle"), default=360.0, help="revolution angle in degrees (default 360)")
     pr = sub.add_parser("props", help="properties of the solids in STEP files (RIM, OCCT, the file's own values)")
     pr.add_argument("files", nargs="+", metavar="PART.step", help="STEP files (AP203, AP214, AP242)")
     pr.add_argument("--json", action="store_true", help="print JSON (one object for one file, else a list; null = not computed)")
     pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all",
                     help="rim: our quadrature only; occt: OCCT's BRepGProp only; all (default): both, compared")
-    pr.add_argument("--eps", type=float, default=TOL.occt_eps, help=f"OCCT adaptive-mode eps (default {TOL.occt_eps:g})")
+    pr.add_argument("--eps", type=_number("eps"), default=TOL.occt_eps, help=f"OCCT adaptive-mode eps (default {TOL.occt_eps:g})")
     pr.add_argument("--units", choices=units, default=None, help="unit of the results (default: the file's)")
     sc = sub.add_parser("section", help="exact section properties of a plane figure (JSON, DXF or a planar STEP face)")
     sc.add_argument("file", metavar="FILE", help="section .json, .dxf, or .step/.stp with --face N")
-    sc.add_argument("--face", type=int, default=None, help="STEP: the planar face to analyse (1-based; see --list-faces)")
+    sc.add_argument("--face", type=_number("count"), default=None, help="STEP: the planar face to analyse (1-based; see --list-faces)")
     sc.add_argument("--list-faces", action="store_true", help="STEP: list the planar faces with their areas and normals")
-    sc.add_argument("--tol", type=float, default=None,
+    sc.add_argument("--tol", type=_number("positive"), default=None,
                     help=f"DXF: absolute tolerance for joining curve ends (default {TOL.dxf_join:g} of the drawing's size)")
     sc.add_argument("--units", choices=units, default=None, help="STEP: unit of the results (default: the file's)")
     sc.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
@@ -332,10 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",
                    help="report folder (default ./propgeo-report)")
     v.add_argument("--db", default=None, help="results store (SQLite; default DIR/results.sqlite)")
-    v.add_argument("--workers", type=int, default=batch.workers, help="worker processes (default: the number of cores)")
-    v.add_argument("--timeout", type=float, default=batch.timeout,
+    v.add_argument("--workers", type=_number("count"), default=batch.workers, help="worker processes (default: the number of cores)")
+    v.add_argument("--timeout", type=_number("positive"), default=batch.timeout,
                    help=f"seconds per file before its worker is killed (default {batch.timeout:g})")
-    v.add_argument("--max-memory", type=int, default=batch.max_memory_mb, metavar="MB",
+    v.add_argument("--max-memory", type=_number("megabytes"), default=batch.max_memory_mb, metavar="MB",
                    help=f"memory limit per worker (default {batch.max_memory_mb} MB)")
     v.add_argument("--force", action="store_true", help="recompute files already in the store")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed cluster (tcp://host:8786)")
@@ -343,9 +363,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--no-mesh", action="store_true", help="skip the mesh cross-check")
     v.add_argument("--no-thumbnails", action="store_true", help="skip the part pictures")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
-    v.add_argument("--eps", type=float, default=batch.eps, help=f"OCCT adaptive-mode eps (default {batch.eps:g})")
+    v.add_argument("--eps", type=_number("eps"), default=batch.eps, help=f"OCCT adaptive-mode eps (default {batch.eps:g})")
     v.add_argument("--no-report", action="store_true", help="built-in suite: print only, write no files")
-    v.add_argument("--tolerance", type=float, default=TOL.suite,
+    v.add_argument("--tolerance", type=_number("positive"), default=TOL.suite,
                    help=f"built-in suite: largest relative error of the RIM against a closed form (default {TOL.suite:g})")
     v.add_argument("--json", action="store_true", help="print JSON instead of the table (null = not computed)")
     return p

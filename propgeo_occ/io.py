@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -15,6 +16,22 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def regular_file(path: str | Path, what: str = "file") -> Path:
+    """``path`` as a Path if it is a regular file; else :class:`~propgeo_occ.errors.PropgeoError`
+    naming it (a FIFO or a device would block a reader forever, a folder cannot be read)."""
+    from .errors import PropgeoError
+
+    path = Path(path)
+    try:
+        st = path.stat()
+    except OSError as exc:
+        raise PropgeoError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, socket or device)"
+        raise PropgeoError(f"{path}: {kind}, not a {what}")
+    return path
 
 
 @contextmanager

@@ -95,6 +95,9 @@ class Tolerances:
 
 TOL = Tolerances()
 
+# length units by name: millimetres per unit (OCCT works in mm)
+LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
+
 
 @dataclass(frozen=True, slots=True)
 class BatchSettings:

@@ -60,10 +60,10 @@ def _bad_inputs(tmp_path):
         (["extrude", _write(tmp_path, "ovl.json", overlap), "--length", "1"], "overlapping loops"),
         (["extrude", _write(tmp_path, "garbage.json", "{oops"), "--length", "1"], "not valid JSON"),
         (["extrude", str(tmp_path / "missing.json"), "--length", "1"], "cannot read section file"),
-        (["extrude", _write(tmp_path, "sq.json", SQUARE), "--length", "-2"], "length must be positive"),
+        (["extrude", _write(tmp_path, "sq.json", SQUARE), "--length", "-2"], "'-2' must be positive"),
         (["revolve", _write(tmp_path, "sq2.json", SQUARE), "--axis", "1", "0", "0", "1"], "crosses the revolution axis"),
         (["extrude", _write(tmp_path, "sq3.json", SQUARE)], "--length"),
-        (["extrude", _write(tmp_path, "sq4.json", SQUARE), "--length", "abc"], "invalid float value"),
+        (["extrude", _write(tmp_path, "sq4.json", SQUARE), "--length", "abc"], "'abc' is not a number"),
     ]
 
 

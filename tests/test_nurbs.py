@@ -121,8 +121,10 @@ def test_surface_knot_insertion_keeps_geometry(u, direction):
     uu, vv = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 7), indexing="ij")
     a = s.derivatives(uu.ravel(), vv.ravel())
     b = r.derivatives(uu.ravel(), vv.ravel())
+    # insertion at a distance d from a knot divides by alphas of order d: round-off grows as eps/d
+    near = max(float(np.min(np.abs(knots - u))), 1e-6)
     for x, y in zip(a, b):
-        np.testing.assert_allclose(x, y, atol=1e-12 * np.abs(x).max())  # insertion next to a knot: tiny alphas
+        np.testing.assert_allclose(x, y, atol=1e-13 / near * np.abs(x).max())
 
 
 def test_grid_and_scattered_surface_evaluation_agree():

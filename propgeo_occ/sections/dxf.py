@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SectionError
+from ..errors import PropgeoError, SectionError
+from ..io import regular_file
 from ..nurbs import NurbsCurve, make_arc, make_circle, make_line
 from .figure import PlaneFigure
 from ..settings import TOL
@@ -131,6 +132,10 @@ def read_dxf(path: str | Path, tol: float | None = None) -> PlaneFigure:
     import ezdxf  # noqa: PLC0415  (only DXF input needs it)
 
     path = Path(path)
+    try:
+        regular_file(path, "DXF file")
+    except PropgeoError as exc:
+        raise SectionError(str(exc)) from None
     try:
         doc = ezdxf.readfile(str(path))
     except OSError as exc:

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import SectionError
 from ..nurbs import NurbsCurve
 from ..nurbs.bezier import bernstein, bezier_segments
-from .section import Section
+from .section import Section, box_pairs
 
 SAMPLES_PER_PIECE = 48  # polyline used for nesting and crossing tests of free curves
 
@@ -136,23 +136,36 @@ def chain_curves(curves: list[NurbsCurve], labels: list[str], tol: float):
             free.append(k)
     if not free:
         return loops, names
+    from scipy.spatial import cKDTree
+
     ends = np.array([e for k in free for e in _ends(curves[k])])  # (2f, 2)
-    d = np.hypot(*(ends[:, None, :] - ends[None, :, :]).transpose(2, 0, 1))
-    np.fill_diagonal(d, np.inf)
-    for i in range(ends.shape[0]):  # over curve ends (input entities), not quadrature data
-        near = np.flatnonzero(d[i] <= tol)
-        who = labels[free[i // 2]]
-        where = f"({ends[i, 0]:.6g}, {ends[i, 1]:.6g})"
-        if near.size == 0:
-            j = int(np.argmin(d[i]))
-            raise SectionError(
-                f"open chain: the {'start' if i % 2 == 0 else 'end'} of {who} at {where} meets no "
-                f"other curve (nearest end: {labels[free[j // 2]]}, gap {d[i, j]:.3g} > tolerance {tol:.3g})"
-            )
-        if near.size > 1:
-            others = ", ".join(labels[free[j // 2]] for j in near)
-            raise SectionError(f"{near.size + 1} curve ends meet at {where} ({who}, {others}); a boundary point joins exactly two")
-    partner = np.argmin(d, axis=1)
+    tree = cKDTree(ends)
+    k = min(3, len(ends))
+    dist, idx = tree.query(ends, k=k)  # itself, its partner, and a third end that must be farther
+    dist, idx = dist.reshape(len(ends), k), idx.reshape(len(ends), k)
+    # ties at distance 0 come in any order: drop each end's own entry, keep the others in order
+    own = idx == np.arange(len(ends))[:, None]
+    own[:, -1] |= ~own.any(axis=1)  # (an end with two exact duplicates: drop the farthest instead)
+    dist = dist[~own].reshape(len(ends), k - 1)
+    idx = idx[~own].reshape(len(ends), k - 1)
+    dist = np.column_stack([np.zeros(len(ends)), dist])
+    idx = np.column_stack([np.arange(len(ends)), idx])
+    partner = idx[:, 1]
+    bad_open = np.flatnonzero(dist[:, 1] > tol)
+    if bad_open.size:
+        i = int(bad_open[0])
+        j = int(partner[i])
+        raise SectionError(
+            f"open chain: the {'start' if i % 2 == 0 else 'end'} of {labels[free[i // 2]]} at "
+            f"({ends[i, 0]:.6g}, {ends[i, 1]:.6g}) meets no other curve (nearest end: {labels[free[j // 2]]}, "
+            f"gap {dist[i, 1]:.3g} > tolerance {tol:.3g})")
+    crowded = np.flatnonzero(dist[:, 2] <= tol) if dist.shape[1] > 2 else np.zeros(0, int)
+    if crowded.size:
+        i = int(crowded[0])
+        near = [int(j) for j in tree.query_ball_point(ends[i], tol) if j != i]
+        others = ", ".join(labels[free[j // 2]] for j in near)
+        raise SectionError(f"{len(near) + 1} curve ends meet at ({ends[i, 0]:.6g}, {ends[i, 1]:.6g}) "
+                           f"({labels[free[i // 2]]}, {others}); a boundary point joins exactly two")
     used = np.zeros(len(free), dtype=bool)
     for first in range(len(free)):
         if used[first]:
@@ -201,10 +214,7 @@ def check_crossings(loops, names, tol: float) -> None:
     polys = [_sample(c, SAMPLES_PER_PIECE) for _, c, _ in flat]
     polys = [np.vstack([p, _ends(c)[1]]) for p, (_, c, _) in zip(polys, flat)]
     boxes = np.array([np.r_[p.min(0) - tol, p.max(0) + tol] for p in polys])
-    overlap = np.all(
-        (boxes[:, None, :2] <= boxes[None, :, 2:]) & (boxes[None, :, :2] <= boxes[:, None, 2:]), axis=2
-    )
-    for a, b in np.argwhere(np.triu(overlap, 1)):  # over candidate curve pairs
+    for a, b in box_pairs(boxes[:, :2], boxes[:, 2:]):  # over candidate curve pairs (sort and sweep)
         (la, ca, na), (lb, cb, nb) = flat[a], flat[b]
         ends_a, ends_b = _ends(ca), _ends(cb)
         shared = [p for p in ends_a if any(math.hypot(*(p - q)) <= tol for q in ends_b)]

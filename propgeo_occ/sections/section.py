@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SectionError
+from ..errors import PropgeoError, SectionError
+from ..io import regular_file
 from ..nurbs import NurbsCurve
+from ..settings import LENGTH_UNITS, TOL
 from .segments import TWO_PI, Segment, contact_points
-from ..settings import TOL
 
 
 
@@ -87,8 +88,10 @@ class Section:
         if not isinstance(data, dict) or "points" not in data or "segments" not in data:
             raise SectionError('section data must be an object with "points" and "segments"')
         units = data.get("units")
-        if units is not None and not isinstance(units, str):
-            raise SectionError(f'"units" must be a string, got {units!r}')
+        if units is not None and (not isinstance(units, str) or units.lower() not in LENGTH_UNITS):
+            raise SectionError(f'"units" must be one of {", ".join(LENGTH_UNITS)}, got {units!r}')
+        _strict_rows(data["points"], "points", "[x, y]", (float,) * 2)
+        _strict_rows(data["segments"], "segments", "[from, to, r]", (int, int, float))
         return cls.from_table(data["points"], data["segments"], units=units, rel_tol=rel_tol)
 
     @classmethod
@@ -110,13 +113,21 @@ class Section:
         """
         path = Path(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            raw = regular_file(path, "section file").read_bytes()
+        except PropgeoError as exc:
+            raise SectionError(str(exc)) from None
         except OSError as exc:
             raise SectionError(f"cannot read section file {path}: {exc.strerror or exc}") from None
+        try:
+            text = raw.decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise SectionError(f"{path}: not UTF-8 text (byte {exc.start}: binary, or UTF-16?)") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise SectionError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+        except RecursionError:
+            raise SectionError(f"{path}: JSON nested too deeply to be a section") from None
         try:
             return cls.from_dict(data, rel_tol=rel_tol)
         except SectionError as exc:
@@ -184,6 +195,21 @@ def _as_table(rows, what: str, form: str, width: int) -> np.ndarray:
     if table.ndim != 2 or table.shape[1] != width or table.shape[0] < 2:
         raise SectionError(f"{what} must be a list of at least two {form} rows, got shape {table.shape}")
     return table
+
+
+def _strict_rows(rows, name: str, form: str, kinds: tuple) -> None:
+    """A JSON table must hold numbers as JSON numbers: ``"1"`` or ``true`` is an error, not a
+    value (Python's bool is an int, so it is checked first)."""
+    if not isinstance(rows, list):
+        raise SectionError(f'"{name}" must be a list of {form}, got {type(rows).__name__}')
+    for k, row in enumerate(rows, start=1):
+        if not isinstance(row, list) or len(row) != len(kinds):
+            raise SectionError(f"{name} entry {k} must be {form}, got {row!r}")
+        for v, kind in zip(row, kinds):
+            ok = not isinstance(v, bool) and (isinstance(v, int) if kind is int else isinstance(v, (int, float)))
+            if not ok:
+                what = "an integer point number" if kind is int else "a number"
+                raise SectionError(f"{name} entry {k} ({row!r}): {v!r} is not {what}")
 
 
 def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
@@ -274,20 +300,34 @@ def _bbox(seg: Segment) -> np.ndarray:
     return np.array([x0, y0, x1, y1])
 
 
-def _check_contacts(chains: list[list[Segment]], tol: float) -> None:
-    """Reject crossing, touching or overlapping segments (self-intersection, overlapping loops).
+def box_pairs(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Index pairs (i < j) of boxes (n, 2) that overlap, by sort and sweep along x: memory and
+    time grow with the number of candidate pairs, not with n² (10^5 segments take seconds)."""
+    order = np.argsort(lo[:, 0], kind="stable")
+    lo_s, hi_s = lo[order], hi[order]
+    end = np.searchsorted(lo_s[:, 0], hi_s[:, 0], side="right")  # boxes starting before i ends
+    count = np.maximum(end - np.arange(len(order)) - 1, 0)
+    first = np.repeat(np.arange(len(order)), count)
+    second = first + 1 + (np.arange(first.size) - np.repeat(np.cumsum(count) - count, count))
+    keep = (lo_s[second, 1] <= hi_s[first, 1]) & (lo_s[first, 1] <= hi_s[second, 1])
+    a, b = order[first[keep]], order[second[keep]]
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)])
 
-    Broad phase: vectorised bounding-box overlap over all pairs; narrow phase: exact
-    line/arc intersection for the candidate pairs only.
+
+def _check_contacts(chains: list[list[Segment]], tol: float) -> None:
+    """Reject crossing, touching or overlapping segments (self-intersection, loops that touch
+    or overlap, also at a single vertex). Only consecutive segments of one loop may meet, and
+    only at their common vertex.
+
+    Broad phase: box overlap by sort and sweep; narrow phase: exact line/arc intersection for
+    the candidate pairs only.
     """
-    flat = [(li, s) for li, chain in enumerate(chains) for s in chain]
-    boxes = np.array([_bbox(s) for _, s in flat])
-    lo, hi = boxes[:, :2] - tol, boxes[:, 2:] + tol
-    overlap = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
-    cand = np.argwhere(np.triu(overlap, 1))
-    for a, b in cand:
-        (la, s), (lb, t) = flat[a], flat[b]
-        shared = [p for p in (s.start, s.end) if any(np.array_equal(p, q) for q in (t.start, t.end))]
+    flat = [(li, k, len(chain), s) for li, chain in enumerate(chains) for k, s in enumerate(chain)]
+    boxes = np.array([_bbox(s) for *_, s in flat])
+    for a, b in box_pairs(boxes[:, :2] - tol, boxes[:, 2:] + tol):  # over candidate pairs only
+        (la, ka, na, s), (lb, kb, _, t) = flat[a], flat[b]
+        adjacent = la == lb and ((ka - kb) % na in (1, na - 1))
+        shared = [p for p in (s.start, s.end) if any(np.array_equal(p, q) for q in (t.start, t.end))] if adjacent else []
         pts = contact_points(s, t, tol)
         kind = "self-intersection" if la == lb else "overlapping loops"
         if isinstance(pts, str):

@@ -4,11 +4,13 @@ products; geometry itself is left to OCCT."""
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import PropgeoError
+from ..io import regular_file
 
 
 class Part21Error(PropgeoError):
@@ -142,7 +144,9 @@ def read_part21(path: str | Path) -> Part21:
     is empty, or is truncated (no END-ISO-10303-21 / no DATA section)."""
     path = Path(path)
     try:
-        data = path.read_bytes()
+        data = regular_file(path, "STEP file").read_bytes()
+    except PropgeoError as exc:
+        raise Part21Error(str(exc)) from None
     except OSError as exc:
         raise Part21Error(f"{path}: cannot read ({exc.strerror or exc})") from None
     if not data.strip():
@@ -157,6 +161,7 @@ def read_part21(path: str | Path) -> Part21:
         raise Part21Error(f"{path}: truncated (no END-ISO-10303-21;)")
     header = text[: m_data.start()]
     body = text[m_data.end():]
+    _check_numbers(path, body)
     raw: dict[int, str] = {}
     buf: list[str] = []
     for m in _CHUNK.finditer(body):
@@ -168,7 +173,10 @@ def read_part21(path: str | Path) -> Part21:
             buf = []
             h = _HEAD.match(stmt)
             if h:
-                raw[int(h.group(1))] = h.group(2)
+                ident = int(h.group(1))
+                if ident in raw:
+                    raise Part21Error(f"{path}: entity #{ident} is defined twice (instance ids must be unique)")
+                raw[ident] = h.group(2)
             elif stmt.strip().upper().startswith("ENDSEC"):
                 break
             continue
@@ -180,6 +188,30 @@ def read_part21(path: str | Path) -> Part21:
 
 _STRING = re.compile(r"'(?:[^']|'')*'")
 _REF = re.compile(r"#(\d+)")
+# numbers OCCT's healing cannot live with (it loops for minutes on them): non-finite words,
+# exponents beyond float64, mantissas of absurd length
+_BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE][-+]?\d{3,}|\d{40,}", re.I)
+_INSTANCE = re.compile(r"#(\d+)\s*=")
+
+
+def _check_numbers(path, body: str) -> None:
+    """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
+    the instance that holds it (one scan of the DATA section, strings blanked)."""
+    blank = _STRING.sub(lambda m: "'" + " " * (len(m.group(0)) - 2) + "'", body)
+    for m in _BAD_NUMBER.finditer(blank):
+        tok = m.group(0)
+        if re.fullmatch(r"[-+]?\d[\d.]*[eE][-+]?\d{3,}", tok):
+            try:
+                value = float(tok)
+            except ValueError:
+                value = math.inf
+            if math.isfinite(value):
+                continue  # an exponent of three digits within range (1e-120, 1e200)
+        start = blank.rfind("#", 0, m.start())
+        head = _INSTANCE.match(blank, start) if start >= 0 else None
+        where = f"entity #{head.group(1)}" if head else "the DATA section"
+        shown = tok if len(tok) <= 24 else f"{tok[:12]}... ({len(tok)} characters)"
+        raise Part21Error(f"{path}: {where} holds the number {shown}, which is not a finite float64 value")
 
 
 def check_references(p21: "Part21") -> None:
