@@ -290,12 +290,11 @@ def _props_report_text(rep) -> str:
         lines.append("  validation properties in the file (attached to; file value; relative difference of RIM / OCCT adaptive):")
         for v in rep.validation:
             fv = ", ".join(f"{x:.10g}" for x in v.file_value) if isinstance(v.file_value, tuple) else f"{v.file_value:.12g}"
-            if v.rim_rel_diff is None:
+            found = [f"{k} {d:.1e}" for k, d in (("RIM", v.rim_rel_diff), ("OCCT", v.occt_rel_diff)) if d is not None]
+            if not found:
                 ours = "not matched to a body" + (f" ({v.note})" if v.note else "")
             else:
-                ours = f"RIM {v.rim_rel_diff:.1e} (vs {v.matched})"
-                if v.occt_rel_diff is not None:
-                    ours += f", OCCT {v.occt_rel_diff:.1e}"
+                ours = ", ".join(found) + f" (vs {v.matched})"
             lines.append(f"    {v.kind} of {v.target!r} ({v.attached_to}): {fv}; {ours}")
     return "\n".join(lines)
 

@@ -141,3 +141,24 @@ def test_twenty_thousand_drawing_curves_chain_without_quadratic_memory():
     loops, names = chain_curves(curves, [f"LINE #{i}" for i in range(n)], 1e-9)
     assert len(loops) == 1 and len(loops[0]) == n
     assert _peak_mb() - before < 500
+
+
+def test_json_output_stays_clean_when_occt_complains(tmp_path):
+    text = STEP.read_text(encoding="latin-1")
+    i = text.rindex("ENDSEC;")
+    p = tmp_path / "noendsec.step"
+    p.write_text(text[:i] + text[i + 7:], encoding="latin-1")  # OCCT's parser prints a syntax error
+    res = _run("props", str(p), "--json")
+    assert res.returncode == 2
+    data = json.loads(res.stdout)  # nothing but the JSON on stdout
+    assert data["file"] == str(p) and "cannot read" in data["error"]
+
+
+def test_props_with_the_occt_engine_reports_occt_values(tmp_path):
+    res = _run("props", str(STEP), "--engine", "occt", "--json")
+    assert res.returncode == 0, res.stderr
+    rep = json.loads(res.stdout)
+    assert rep["total"]["volume"] == pytest.approx(30.0, rel=1e-12)  # the box twin: 3 × 2 × 5
+    assert all(v["occt_rel_diff"] < 1e-10 for v in rep["validation_properties"] if v["kind"] != "centroid")
+    text = _run("props", str(STEP), "--engine", "occt").stdout
+    assert "(open)" not in text and "not matched" not in text and "OCCT adaptive" in text

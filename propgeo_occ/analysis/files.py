@@ -125,29 +125,29 @@ def _match_validation(props, bodies: list[tuple[Body, BodyReport]], total, f: fl
     by_product: dict[str, list] = {}
     for body, rep in bodies:
         by_product.setdefault(body.product.split("/")[-1].strip(), []).append((body, rep))
-    with_volume = [x for x in bodies if x[1].rim is not None]
+    with_volume = [x for x in bodies if x[1].mass is not None]
     for p in props:
         target = p.target.split(":")[0].strip()
         if p.attached_to == "assembly occurrence":  # "occurrence (product)": that instance
             occurrence = target.split(" (")[0]
-            cands = [x for x in bodies if x[1].rim is not None and occurrence in x[0].product.split("/")]
+            cands = [x for x in bodies if x[1].mass is not None and occurrence in x[0].product.split("/")]
         else:
-            cands = [x for x in by_product.get(target, []) if x[1].rim is not None]
+            cands = [x for x in by_product.get(target, []) if x[1].mass is not None]
         if not cands and len(with_volume) == 1:
             cands = with_volume
         ours = occ = matched = None
         if cands:
-            matched, ours, occ = cands[0][1].name, cands[0][1].rim, cands[0][1].occt_adaptive
+            matched, ours, occ = cands[0][1].name, cands[0][1].mass, cands[0][1].occt_adaptive
         elif total is not None and p.attached_to in ("product", "shape aspect"):
             matched, ours = "file total", total
         file_value = _scale_value(p.kind, p.value, f)
         kw: dict = {}
-        if ours is not None:
+        if ours is not None and ours is not occ:  # RIM's value (with --engine occt there is none)
             mine = _value(ours, p.kind)
             kw = {"rim": mine, "rim_rel_diff": _rel(p.kind, mine, file_value, ours)}
-            if occ is not None:
-                theirs = _value(occ, p.kind)
-                kw |= {"occt_adaptive": theirs, "occt_rel_diff": _rel(p.kind, theirs, file_value, ours)}
+        if occ is not None:
+            theirs = _value(occ, p.kind)
+            kw |= {"occt_adaptive": theirs, "occt_rel_diff": _rel(p.kind, theirs, file_value, occ)}
         out.append(ValidationMatch(p.kind, file_value, p.attached_to, p.target, p.entity, p.note, matched, **kw))
     return out
 
@@ -197,12 +197,12 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
             rep = BodyReport(body.name, body.product, BodyKind(body.kind), BodyStatus.ERROR, faces=len(body.faces),
                              diagnostics=(str(exc),))
         rows.append((body, rep))
-    solids = [r.rim for _, r in rows if r.rim is not None]
+    solids = [r.mass for _, r in rows if r.mass is not None]
     total = combined(solids) if solids else None
     products: dict[str, list] = {}
     for body, rep in rows:
-        if rep.rim is not None:
-            products.setdefault(body.product, []).append(rep.rim)
+        if rep.mass is not None:
+            products.setdefault(body.product, []).append(rep.mass)
     return FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows),
                       {k: combined(v) for k, v in products.items()}, total,
                       tuple(_match_validation(model.validation, rows, total, f)))

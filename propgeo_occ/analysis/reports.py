@@ -121,6 +121,12 @@ class BodyReport:
     rim_seconds: float = 0.0
     occt_seconds: tuple[float, float] = (0.0, 0.0)
 
+    @property
+    def mass(self) -> MassProperties | None:
+        """The body's mass properties as reported: the RIM's, or with ``--engine occt`` OCCT's
+        adaptive ones."""
+        return self.rim if self.rim is not None else self.occt_adaptive
+
     def occt(self) -> dict[str, MassProperties]:
         """OCCT's results by mode name ("occt_default", "occt_adaptive")."""
         out = {}

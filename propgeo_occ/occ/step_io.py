@@ -18,6 +18,7 @@ existing file is never left half-written.
 from __future__ import annotations
 
 import contextlib
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,16 +54,32 @@ def unit_factor(unit: str) -> float:
 
 @contextlib.contextmanager
 def quiet_occt():
-    """Silence OCCT's console messages (transfer banners) for the duration."""
+    """Silence OCCT's console messages (transfer banners) for the duration, and keep whatever
+    it still prints on its C stdout (the STEP parser's syntax errors) off our stdout: it goes to
+    stderr, so that machine-readable output on stdout stays clean."""
+    import sys
+
     from OCP.Message import Message, Message_Gravity
 
     printers = list(Message.DefaultMessenger_s().Printers())
     levels = [p.GetTraceLevel() for p in printers]
     for p in printers:
         p.SetTraceLevel(Message_Gravity.Message_Fail)
+    sys.stdout.flush()
+    saved = os.dup(1)
     try:
+        os.dup2(2, 1)  # C-level writes to fd 1 land on stderr
         yield
     finally:
+        try:
+            sys.stdout.flush()
+            import ctypes
+
+            ctypes.CDLL(None).fflush(None)  # C stdio buffers still holding OCCT's text
+        except (ValueError, OSError, AttributeError):
+            pass
+        os.dup2(saved, 1)
+        os.close(saved)
         for p, lvl in zip(printers, levels):
             p.SetTraceLevel(lvl)
 
