@@ -101,7 +101,7 @@ class Solid:
         live in parameter space and do not change). ``matrix`` must keep orientation
         (positive determinant), so the faces stay outward."""
         matrix = np.asarray(matrix, dtype=float)
-        if np.linalg.det(matrix) <= 0:
+        if np.linalg.slogdet(matrix)[0] <= 0:  # the sign alone: det(1e-160·I) underflows
             raise GeometryError("a solid can only be transformed by an orientation-preserving map")
         faces = tuple(
             TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name, f.param_map, f.approximated)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from ..errors import GeometryError, InwardOrientedError, NotClosedError
 from ..quadrature import moment_terms
 from ..quadrature.solid import SolidSums, integrate_faces
 from ..brep import Solid
+from ..nurbs.scale import NORMAL_MIN, unit_scale_exponent
 from ..settings import TOL
 
 
@@ -256,6 +258,11 @@ def mass_properties(
         raise GeometryError(f"density must be positive and finite, got {density}")
     if gauss_points is not None and not (isinstance(gauss_points, int) and 1 <= gauss_points <= 200):
         raise GeometryError(f"gauss_points must be an integer in 1..200, got {gauss_points!r}")
+    work, k = unit_scaled(solid)
+    if k:
+        props = mass_properties(work, density, gauss_points=gauss_points, rtol=rtol, closure_tol=closure_tol,
+                                refine=refine)
+        return _representable(_ldexp_lengths(props, -k), solid)
     origin = solid_origin(solid)
     sums = moment_sums(solid, gauss_points=gauss_points, rtol=rtol, refine=refine)
     check_closed(solid, sums, closure_tol)
@@ -276,6 +283,54 @@ def mass_properties(
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
         density=density, error=errors, n_points=sums.n_points, notes=sums.notes,
     )
+
+
+def unit_scaled(solid: Solid) -> tuple[Solid, int]:
+    """``(solid · 2^k, k)`` with the scaled solid about unit size, or ``(solid, 0)`` when its
+    size is moderate (see :mod:`propgeo_occ.nurbs.scale`); the scaled copy is kept on the solid."""
+    k = unit_scale_exponent(solid.control_box())
+    if k == 0:
+        return solid, 0
+    work = solid.cache.get(("unit_scaled", k))
+    if work is None:
+        work = solid.transformed(np.ldexp(np.eye(3), k))
+        solid.cache[("unit_scaled", k)] = work
+    return work, k
+
+
+def _ldexp_lengths(props: MassProperties, e: int) -> MassProperties:
+    """``props`` with every length multiplied by 2^e: exact (exponents only) where the result
+    is representable, inf or 0 where it is not (see :func:`_representable`)."""
+    def sc(v, dim: int) -> Any:
+        return _frozen(np.ldexp(np.asarray(v, dtype=float), e * dim))
+
+    with np.errstate(over="ignore", under="ignore"):
+        er = props.error
+        err = MassErrors(float(sc(er.volume, 3)), float(sc(er.area, 2)), float(sc(er.mass, 3)), sc(er.centroid, 1),
+                         sc(er.inertia, 5), sc(er.principal_moments, 5), er.closure, er.gaps)
+        return dataclasses.replace(
+            props, volume=float(sc(props.volume, 3)), area=float(sc(props.area, 2)), mass=float(sc(props.mass, 3)),
+            centroid=sc(props.centroid, 1), inertia=sc(props.inertia, 5), inertia_origin=sc(props.inertia_origin, 5),
+            principal_moments=sc(props.principal_moments, 5), radii_of_gyration=sc(props.radii_of_gyration, 1),
+            error=err)
+
+
+def _representable(props: MassProperties, solid: Solid) -> MassProperties:
+    """Refuse, naming the quantity, properties that float64 cannot hold: a volume or second
+    moment that overflows, or one that falls into the subnormal range (where its digits, and
+    those of its error, are lost). Never an inf, NaN or silently rounded-away result."""
+    checks = {"volume": props.volume, "area": props.area, "mass": props.mass,
+              "inertia": float(np.abs(props.principal_moments).max()),
+              "centroid": float(np.abs(props.centroid).max()), "inertia about the origin": float(np.abs(props.inertia_origin).max())}
+    size = float(np.ptp(solid.control_box(), axis=0).max())  # not the diagonal: its square may overflow
+    for name, v in checks.items():
+        if not math.isfinite(v):
+            raise GeometryError(f"{solid.name or 'solid'} (size {size:.3g}) is too large for float64: its {name} "
+                                "overflows; give it in larger units")
+        if name in ("volume", "area", "mass", "inertia") and not abs(v) >= NORMAL_MIN:
+            raise GeometryError(f"{solid.name or 'solid'} (size {size:.3g}) is too small for float64: its {name} "
+                                f"({v:.3g}) underflows; give it in smaller units")
+    return props
 
 
 def scaled(props: MassProperties, factor: float) -> MassProperties:

@@ -3,6 +3,7 @@ centroid, with an error estimate."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,6 +11,8 @@ import numpy as np
 from ..errors import GeometryError
 from ..quadrature.solid import integrate_faces
 from ..brep import Solid, TrimmedFace
+from ..nurbs.scale import NORMAL_MIN
+from .mass import unit_scaled
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,6 +52,18 @@ def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: 
     GeometryError : the faces have no area
     """
     solid = faces if isinstance(faces, Solid) else Solid(tuple(faces), "faces")
+    work, k = unit_scaled(solid)
+    if k:
+        p = surface_properties(work, gauss_points=gauss_points)
+        with np.errstate(over="ignore", under="ignore"):
+            area, area_err = float(np.ldexp(p.area, -2 * k)), float(np.ldexp(p.area_error, -2 * k))
+            c, c_err = np.ldexp(p.centroid, -k), np.ldexp(p.centroid_error, -k)
+        if not (math.isfinite(area) and np.all(np.isfinite(c))):
+            raise GeometryError(f"the faces (size {float(np.ptp(solid.control_box(), axis=0).max()):.3g}) are too large for float64: their area overflows")
+        if not area >= NORMAL_MIN:
+            raise GeometryError(f"the faces (size {float(np.ptp(solid.control_box(), axis=0).max()):.3g}) are too small for float64: their area "
+                                f"({area:.3g}) underflows")
+        return SurfaceProperties(area, c, area_err, c_err)
     box = solid.control_box()
     origin = 0.5 * (box[0] + box[1])
     sums = integrate_faces(solid, origin, _area_terms, gauss_points=gauss_points, polynomial=True)

@@ -16,10 +16,11 @@ Names follow sectionproperties (``ixx_c``, ``z11_plus``, ``sxx`` ...); ``ixy`` i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, fields
 from types import MappingProxyType
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -28,10 +29,12 @@ from ..nurbs.bezier import (
     bernstein_derivative, bernstein_eval, bernstein_product, bernstein_roots,
     bezier_segments, split_bezier, split_intervals,
 )
+from ..nurbs import NurbsCurve
+from ..nurbs.scale import NORMAL_MIN, unit_scale_exponent
 from ..quadrature.rules import gauss_bernstein, gauss_legendre
-from .figure import PlaneFigure
-from .section import Section
 from ..settings import TOL
+from .figure import FigureLoop, PlaneFigure
+from .section import Section
 
 EPS = np.finfo(float).eps
 
@@ -321,6 +324,49 @@ def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
         figure = PlaneFigure.from_section(figure)
     if not figure.loops:
         raise SectionError("the figure has no boundary loops")
+    k = unit_scale_exponent(np.concatenate([c.ctrl for c in figure.curves]))
+    if k == 0:
+        return _checked(_section_properties(figure))
+    scaled = PlaneFigure(tuple(FigureLoop(tuple(NurbsCurve(c.degree, c.knots, np.ldexp(c.ctrl, k), c.weights)
+                                                for c in loop.curves), loop.labels, loop.depth)
+                               for loop in figure.loops), figure.units, figure.source, figure.frame)
+    return _checked(_rescaled(_section_properties(scaled), -k))
+
+
+_DIMENSION = {"area": 2, "qx": 3, "qy": 3, "phi": 0} | {k: 4 for k in ("ixx_g", "iyy_g", "ixy_g", "ixx_c", "iyy_c", "ixy_c",
+                                                                         "ip_c", "i11_c", "i22_c")} \
+    | {k: 3 for k in ("zxx_plus", "zxx_minus", "zyy_plus", "zyy_minus", "z11_plus", "z11_minus", "z22_plus", "z22_minus",
+                      "sxx", "syy", "s11", "s22")}
+
+
+def _rescaled(p: SectionProperties, e: int) -> SectionProperties:
+    """The same properties with lengths multiplied by 2^e (exact; overflow gives inf)."""
+    dim = {k: _DIMENSION.get(k, 1) for k in SectionProperties.VALUE_NAMES}
+    with np.errstate(over="ignore", under="ignore"):
+        sc = lambda v, d: float(np.ldexp(v, e * d))  # noqa: E731
+        fibres = {k: ((sc(v[0][0], 1), sc(v[0][1], 1)), (tuple(sc(x, 1) for x in v[1][0]), tuple(sc(x, 1) for x in v[1][1])))
+                  for k, v in p.extreme_fibres.items()}
+        values: dict[str, Any] = {k: sc(getattr(p, k), dim[k]) for k in dim}
+        return dataclasses.replace(p, **values,
+                                   errors=MappingProxyType({k: sc(v, dim.get(k, 1)) for k, v in p.errors.items()}),
+                                   extreme_fibres=MappingProxyType(fibres))
+
+
+def _checked(p: SectionProperties) -> SectionProperties:
+    """Never a non-finite or precision-less number as a result: a figure whose properties
+    overflow float64, or underflow into its subnormal range (where digits are lost), is
+    refused, naming the first quantity that does."""
+    for k in SectionProperties.VALUE_NAMES:
+        v = getattr(p, k)
+        if not math.isfinite(v):
+            raise SectionError(f"the figure is too large for float64: its {k} overflows (area {p.area:.3g}); scale the input")
+        if k in ("area", "ip_c", "i11_c") and not abs(v) >= NORMAL_MIN:
+            raise SectionError(f"the figure is too small for float64: its {k} ({v:.3g}) underflows; scale the input")
+    return p
+
+
+def _section_properties(figure: PlaneFigure) -> SectionProperties:
+    """:func:`section_properties` of a figure of moderate size."""
     ctrl = np.concatenate([c.ctrl for c in figure.curves])
     origin = 0.5 * (ctrl.min(0) + ctrl.max(0))
     outer = np.array([not l.is_hole for l in figure.loops])

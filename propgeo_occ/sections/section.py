@@ -71,6 +71,7 @@ class Section:
         tolerance for zero lengths, the half-chord radius check and segment contacts.
         """
         pts, segs = _parse_tables(points, segments)
+        _check_magnitude(pts, segs)
         span = float(np.hypot(*(pts.max(0) - pts.min(0)))) if len(pts) else 0.0
         tol = rel_tol * max(span, np.finfo(float).tiny)
         segment_objs = _make_segments(pts, segs, tol)
@@ -228,6 +229,26 @@ def _parse_tables(points, segments) -> tuple[np.ndarray, np.ndarray]:
         if i == j:
             raise SectionError(f"segment {k} (P{int(i)}-P{int(j)}) starts and ends at the same point")
     return pts, segs
+
+
+# A section's second moments go as length⁴: beyond these sizes they overflow float64, or fall
+# into its subnormal range, so such a section is refused instead of given inf or lost digits.
+LARGEST_SIZE = 2.0**250   # about 1.8e75
+SMALLEST_SIZE = 2.0**-240  # about 5.7e-73
+
+
+def _check_magnitude(pts: np.ndarray, segs: np.ndarray) -> None:
+    if not len(pts):
+        return
+    big = float(max(np.abs(pts).max(), np.abs(segs[:, 2]).max() if len(segs) else 0.0))
+    if big > LARGEST_SIZE:
+        i = int(np.argmax(np.abs(pts).max(1)))
+        raise SectionError(f"coordinates up to {big:.3g} (point P{i + 1}): the section's second moments would "
+                           "overflow float64; give it in larger units")
+    span = float(np.abs(pts.max(0) - pts.min(0)).max())
+    if span < SMALLEST_SIZE:
+        raise SectionError(f"the section spans only {span:.3g}: its second moments would underflow float64; "
+                           "give it in smaller units")
 
 
 def _make_segments(pts: np.ndarray, segs: np.ndarray, tol: float) -> list[Segment]:
