@@ -55,7 +55,6 @@ class Tolerances:
     section_join : section points closer than this (times the points' box diagonal) are one.
     dxf_join : DXF curve ends closer than this (times the drawing's size) are joined.
     approx : surfaces with no exact NURBS form are approximated to this (times the face's size).
-    angle_slack : an analytic face's angle range may exceed its nominal bounds by this (radians).
 
     Plane figures
     -------------
@@ -86,7 +85,6 @@ class Tolerances:
     section_join: float = 1e-9
     dxf_join: float = 1e-6
     approx: float = 1e-9
-    angle_slack: float = 1e-9
     section_rtol: float = 1e-15
     section_check_extra: int = 8
     section_max_bisections: int = 12

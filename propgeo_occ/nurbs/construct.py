@@ -11,6 +11,7 @@ from ..errors import NurbsError
 from .curve import NurbsCurve
 
 MAX_SPAN_DEG = 90.0
+MAX_TURNS = 64  # a multi-turn arc beyond this many turns is a corrupt parameter range
 
 
 def arc_span_count(sweep: float) -> int:
@@ -33,6 +34,7 @@ def make_arc(
     x_axis: np.ndarray | None = None,
     y_axis: np.ndarray | None = None,
     endpoints: tuple[np.ndarray, np.ndarray] | None = None,
+    multi_turn: bool = False,
 ) -> NurbsCurve:
     """A circular arc as an exact rational quadratic NURBS on [0, 1].
 
@@ -46,13 +48,17 @@ def make_arc(
     x_axis, y_axis : orthonormal in-plane axes; default the coordinate axes.
     endpoints : optional exact start and end points. Set them when the arc joins given points
         (a section's vertices), so the loop closes bit for bit instead of through ``cos``/``sin``.
+    multi_turn : allow |sweep| > 2π, a curve winding more than once (up to ``MAX_TURNS``): the
+        angle parametrisation of an analytic CAD face whose parameter range exceeds one period
+        (a cylinder face from -45° to 405°); its trimmed region, not the curve, is what counts.
     """
     center = np.asarray(center, dtype=np.float64)
     dim = center.size
     if not (radius > 0 and math.isfinite(radius)):
         raise NurbsError(f"arc radius must be positive and finite, got {radius}")
-    if not (0 < abs(sweep) <= 2 * math.pi * (1 + 1e-9)):
-        raise NurbsError(f"arc sweep must be in (0, 360] degrees, got {math.degrees(sweep)}")
+    limit = 2 * math.pi * (MAX_TURNS if multi_turn else 1)
+    if not (0 < abs(sweep) <= limit * (1 + 1e-9)):
+        raise NurbsError(f"arc sweep must be in (0, {math.degrees(limit):g}] degrees, got {math.degrees(sweep)}")
     ex = np.eye(dim)[0] if x_axis is None else np.asarray(x_axis, dtype=np.float64)
     ey = np.eye(dim)[1] if y_axis is None else np.asarray(y_axis, dtype=np.float64)
     n_spans = arc_span_count(sweep)

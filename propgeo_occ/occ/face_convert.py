@@ -96,7 +96,7 @@ def curve_as_nurbs(curve, t0: float, t1: float, size: float):
             rx = ry = curve.Radius()
         else:
             rx, ry = curve.MajorRadius(), curve.MinorRadius()
-        arc = make_arc(o, 1.0, t0, t1 - t0, x_axis=rx * x, y_axis=ry * y)
+        arc = make_arc(o, 1.0, t0, t1 - t0, x_axis=rx * x, y_axis=ry * y, multi_turn=True)
         return arc, ArcParamMap(t0, t1 - t0), 0.0
     if isinstance(curve, Geom_BSplineCurve):
         return nurbs_from_bspline_curve(curve, 3), None, 0.0
@@ -122,7 +122,7 @@ def _revolution(profile: NurbsCurve, origin, x, y, u0: float, u1: float) -> Nurb
 
     rot = rotation_matrix(axis, u0)
     start = NurbsCurve(profile.degree, profile.knots, (profile.ctrl - origin) @ rot.T + origin, profile.weights)
-    return _transpose(revolved_surface(start, origin, axis, u1 - u0))
+    return _transpose(revolved_surface(start, origin, axis, u1 - u0, multi_turn=True))
 
 
 def surface_as_nurbs(surface, bounds, size: float):
@@ -157,7 +157,7 @@ def surface_as_nurbs(surface, bounds, size: float):
             big, small = 0.0, surface.Radius()
         else:
             big, small = surface.MajorRadius(), surface.MinorRadius()
-        profile = make_arc(o + big * x, 1.0, v0, v1 - v0, x_axis=small * x, y_axis=small * z)
+        profile = make_arc(o + big * x, 1.0, v0, v1 - v0, x_axis=small * x, y_axis=small * z, multi_turn=True)
         return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), ArcParamMap(v0, v1 - v0)), 0.0
     if isinstance(surface, Geom_SurfaceOfRevolution):
         ax = surface.Axis()
@@ -251,9 +251,6 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
     if not all(map(math.isfinite, (u0, u1, v0, v1))) or u1 <= u0 or v1 <= v0:
         raise GeometryError(f"{name}: empty or unbounded parameter range")
     nurbs, maps, tol = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
-    for m in maps:
-        if m is not None and abs(m.sweep) > 2 * math.pi * (1 + TOL.angle_slack):
-            raise GeometryError(f"{name}: its p-curves span more than one period ({math.degrees(m.sweep):.1f}°)")
     loops = _wire_loops(fwd, size, name)
     reversed_ = face.Orientation() == TopAbs_REVERSED
     face_obj = TrimmedFace(nurbs, loops or ((),), reversed_, name, maps, tol) if loops else None

@@ -20,13 +20,15 @@ def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
 
 
-def revolved_surface(curve3: NurbsCurve, point: np.ndarray, axis: np.ndarray, angle: float) -> NurbsSurface:
+def revolved_surface(curve3: NurbsCurve, point: np.ndarray, axis: np.ndarray, angle: float,
+                     multi_turn: bool = False) -> NurbsSurface:
     """Sweep a 3D NURBS curve by ``angle`` about the line ``point + s·axis`` (unit axis).
 
     The v direction is the exact rational quadratic arc of revolution (spans of at most 90°);
-    control points on the axis stay on it (a pole), without any division.
+    control points on the axis stay on it (a pole), without any division. ``multi_turn``: the
+    angle may exceed 2π (a CAD face's parameter range past one period; see ``make_arc``).
     """
-    arc = make_arc(np.zeros(2), 1.0, 0.0, angle)  # unit arc: its control points give the scales
+    arc = make_arc(np.zeros(2), 1.0, 0.0, angle, multi_turn=multi_turn)  # unit arc: its control points give the scales
     cos_sin = arc.ctrl  # (m, 2): s_j (cos φ_j, sin φ_j)
     foot = point + ((curve3.ctrl - point) @ axis)[:, None] * axis  # (n, 3)
     radial = curve3.ctrl - foot
