@@ -33,11 +33,10 @@ class Tolerances:
 
     Closure of solids
     -----------------
-    closure : ``mass_properties``: |∮ n dS| / area beyond which a surface is not closed.
-    file_closure : imported solids: closed to their file's precision up to this.
-    loose_closure : imported solids beyond ``file_closure``: still computed (the gap is in the
-        error estimate) up to this.
-    closed_to_round_off : |∮ n dS| / area below which a solid counts as closed to round-off.
+    closure : |∮ n dS| / area below which a surface is closed to round-off (beyond it, a solid
+        from a file may still be closed to its edge tolerances: see properties/closure.py).
+    meaningful_volume : a surface whose gap leaves its volume uncertain by more than this
+        (relative) gets area only.
     tolerance_dominated : largest edge/vertex tolerance per box diagonal beyond which a file's
         geometry is said to be tolerance-dominated.
 
@@ -71,10 +70,8 @@ class Tolerances:
     start_order: int = 8
     max_refine: int = 8
     on_line: float = 64 * EPS
-    closure: float = 1e-9
-    file_closure: float = 1e-7
-    loose_closure: float = 1e-3
-    closed_to_round_off: float = 1e-11
+    closure: float = 1e-11
+    meaningful_volume: float = 1e-3
     tolerance_dominated: float = 1e-5
     occt_eps: float = 1e-9
     occt_eps_tight: float = 1e-12

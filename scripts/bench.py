@@ -203,7 +203,7 @@ def _corpus_file(args) -> list[dict]:
         return [{"group": "corpus", "name": Path(path).name, "skipped": str(exc)}]
     if model.bodies:  # warm-up (imports, Gauss tables) on the first body, not counted
         try:
-            mass_properties(Solid(model.bodies[0].faces), closure_tol=1e-7)
+            mass_properties(Solid(model.bodies[0].faces))
         except PropgeoError:
             pass
     for body in model.bodies:
@@ -213,7 +213,7 @@ def _corpus_file(args) -> list[dict]:
         size = solid.size
         name = f"{Path(path).name}:{body.name}"[:70]
         try:
-            rim, t_rim, t_cached = timed_fresh(solid, repeat, closure_tol=1e-7)
+            rim, t_rim, t_cached = timed_fresh(solid, repeat)
         except PropgeoError as exc:
             rows.append({"group": "corpus", "name": name, "skipped": str(exc)})
             continue
@@ -221,8 +221,8 @@ def _corpus_file(args) -> list[dict]:
         tight = occ["occt_1e-12"]["props"]
         for v in occ.values():
             v["error"] = worst(v["props"], tight, size)
-        fine = mass_properties(Solid(solid.faces), closure_tol=1e-7, refine=1)
-        high = mass_properties(Solid(solid.faces), closure_tol=1e-7, gauss_points=HIGH_ORDER)
+        fine = mass_properties(Solid(solid.faces), refine=1)
+        high = mass_properties(Solid(solid.faces), gauss_points=HIGH_ORDER)
         row = {"group": "corpus", "name": name, "faces": len(solid.faces),
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
                                    "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure),

@@ -56,8 +56,9 @@ def test_corpus_file(name):
         if _valid_solid(s):
             rim = s["rim"]
             assert rim["volume"] > 0
-            assert rim["error"]["volume"] <= 1e-10 * rim["volume"], \
-                f"{s['name']}: RIM's own estimate {rim['error']['volume'] / rim['volume']:.1e}"
+            quadrature = rim["error"]["volume"] - rim["error"]["tolerance_volume"]
+            assert quadrature <= 1e-10 * rim["volume"], \
+                f"{s['name']}: RIM's quadrature estimate {quadrature / rim['volume']:.1e}"
             diff = s["comparison"]["occt_adaptive"]
             if max(diff["volume"], diff["area"], diff["centroid"]) > TOL:
                 # OCCT's adaptive rule at eps 1e-9 is itself off by up to ~1e-7 on rational
@@ -65,7 +66,12 @@ def test_corpus_file(name):
                 tight = tight or {x["name"]: x for x in _analysis(name, 1e-12)["solids"]}
                 t = tight[s["name"]]
                 diff = t["comparison"]["occt_adaptive"]
-                assert max(diff["volume"], diff["area"]) <= TOL, f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}"
+                # beyond TOL only where the file itself leaves that much undefined (p-curves that
+                # miss each other at vertices: OCCT integrates the open loop, we close it), which
+                # our estimate then carries
+                for q in ("volume", "area"):
+                    assert diff[q] <= max(TOL, rim["error"][q] / rim[q]), \
+                        f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}, RIM's estimate {rim['error'][q] / rim[q]:.1e}"
                 if diff["centroid"] > TOL:
                     # BRepGProp's adaptive rule controls the mass only; where its centroid moves
                     # between eps 1e-9 and 1e-12 by more than the tolerance, it has not converged
@@ -101,10 +107,10 @@ def test_estimate_covers_a_rule_twice_as_fine(name):
         return
     for s in model.solids():
         try:
-            a = mass_properties(Solid(s.faces, s.name), closure_tol=1e-3)
+            a = mass_properties(Solid(s.faces, s.name))
         except PropgeoError:
             continue
-        b = mass_properties(Solid(s.faces, s.name), closure_tol=1e-3, refine=1)
+        b = mass_properties(Solid(s.faces, s.name), refine=1)
         size = s.size
         imax = float(np.abs(b.inertia).max())
         slack = 1e-15

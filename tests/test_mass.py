@@ -222,8 +222,11 @@ def test_open_and_inverted_solids_are_rejected():
     with pytest.raises(GeometryError, match="is not closed"):
         mass_properties(Solid(solid.faces[1:], "open"))
     flipped = tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces)
-    with pytest.raises(GeometryError, match="oriented inward"):
-        mass_properties(Solid(flipped, "inside-out"))
+    inside_out = mass_properties(Solid(flipped, "inside-out"))  # reoriented, as ``propgeo props`` does
+    assert inside_out.reoriented and inside_out.volume == pytest.approx(mass_properties(solid).volume, rel=1e-14)
+    flat = Solid(solid.faces[:1] + tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces[:1]))
+    with pytest.raises(GeometryError, match="encloses no volume"):  # a face and its twin, back to back
+        mass_properties(flat)
 
 
 def test_core_imports_without_occ():
@@ -236,7 +239,7 @@ def test_core_imports_without_occ():
 def test_closure_and_orientation_are_data_not_messages():
     import dataclasses
 
-    from propgeo_occ.errors import InwardOrientedError, NotClosedError
+    from propgeo_occ.errors import NotClosedError
     from propgeo_occ.properties.mass import flipped
 
     solid = extrude(filleted_polygons([rectangle(2, 3)]), 4.0)
@@ -245,14 +248,15 @@ def test_closure_and_orientation_are_data_not_messages():
         mass_properties(open_box)
     assert exc.value.area == pytest.approx(2 * 3 + 2 * (2 + 3) * 4, rel=1e-13)  # a cap is missing
     assert exc.value.gap == pytest.approx(6.0, rel=1e-13) and exc.value.relative_gap > 0.1
+    assert "area only" in str(exc.value) and "round-off" in str(exc.value)
     inside_out = Solid(tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces), "inside out")
-    with pytest.raises(InwardOrientedError) as exc2:
-        mass_properties(inside_out)
-    assert exc2.value.volume == pytest.approx(-24.0, rel=1e-13)
-    # the flipped solid reuses the sums (no second integration) and gives the true properties
+    p = mass_properties(inside_out)
+    assert p.reoriented and p.volume == pytest.approx(24.0, rel=1e-14)
+    assert any("point inward (volume -24" in n for n in p.notes)
+    # the flipped solid reuses the sums (no second integration)
     again = flipped(inside_out)
     assert any(k[0] == "moments" for k in again.cache if isinstance(k, tuple))
-    assert mass_properties(again).volume == pytest.approx(24.0, rel=1e-14)
+    assert mass_properties(again).volume == pytest.approx(24.0, rel=1e-14) and not mass_properties(again).reoriented
 
 
 def test_the_same_solid_asked_again_reuses_its_integrals():

@@ -109,7 +109,9 @@ def test_face_past_one_period_converts_exactly(name):
     p = pg.mass_properties(ours)
     assert p.volume == pytest.approx(volume, rel=1e-13)
     assert p.error.volume >= abs(p.volume - volume)
-    assert p.error.volume <= 1e-12 * p.volume
+    # the seam's 3D curve is OCCT's B-spline fit of the helix: the estimate carries its deviation
+    assert 0 < ours.uncertain_area < 1e-7 * p.area
+    assert p.error.volume <= 1e-12 * p.volume + ours.uncertain_area * ours.size
     assert p.volume == pytest.approx(_occ(solid), rel=1e-8)  # OCCT reads the face the same way
     if area is not None:
         assert p.area == pytest.approx(area, rel=1e-13)

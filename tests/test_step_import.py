@@ -126,18 +126,12 @@ def test_reversed_solid_in_a_file_gives_a_positive_volume(tmp_path):
 def test_reversed_faces_are_flipped_not_summed():
     import dataclasses
 
-    from propgeo_occ.analysis.files import _rim_volume
-
     solid = CASES["box"].solid()
-    flipped = tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces)
-
-    class B:  # the piece of a Body that _rim_volume reads
-        faces, name = flipped, "inside-out box"
-
-    notes = []
-    props, flipped = _rim_volume(B, notes)
-    assert props.volume == pytest.approx(30.0, rel=1e-14) and flipped
-    assert notes and "reversed orientation" in notes[0]
+    inside_out = pg.Solid(tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces), "inside-out box")
+    props = pg.mass_properties(inside_out)  # the API and the CLI share one orientation policy
+    assert props.volume == pytest.approx(30.0, rel=1e-14) and props.reoriented
+    assert any("point inward" in n for n in props.notes)
+    np.testing.assert_allclose(props.inertia, pg.mass_properties(solid).inertia, rtol=1e-14, atol=1e-14)
 
 
 def _cli(*args):

@@ -11,34 +11,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..brep import Solid
-from ..errors import InwardOrientedError, NotClosedError, PropgeoError
+from ..errors import NotClosedError, PropgeoError
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
-from ..properties.mass import flipped
 from ..settings import TOL
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport, ValidationMatch, centroid_scale
 
 if TYPE_CHECKING:
     from ..occ.step_read import Body
-
-
-def _rim_volume(body, notes: list[str]) -> tuple[MassProperties, bool]:
-    """RIM mass properties of a body meant to bound a volume, and whether its faces had to be
-    flipped. A solid closed to its file's precision is computed with the gap in the estimate;
-    one beyond ``TOL.loose_closure`` raises :class:`NotClosedError`."""
-    solid = Solid(body.faces, body.name)
-    try:
-        try:
-            return mass_properties(solid, closure_tol=TOL.file_closure), False
-        except NotClosedError as exc:
-            if exc.relative_gap > TOL.loose_closure:
-                raise
-            notes.append(f"{exc} (beyond {TOL.file_closure:g}): its faces meet only within the file's tolerance; "
-                         "the gap's effect is included in the error estimate")
-            return mass_properties(solid, closure_tol=TOL.loose_closure), False
-    except InwardOrientedError:
-        props = mass_properties(flipped(solid), closure_tol=TOL.loose_closure)
-        notes.append(f"reversed orientation (volume {-props.volume:.6g}): corrected by flipping its faces")
-        return props, True
 
 
 def _occ_volume(shape, eps: float) -> tuple[MassProperties, MassProperties, tuple[float, float]]:
@@ -81,31 +60,26 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bod
         return BodyReport(status=BodyStatus.INCOMPLETE, diagnostics=tuple(diagnostics), **base)
     kind = BodyKind(body.kind)
     rim = occ_default = occ_adaptive = None
-    status, rim_seconds, occ_seconds, flipped = BodyStatus.OK, 0.0, (0.0, 0.0), False
+    status, rim_seconds, occ_seconds, reoriented = BodyStatus.OK, 0.0, (0.0, 0.0), False
     if kind.has_volume:
         if "rim" in engines:
-            notes: list[str] = []
             t0 = time.perf_counter()
-            try:
-                rim, flipped = _rim_volume(body, notes)
+            try:  # the one closure and orientation policy of mass_properties, as for API callers
+                rim = mass_properties(Solid(body.faces, body.name))
                 rim_seconds = time.perf_counter() - t0
             except NotClosedError as exc:
                 status = BodyStatus.NOT_CLOSED
-                diagnostics.append(f"{exc}; area only")
-            diagnostics += notes
+                diagnostics.append(str(exc))
             if rim is not None:
-                diagnostics += [f"quadrature: {n}" for n in rim.notes]
-                if TOL.closed_to_round_off < rim.error.closure <= TOL.file_closure:
-                    diagnostics.append(
-                        f"closed only to {rim.error.closure:.1e} of its area (the file's precision): the volume "
-                        f"depends on that gap by up to {rim.error.volume / rim.volume:.1e} relative (in the error estimate)")
+                diagnostics += rim.notes
+                reoriented = rim.reoriented
                 rim = scaled(rim, f)
         if "occt" in engines:
             occ_default, occ_adaptive, occ_seconds = _occ_volume(body.shape, eps)
             occ_default, occ_adaptive = scaled(occ_default, f), scaled(occ_adaptive, f)
         if rim is not None or "rim" not in engines:
             return BodyReport(status=status, diagnostics=tuple(diagnostics), rim=rim, occt_default=occ_default,
-                              occt_adaptive=occ_adaptive, reversed=flipped, rim_seconds=rim_seconds,
+                              occt_adaptive=occ_adaptive, reversed=reoriented, rim_seconds=rim_seconds,
                               occt_seconds=occ_seconds, **base)
     surface = _scaled_surface(surface_properties(body.faces), f) if "rim" in engines else None
     occ_surface = None

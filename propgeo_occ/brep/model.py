@@ -3,6 +3,7 @@ faces read from STEP files meet here; nothing downstream knows where a face came
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,10 @@ class TrimmedFace:
         exactly to the NURBS parameter (None: identity).
     approximated : the surface is an approximation (an offset or other non-NURBS surface), with
         the stated tolerance; 0.0 for exact faces.
+    tolerance : the largest tolerance of the face's edges in its source (a CAD file: its edges
+        and vertices are placed only to within it); 0.0 for exact geometry.
+    uncertain_area : Σ over the face's edges of tolerance × length: the area by which the source
+        leaves the face's boundary undefined; 0.0 for exact geometry.
     """
 
     surface: NurbsSurface
@@ -36,6 +41,8 @@ class TrimmedFace:
     name: str = ""
     param_map: tuple[ArcParamMap | None, ArcParamMap | None] = (None, None)
     approximated: float = 0.0
+    tolerance: float = 0.0
+    uncertain_area: float = 0.0
 
     def __post_init__(self) -> None:
         for k, loop in enumerate(self.loops):
@@ -103,11 +110,24 @@ class Solid:
         matrix = np.asarray(matrix, dtype=float)
         if np.linalg.slogdet(matrix)[0] <= 0:  # the sign alone: det(1e-160·I) underflows
             raise GeometryError("a solid can only be transformed by an orientation-preserving map")
+        length = float(np.exp(np.linalg.slogdet(matrix)[1] / 3))  # the map's mean length scale
         faces = tuple(
-            TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name, f.param_map, f.approximated)
+            TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name, f.param_map,
+                        f.approximated * length, f.tolerance * length, f.uncertain_area * length * length)
             for f in self.faces
         )
         return Solid(faces, self.name)
+
+    @property
+    def precision(self) -> float:
+        """The largest edge tolerance of the solid's source (0 for exact geometry)."""
+        return max(f.tolerance for f in self.faces)
+
+    @property
+    def uncertain_area(self) -> float:
+        """Σ edge tolerance × edge length over the faces: how much area the source leaves
+        undefined, which bounds both the closure gap it allows and the area's uncertainty."""
+        return math.fsum(f.uncertain_area for f in self.faces)
 
     @property
     def size(self) -> float:

@@ -253,13 +253,54 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
     nurbs, maps, tol = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
     loops = _wire_loops(fwd, size, name)
     reversed_ = face.Orientation() == TopAbs_REVERSED
-    face_obj = TrimmedFace(nurbs, loops or ((),), reversed_, name, maps, tol) if loops else None
+    edge_tol, uncertain = edge_tolerances(fwd)
+    face_obj = TrimmedFace(nurbs, loops or ((),), reversed_, name, maps, tol, edge_tol, uncertain) if loops else None
     (du0, du1), (dv0, dv1) = (face_obj.trim_domain() if face_obj else nurbs.domain)
     if not loops or _is_natural_rectangle(loops, (du0, du1, dv0, dv1)):
         # The face is the whole parameter rectangle (the surface was built over exactly these
         # bounds): an untrimmed face, integrated span by span, with no parameter map needed.
-        return TrimmedFace(nurbs, (), reversed_, name, (None, None), tol)
+        return TrimmedFace(nurbs, (), reversed_, name, (None, None), tol, edge_tol, uncertain)
     return face_obj
+
+
+def edge_tolerances(face) -> tuple[float, float]:
+    """(largest edge tolerance, uncertain area) of a face. The uncertain area is Σ over its
+    edges of length × how far the edge's p-curve on this face strays from its 3D curve: the
+    width of the sliver by which the face's boundary is undefined. The deviation is OCCT's
+    measure (BRepLib_ValidateEdge, as BRepCheck does it), doubled for what falls between its
+    control points, and never taken above the edge's tolerance (the file's own bound). A seam
+    counts twice; degenerated edges have no length."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepLib import BRepLib_ValidateEdge
+    from OCP.GCPnts import GCPnts_AbscissaPoint
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    local = TopoDS.Face_s(face.Located(TopLoc_Location()))  # the curve-on-surface adaptor drops locations
+    largest, total = 0.0, 0.0
+    exp = TopExp_Explorer(local, TopAbs_EDGE)
+    while exp.More():
+        edge = TopoDS.Edge_s(exp.Current())
+        exp.Next()
+        if BRep_Tool.Degenerated_s(edge) or not BRep_Tool.IsGeometric_s(edge):
+            continue
+        tol = BRep_Tool.Tolerance_s(edge)
+        largest = max(largest, tol)
+        try:
+            curve = BRepAdaptor_Curve(edge)
+            length = GCPnts_AbscissaPoint.Length_s(curve)
+            check = BRepLib_ValidateEdge(curve, BRepAdaptor_Curve(edge, local).CurveOnSurface(),
+                                         BRep_Tool.SameParameter_s(edge))
+            check.Process()
+            deviation = min(2 * check.GetMaxDistance(), tol) if check.IsDone() else tol
+        except Exception:  # OCCT raises Standard_Failure subclasses: take the file's bound
+            length, deviation = float("nan"), tol
+        if math.isfinite(length) and math.isfinite(deviation):
+            total += deviation * length
+    return largest, total
 
 
 def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:

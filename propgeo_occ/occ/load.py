@@ -31,7 +31,9 @@ class StepModel:
 
     def solids(self) -> list[Solid]:
         """Our trimmed-NURBS solids (solids and closed shells that were read completely), in
-        ``unit``."""
+        ``unit``. Each carries its faces' edge tolerances, so ``mass_properties`` applies the
+        closure policy a file needs (closed to the file's precision: every property, the gap in
+        the estimate)."""
         f = 1.0 / self.unit[1]
         out = []
         for b in self.bodies:

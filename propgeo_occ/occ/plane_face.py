@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..brep import TrimmedFace
+from ..brep import Solid, TrimmedFace
 from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
 from ..nurbs.surface import affine_map
@@ -26,8 +26,7 @@ def _scaled(face: TrimmedFace, f: float) -> TrimmedFace:
     """The face with lengths multiplied by ``f`` (the trims live in (u, v) and stay)."""
     if f == 1.0:
         return face
-    return TrimmedFace(face.surface.transformed(f * np.eye(3), np.zeros(3)), face.loops,
-                       face.reversed, face.name, face.param_map, face.approximated)
+    return Solid((face,)).transformed(f * np.eye(3)).faces[0]
 
 
 def figure_from_face(face: TrimmedFace, *, source: str = "", units: str | None = None) -> PlaneFigure:

@@ -10,12 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GeometryError, InwardOrientedError, NotClosedError
+from ..errors import GeometryError, InwardOrientedError
 from ..quadrature import moment_terms
 from ..quadrature.solid import SolidSums, integrate_faces
 from ..brep import Solid
 from ..nurbs.scale import NORMAL_MIN, unit_scale_exponent
 from ..settings import TOL
+from .closure import assess, moment_errors, tolerance_errors
 
 
 
@@ -37,12 +38,18 @@ class MassErrors:
     principal_moments: np.ndarray
     closure: float = 0.0  # |∮ n dS| / area: how far the faces are from closing (0 for OCCT)
     gaps: float = 0.0  # area the pieces closing gaps between trimming curves may be worth, / area
+    # the parts of the area and volume errors that the source's imperfections contribute: the
+    # area its edge tolerances leave undefined and what the pieces closing gaps between its
+    # p-curves are worth (with what they can do to the volume); the rest is the quadrature's
+    tolerance_area: float = 0.0
+    tolerance_volume: float = 0.0
 
     def to_dict(self) -> dict:
         return {
             "volume": self.volume, "area": self.area, "mass": self.mass,
             "centroid": self.centroid.tolist(), "inertia": self.inertia.tolist(),
             "principal_moments": self.principal_moments.tolist(), "closure": self.closure, "gaps": self.gaps,
+            "tolerance_area": self.tolerance_area, "tolerance_volume": self.tolerance_volume,
         }
 
 
@@ -64,7 +71,9 @@ class MassProperties:
     density : float
     error : per-quantity error estimates
     n_points : surface evaluations of the final rules (all faces, both rules where two are used)
-    notes : limits the quadrature really met, in words (empty when every block converged)
+    notes : limits the quadrature really met and how the solid closes, in words (empty when
+        every block converged and the faces close to round-off)
+    reoriented : the faces pointed inward and were reversed
     """
 
     volume: float
@@ -80,6 +89,7 @@ class MassProperties:
     error: MassErrors
     n_points: int = 0
     notes: tuple[str, ...] = ()
+    reoriented: bool = False
 
     @property
     def principal_axes_defined(self) -> bool:
@@ -99,6 +109,7 @@ class MassProperties:
             "principal_axes": self.principal_axes.tolist(),
             "radii_of_gyration": self.radii_of_gyration.tolist(),
             "error": self.error.to_dict(), "n_points": self.n_points, "notes": list(self.notes),
+            "reoriented": self.reoriented,
         }
 
 
@@ -153,22 +164,6 @@ def _propagate(m: np.ndarray, dm: np.ndarray, origin: np.ndarray, density: float
     return {k: v[0] for k, v in d.items()}, {k: np.abs(v[1:] - v[:1]).sum(axis=0) for k, v in d.items()}
 
 
-def closure_error(solid: Solid, sums: SolidSums) -> np.ndarray:
-    """Moment errors including what a closure gap g = |∮ n dS| can cost: moving the RIM origin
-    by d changes the volume by d·∮n dS / 3 (first moments /4, second /5, times the size's
-    powers), so a surface closed only to a file's tolerance gets an honest, larger error."""
-    box = solid.control_box()
-    g = sums.value[11:14]
-    gap = float(np.linalg.norm(g))
-    # the origin can sit anywhere in the box: half its extent along the gap's direction
-    size = 0.5 * float(np.abs(box[1] - box[0]) @ np.abs(g)) / gap if gap > 0 else 0.0
-    dm = sums.error.copy()
-    dm[1] += gap * size / 3
-    dm[2:5] += gap * size**2 / 4
-    dm[5:11] += gap * size**3 / 5
-    return dm
-
-
 def solid_origin(solid: Solid) -> np.ndarray:
     """The RIM reference point: the centre of the solid's control box (keeps the moment sums
     well conditioned for solids far from the global origin)."""
@@ -203,26 +198,13 @@ def flipped(solid: Solid) -> Solid:
     return out
 
 
-def check_closed(solid: Solid, sums: SolidSums, closure_tol: float = TOL.closure) -> None:
-    gap = float(np.linalg.norm(sums.value[11:14]))
-    area = float(sums.value[0])
-    if not area > 0 or gap > closure_tol * area + sums.error[11:14].sum():
-        raise NotClosedError(
-            f"{solid.name or 'solid'} is not closed: its faces leave a vector-area gap of "
-            f"{gap:.3g} against a surface area of {area:.6g}", gap=gap, area=area)
-    if sums.value[1] <= 0:
-        raise InwardOrientedError(
-            f"{solid.name or 'solid'} has non-positive volume {sums.value[1]:.6g}: its faces "
-            "are oriented inward", volume=float(sums.value[1]))
-
-
 def mass_properties(
     solid: Solid,
     density: float = 1.0,
     *,
     gauss_points: int | None = None,
     rtol: float = TOL.rtol,
-    closure_tol: float = TOL.closure,
+    closure_tol: float | None = None,
     refine: int = 0,
 ) -> MassProperties:
     """Volume, area, centroid and inertia of ``solid`` by the 3D RIM (paper eq. 42-47).
@@ -233,20 +215,24 @@ def mass_properties(
     gauss_points : force this many Gauss points per span in every direction (the paper used 6);
         by default the order is chosen per face from the integrand's degree and rationality and
         spans are bisected until the a-posteriori estimate is below ``rtol`` of the totals.
-    closure_tol : largest |∮ n dS| / area accepted as a closed surface (default 1e-9); beyond
-        it the solid is reported as not closed instead of given a volume.
+    closure_tol : by default the closure policy of :mod:`~propgeo_occ.properties.closure`
+        decides (a solid closed to its source's precision gets every property, the gap's effect
+        in the estimate); a number is a stricter rule of your own: the largest |∮ n dS| / area
+        accepted.
     refine : start from every quadrature block bisected this many times (a rule 2^refine
         times finer everywhere): for checking the error estimate against a finer rule.
 
     Returns
     -------
     MassProperties : every quantity with its error estimate (``error``), the points used and,
-        in ``notes``, any limit the quadrature met
+        in ``notes``, any limit the quadrature met and how the solid closes. A solid whose faces
+        all point inward is computed with them reversed (``reoriented``, and a note).
 
     Raises
     ------
-    NotClosedError : the faces leave a gap beyond ``closure_tol`` (``gap`` and ``area`` on it)
-    InwardOrientedError : the faces point inward (non-positive volume)
+    NotClosedError : the faces leave a gap that makes the volume meaningless, or one beyond
+        ``closure_tol`` (``gap`` and ``area`` on it)
+    InwardOrientedError : the faces enclose no volume (zero within its estimate)
     GeometryError : a non-positive density or an invalid ``gauss_points``
 
     The polynomial moment integrands are exact for polynomial faces at the default orders;
@@ -265,8 +251,17 @@ def mass_properties(
         return _representable(_ldexp_lengths(props, -k), solid)
     origin = solid_origin(solid)
     sums = moment_sums(solid, gauss_points=gauss_points, rtol=rtol, refine=refine)
-    check_closed(solid, sums, closure_tol)
-    d, e = _propagate(sums.value, closure_error(solid, sums), origin, density)
+    closure = assess(solid, sums, closure_tol)
+    notes = list(sums.notes) + ([closure.note] if closure.note else [])
+    reoriented = False
+    if not sums.value[1] > sums.error[1]:
+        if not -sums.value[1] > sums.error[1]:
+            raise InwardOrientedError(f"{solid.name or 'solid'} encloses no volume ({sums.value[1]:.3g}, "
+                                      f"± {sums.error[1]:.2g})", volume=float(sums.value[1]))
+        notes.append(f"its faces point inward (volume {sums.value[1]:.6g}): computed with them reversed")
+        solid, reoriented = flipped(solid), True
+        sums = moment_sums(solid, gauss_points=gauss_points, rtol=rtol, refine=refine)  # negated, not redone
+    d, e = _propagate(sums.value, moment_errors(solid, sums), origin, density)
     vals, axes = principal_frame(d["inertia"])
     # Weyl: eigenvalues move no more than the matrix norm of the perturbation.
     pm_err = np.maximum(e["principal_moments"], np.linalg.norm(e["inertia"]))
@@ -274,6 +269,7 @@ def mass_properties(
         float(e["volume"]), float(e["area"]), float(e["mass"]),
         _frozen(e["centroid"]), _frozen(e["inertia"]), _frozen(pm_err),
         float(np.linalg.norm(sums.value[11:14]) / sums.value[0]), float(sums.gap[0] / sums.value[0]),
+        *tolerance_errors(solid, sums),
     )
     return MassProperties(
         volume=float(d["volume"]), area=float(d["area"]), mass=float(d["mass"]),
@@ -281,7 +277,7 @@ def mass_properties(
         inertia_origin=_frozen(d["inertia_origin"]), principal_moments=_frozen(vals),
         principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
-        density=density, error=errors, n_points=sums.n_points, notes=sums.notes,
+        density=density, error=errors, n_points=sums.n_points, notes=tuple(notes), reoriented=reoriented,
     )
 
 
@@ -307,7 +303,8 @@ def _ldexp_lengths(props: MassProperties, e: int) -> MassProperties:
     with np.errstate(over="ignore", under="ignore"):
         er = props.error
         err = MassErrors(float(sc(er.volume, 3)), float(sc(er.area, 2)), float(sc(er.mass, 3)), sc(er.centroid, 1),
-                         sc(er.inertia, 5), sc(er.principal_moments, 5), er.closure, er.gaps)
+                         sc(er.inertia, 5), sc(er.principal_moments, 5), er.closure, er.gaps,
+                         float(sc(er.tolerance_area, 2)), float(sc(er.tolerance_volume, 3)))
         return dataclasses.replace(
             props, volume=float(sc(props.volume, 3)), area=float(sc(props.area, 2)), mass=float(sc(props.mass, 3)),
             centroid=sc(props.centroid, 1), inertia=sc(props.inertia, 5), inertia_origin=sc(props.inertia_origin, 5),
@@ -338,14 +335,15 @@ def scaled(props: MassProperties, factor: float) -> MassProperties:
     f = float(factor)
     e = props.error
     err = MassErrors(e.volume * f**3, e.area * f**2, e.mass * f**3, _frozen(e.centroid * f),
-                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5), e.closure, e.gaps)
+                     _frozen(e.inertia * f**5), _frozen(e.principal_moments * f**5), e.closure, e.gaps,
+                     e.tolerance_area * f**2, e.tolerance_volume * f**3)
     return MassProperties(
         volume=props.volume * f**3, area=props.area * f**2, mass=props.mass * f**3,
         centroid=_frozen(props.centroid * f), inertia=_frozen(props.inertia * f**5),
         inertia_origin=_frozen(props.inertia_origin * f**5),
         principal_moments=_frozen(props.principal_moments * f**5), principal_axes=props.principal_axes,
         radii_of_gyration=_frozen(props.radii_of_gyration * f), density=props.density, error=err,
-        n_points=props.n_points, notes=props.notes,
+        n_points=props.n_points, notes=props.notes, reoriented=props.reoriented,
     )
 
 
@@ -366,7 +364,8 @@ def combined(parts: list[MassProperties]) -> MassProperties:
         sum(p.error.volume for p in parts), sum(p.error.area for p in parts), sum(p.error.mass for p in parts),
         _frozen(sum(p.error.centroid for p in parts)), _frozen(sum(p.error.inertia for p in parts)),
         _frozen(sum(p.error.principal_moments for p in parts)), max(p.error.closure for p in parts),
-        max(p.error.gaps for p in parts),
+        max(p.error.gaps for p in parts), sum(p.error.tolerance_area for p in parts),
+        sum(p.error.tolerance_volume for p in parts),
     )
     shift = mass * (c @ c * np.eye(3) - np.outer(c, c))
     return MassProperties(
@@ -374,4 +373,5 @@ def combined(parts: list[MassProperties]) -> MassProperties:
         inertia_origin=_frozen(inertia + shift), principal_moments=_frozen(vals), principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0) / mass)), density=parts[0].density, error=err,
         n_points=sum(p.n_points for p in parts), notes=tuple(n for p in parts for n in p.notes),
+        reoriented=any(p.reoriented for p in parts),
     )
