@@ -1,6 +1,7 @@
 """Every real STEP file of ../shared/corpus: numbers that meet the tolerances, or a named
 diagnostic; never a crash, never a silent number. One test per file (each file is analysed once)."""
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -32,11 +33,28 @@ TOL = 1e-7
 pytestmark = pytest.mark.skipif(not ENTRIES, reason=f"no corpus at {CORPUS} (set PROPGEO_CORPUS to a folder with a manifest.json)")
 
 
-def _analysis(name, eps=1e-9):
+def _analysis(name, eps=1e-9, model=None):
     try:
-        return analyse_step(CORPUS / name, eps=eps).to_dict()
+        return analyse_step(CORPUS / name, eps=eps, model=model).to_dict()
     except PropgeoError as exc:
         return {"error": str(exc)}
+
+
+def _api_agrees_with_props(model, rep):
+    """``mass_properties(s) for s in load_step(p).solids()`` never raises and gives what
+    ``propgeo props`` reports for the same body: one closure and orientation policy."""
+    from propgeo_occ import mass_properties
+
+    rows = [r for b, r in zip(model.bodies, rep["solids"]) if b.has_volume and b.faces and not b.diagnostics]
+    solids = model.solids()
+    assert len(rows) == len(solids)
+    for s, row in zip(solids, rows):
+        p = mass_properties(s)
+        rim = row["rim"]
+        assert p.volume == pytest.approx(rim["volume"], rel=1e-12), s.name
+        assert p.area == pytest.approx(rim["area"], rel=1e-12), s.name
+        # the estimates' round-off parts see the unit change (file unit here, mm there)
+        assert 0.5 <= p.error.volume / rim["error"]["volume"] <= 2, s.name
 
 
 def _valid_solid(s) -> bool:
@@ -45,11 +63,17 @@ def _valid_solid(s) -> bool:
 
 @pytest.mark.parametrize("name", sorted(ENTRIES))
 def test_corpus_file(name):
-    rep = _analysis(name)
-    if "error" in rep:  # a named, one-line diagnostic is an acceptable outcome
-        assert name in rep["error"] and len(rep["error"].splitlines()) == 1
+    from propgeo_occ import load_step
+
+    try:
+        model = load_step(CORPUS / name)
+    except PropgeoError as exc:  # a named, one-line diagnostic is an acceptable outcome
+        assert name in str(exc) and len(str(exc).splitlines()) == 1
         assert not ENTRIES[name].get("carries_validation_properties")
         return
+    rep = _analysis(name, model=model)
+    assert "error" not in rep, rep
+    _api_agrees_with_props(model, rep)
     assert rep["solids"], "a file that reads must list its bodies"
     tight = None
     for s in rep["solids"]:
@@ -106,11 +130,13 @@ def test_estimate_covers_a_rule_twice_as_fine(name):
     except PropgeoError:
         return
     for s in model.solids():
+        # the quadrature's own estimate: without the file's tolerances, which would cover anything
+        exact = Solid(tuple(dataclasses.replace(f, tolerance=0.0, uncertain_area=0.0) for f in s.faces), s.name)
         try:
-            a = mass_properties(Solid(s.faces, s.name))
+            a = mass_properties(exact)
         except PropgeoError:
             continue
-        b = mass_properties(Solid(s.faces, s.name), refine=1)
+        b = mass_properties(Solid(exact.faces, s.name), refine=1)
         size = s.size
         imax = float(np.abs(b.inertia).max())
         slack = 1e-15

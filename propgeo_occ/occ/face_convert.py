@@ -264,12 +264,13 @@ def face_as_trimmed(face, *, name: str, size: float) -> TrimmedFace:
 
 
 def edge_tolerances(face) -> tuple[float, float]:
-    """(largest edge tolerance, uncertain area) of a face. The uncertain area is Σ over its
+    """(largest edge tolerance or deviation, uncertain area) of a face. The uncertain area is Σ over its
     edges of length × how far the edge's p-curve on this face strays from its 3D curve: the
     width of the sliver by which the face's boundary is undefined. The deviation is OCCT's
     measure (BRepLib_ValidateEdge, as BRepCheck does it), doubled for what falls between its
-    control points, and never taken above the edge's tolerance (the file's own bound). A seam
-    counts twice; degenerated edges have no length."""
+    control points; where it cannot be measured, the edge's tolerance. Exact geometry gives
+    round-off; a file that breaks its own tolerances gives what it really does. A seam counts
+    twice; degenerated edges have no length."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.BRepLib import BRepLib_ValidateEdge
@@ -295,11 +296,12 @@ def edge_tolerances(face) -> tuple[float, float]:
             check = BRepLib_ValidateEdge(curve, BRepAdaptor_Curve(edge, local).CurveOnSurface(),
                                          BRep_Tool.SameParameter_s(edge))
             check.Process()
-            deviation = min(2 * check.GetMaxDistance(), tol) if check.IsDone() else tol
+            measured = check.GetMaxDistance() if check.IsDone() else tol
         except Exception:  # OCCT raises Standard_Failure subclasses: take the file's bound
-            length, deviation = float("nan"), tol
-        if math.isfinite(length) and math.isfinite(deviation):
-            total += deviation * length
+            length, measured = float("nan"), tol
+        largest = max(largest, measured)  # a file may break its own tolerance
+        if math.isfinite(length) and math.isfinite(measured):
+            total += 2 * measured * length
     return largest, total
 
 

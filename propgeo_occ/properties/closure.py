@@ -123,7 +123,7 @@ def assess(solid: Solid, sums: SolidSums, closure_tol: float | None = None) -> C
             f"{name} is not closed: its faces leave a vector-area gap of {gap:.3g} ({gap / area:.1e} of its area "
             f"{area:.6g}), beyond {bound} ({allowed / area:.1e}); the volume would be uncertain by {effect:.0%}, "
             "so it has area only", gap=gap, area=area)
-    if gap <= round_off:
+    if gap <= round_off and solid.uncertain_area <= round_off:
         kind = ClosureKind.CLOSED
     elif gap <= allowed:
         kind = ClosureKind.WITHIN_PRECISION
