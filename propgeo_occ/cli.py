@@ -292,9 +292,9 @@ def _props_report_text(rep) -> str:
             fv = ", ".join(f"{x:.10g}" for x in v.file_value) if isinstance(v.file_value, tuple) else f"{v.file_value:.12g}"
             found = [f"{k} {d:.1e}" for k, d in (("RIM", v.rim_rel_diff), ("OCCT", v.occt_rel_diff)) if d is not None]
             if not found:
-                ours = "not matched to a body" + (f" ({v.note})" if v.note else "")
+                ours = ("not compared" if v.matched else "not matched to a body") + (f" ({v.note})" if v.note else "")
             else:
-                ours = ", ".join(found) + f" (vs {v.matched})"
+                ours = ", ".join(found) + f" (vs {v.matched})" + (f"; {v.note}" if v.note else "")
             lines.append(f"    {v.kind} of {v.target!r} ({v.attached_to}): {fv}; {ours}")
     return "\n".join(lines)
 

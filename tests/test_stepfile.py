@@ -122,6 +122,9 @@ def test_property_linked_through_geometric_item_specific_usage(tmp_path):
 #71=GEOMETRIC_ITEM_SPECIFIC_USAGE('','',#70,#72,#73);
 #72=SHAPE_REPRESENTATION('',(#73),#20);
 #73=MANIFOLD_SOLID_BREP('Body1',#74);
+#74=CLOSED_SHELL('',(#75));
+#75=ADVANCED_FACE('',(),#76,.T.);
+#76=PLANE('',$);
 """).replace("'volume',#7);", "'volume',#70);")
     p21 = _file(tmp_path, body)
     vol = _by_kind(p21)["volume"]

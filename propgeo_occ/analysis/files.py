@@ -14,7 +14,8 @@ from ..brep import Solid
 from ..errors import NotClosedError, PropgeoError
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
 from ..settings import TOL
-from .reports import BodyKind, BodyReport, BodyStatus, FileReport, ValidationMatch, centroid_scale
+from .matching import match_validation
+from .reports import BodyKind, BodyReport, BodyStatus, FileReport
 
 if TYPE_CHECKING:
     from ..occ.step_read import Body
@@ -93,55 +94,6 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bod
                       occt_adaptive=occ_adaptive, occt_surface=occ_surface, note=note, **base)
 
 
-def _match_validation(props, bodies: list[tuple[Body, BodyReport]], total, f: float) -> list[ValidationMatch]:
-    """Each file validation property next to our value and OCCT's for what it is attached to."""
-    out = []
-    by_product: dict[str, list] = {}
-    for body, rep in bodies:
-        by_product.setdefault(body.product.split("/")[-1].strip(), []).append((body, rep))
-    with_volume = [x for x in bodies if x[1].mass is not None]
-    for p in props:
-        target = p.target.split(":")[0].strip()
-        if p.attached_to == "assembly occurrence":  # "occurrence (product)": that instance
-            occurrence = target.split(" (")[0]
-            cands = [x for x in bodies if x[1].mass is not None and occurrence in x[0].product.split("/")]
-        else:
-            cands = [x for x in by_product.get(target, []) if x[1].mass is not None]
-        if not cands and len(with_volume) == 1:
-            cands = with_volume
-        ours = occ = matched = None
-        if cands:
-            matched, ours, occ = cands[0][1].name, cands[0][1].mass, cands[0][1].occt_adaptive
-        elif total is not None and p.attached_to in ("product", "shape aspect"):
-            matched, ours = "file total", total
-        file_value = _scale_value(p.kind, p.value, f)
-        kw: dict = {}
-        if ours is not None and ours is not occ:  # RIM's value (with --engine occt there is none)
-            mine = _value(ours, p.kind)
-            kw = {"rim": mine, "rim_rel_diff": _rel(p.kind, mine, file_value, ours)}
-        if occ is not None:
-            theirs = _value(occ, p.kind)
-            kw |= {"occt_adaptive": theirs, "occt_rel_diff": _rel(p.kind, theirs, file_value, occ)}
-        out.append(ValidationMatch(p.kind, file_value, p.attached_to, p.target, p.entity, p.note, matched, **kw))
-    return out
-
-
-def _value(p: MassProperties, kind: str):
-    return tuple(float(c) for c in p.centroid) if kind == "centroid" else float(getattr(p, kind))
-
-
-def _scale_value(kind, v, f):
-    if kind == "centroid":
-        return tuple(float(c) * f for c in v)
-    return float(v) * {"volume": f**3, "area": f**2}[kind]
-
-
-def _rel(kind, mine, file_value, ours: MassProperties) -> float:
-    if kind == "centroid":
-        return float(np.abs(np.asarray(mine, float) - np.asarray(file_value, float)).max()) / centroid_scale(ours)
-    return abs(float(mine) - float(file_value)) / abs(float(file_value)) if file_value else math.inf
-
-
 def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "all",
                  model=None) -> FileReport:
     """Everything ``propgeo props`` reports for one file.
@@ -179,5 +131,5 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
             products.setdefault(body.product, []).append(rep.mass)
     return FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows),
                       {k: combined(v) for k, v in products.items()}, total,
-                      tuple(_match_validation(model.validation, rows, total, f)))
+                      tuple(match_validation(model.validation, rows, total, f, eps=eps, rim="rim" in engines)))
 

@@ -76,6 +76,7 @@ class ValueVerdict(StrEnum):
     NOT_MATCHED = "not matched"
     NOT_JUDGED_FRAME = "not judged (product frame)"  # centroids live in their product's frame
     NOT_JUDGED_TOTAL = "not judged (assembly total)"
+    EXPLAINED = "explained (see note)"  # differs for a stated reason, e.g. faces counted twice
 
 
 def mass_dict(p: MassProperties) -> dict:
@@ -178,7 +179,8 @@ class ValidationMatch:
     centroid), in the report's unit; attached_to, target, entity, note : where it is attached
     (as the file says); matched : the body (or "file total") it was compared with, None when it
     could not be; rim, rim_rel_diff : our value and the relative difference; occt_adaptive,
-    occt_rel_diff : OCCT's.
+    occt_rel_diff : OCCT's; explained : the difference has the reason ``note`` gives.
+    attached_to "face group": the values are integrated over that shape aspect's faces alone.
     """
 
     kind: str
@@ -192,10 +194,12 @@ class ValidationMatch:
     rim_rel_diff: float | None = None
     occt_adaptive: float | tuple[float, ...] | None = None
     occt_rel_diff: float | None = None
+    explained: bool = False  # differs, for a reason the note gives (not a translation error)
 
     def to_dict(self) -> dict:
         d = {"kind": self.kind, "file_value": _plain(self.file_value), "attached_to": self.attached_to,
-             "target": self.target, "entity": self.entity, "matched": self.matched, "note": self.note}
+             "target": self.target, "entity": self.entity, "matched": self.matched, "note": self.note,
+             "explained": self.explained}
         for k in ("rim", "rim_rel_diff", "occt_adaptive", "occt_rel_diff"):
             v = getattr(self, k)
             if v is not None:

@@ -127,7 +127,9 @@ def file_value_verdict(v: ValidationMatch, single_body: bool) -> ValueVerdict:
         return ValueVerdict.NOT_JUDGED_FRAME
     if v.matched == "file total" and not single_body:
         return ValueVerdict.NOT_JUDGED_TOTAL
-    return ValueVerdict.DIFFERS if v.rim_rel_diff > TOL.file_values else ValueVerdict.AGREES
+    if v.rim_rel_diff <= TOL.file_values:
+        return ValueVerdict.AGREES
+    return ValueVerdict.EXPLAINED if v.explained else ValueVerdict.DIFFERS
 
 
 def process_file(path: str, settings: dict) -> dict:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .aspects import AspectFaces, aspect_faces, aspect_index
 from .part21 import Enum, Part21, Ref, Typed
 
 SI_PREFIX = {
@@ -102,6 +103,7 @@ class FileProperty:
     target: str  # the product / item name it belongs to
     entity: int  # the PROPERTY_DEFINITION id
     note: str = ""
+    aspect: AspectFaces | None = None  # a shape aspect's faces (or why it has none); None: no aspect geometry
 
 
 def _product_name(p21: Part21, ref, depth=0) -> tuple[str, str]:
@@ -111,8 +113,9 @@ def _product_name(p21: Part21, ref, depth=0) -> tuple[str, str]:
         return "unknown", ""
     if "PRODUCT_DEFINITION_SHAPE" in rec:
         return _product_name(p21, rec["PRODUCT_DEFINITION_SHAPE"][2], depth + 1)
-    if "SHAPE_ASPECT" in rec:
-        kind, name = _product_name(p21, rec["SHAPE_ASPECT"][2], depth + 1)
+    aspect = next((k for k in rec if k.endswith("SHAPE_ASPECT")), None)
+    if aspect:
+        kind, name = _product_name(p21, rec[aspect][2], depth + 1)
         return "shape aspect", name
     if "NEXT_ASSEMBLY_USAGE_OCCURRENCE" in rec:
         args = rec["NEXT_ASSEMBLY_USAGE_OCCURRENCE"]
@@ -129,19 +132,6 @@ def _product_name(p21: Part21, ref, depth=0) -> tuple[str, str]:
     return "unknown", ""
 
 
-def _gisu_targets(p21: Part21) -> dict[int, str]:
-    """shape_aspect id → name of the item a GEOMETRIC_ITEM_SPECIFIC_USAGE links it to."""
-    out = {}
-    for i in p21.of_type("GEOMETRIC_ITEM_SPECIFIC_USAGE"):
-        args = p21.get(i).get("GEOMETRIC_ITEM_SPECIFIC_USAGE")
-        if args and len(args) >= 5 and isinstance(args[2], Ref):
-            item = p21.get(args[4])
-            name = next((a[0] for a in item.values() if a and isinstance(a[0], str)), "")
-            kind = next(iter(item), "item").lower().replace("_", " ")
-            out[args[2].id] = f"{kind} {name!r}".strip()
-    return out
-
-
 def validation_properties(p21: Part21) -> list[FileProperty]:
     """Every geometric validation property of the file (volume, area, centroid), in mm units."""
     pdr = {}
@@ -149,17 +139,27 @@ def validation_properties(p21: Part21) -> list[FileProperty]:
         args = p21.get(i).get("PROPERTY_DEFINITION_REPRESENTATION")
         if args and isinstance(args[0], Ref):
             pdr.setdefault(args[0].id, []).append(args[1])
-    gisu = None
+    index = None
+    mm = length_unit(p21)[1]
     out = []
     for i in p21.of_type("PROPERTY_DEFINITION"):
         args = p21.get(i).get("PROPERTY_DEFINITION")
         if not args or _norm(args[0]) != "geometric validation property":
             continue
         attached, target = _product_name(p21, args[2])
-        if isinstance(args[2], Ref) and "SHAPE_ASPECT" in p21.get(args[2]):
-            gisu = _gisu_targets(p21) if gisu is None else gisu
-            if args[2].id in gisu:
-                attached, target = "solid item", f"{target}: {gisu[args[2].id]}"
+        aspect, extra = None, ""
+        if isinstance(args[2], Ref) and _is_aspect(p21.get(args[2])):
+            index = aspect_index(p21) if index is None else index
+            aspect = aspect_faces(p21, args[2].id, mm, index)
+            name = next(iter(p21.get(args[2]).values()))[0] or f"#{args[2].id}"
+            if aspect.faces and aspect.solids:
+                attached, target = "solid item", f"{target}: {', '.join(aspect.solids)}"
+            elif aspect.faces:
+                attached, target = "face group", f"{target}: shape aspect {name!r} ({len(aspect.faces)} faces)"
+            elif args[2].id in index[0] or args[2].id in index[1]:
+                extra = f"shape aspect {name!r} cannot be resolved to faces: {aspect.problem}"
+            else:  # no geometric item usage: by CAx-IF practice the aspect is its product's solid
+                aspect = None
         for rep_ref in pdr.get(i, []):
             rep = p21.get(rep_ref)
             key = next((k for k in rep if k.endswith("REPRESENTATION")), None)
@@ -172,8 +172,15 @@ def validation_properties(p21: Part21) -> list[FileProperty]:
                 prop = _item_value(p21, item, kind, ctx)
                 if prop is not None:
                     k, v, note = prop
-                    out.append(FileProperty(k, v, attached, target, i, note))
+                    note = "; ".join(n for n in (note, extra) if n)
+                    out.append(FileProperty(k, v, attached, target, i, note, aspect))
     return out
+
+
+def _is_aspect(rec: dict) -> bool:
+    """SHAPE_ASPECT or one of its subtypes (composite, datum feature ...)."""
+    return any(k.endswith("SHAPE_ASPECT") or k in ("DATUM_FEATURE", "DATUM", "COMPOSITE_GROUP_SHAPE_ASPECT")
+               for k in rec)
 
 
 def _item_value(p21: Part21, item: dict, kind: str, ctx):

@@ -1,0 +1,162 @@
+"""Shape aspects resolved to the faces they stand for.
+
+A CAx-IF validation property may be attached to a ``SHAPE_ASPECT`` that is a group of faces (a
+PMI feature), not a whole solid. The aspect names its faces through
+``GEOMETRIC_ITEM_SPECIFIC_USAGE(name, description, aspect, representation, item)``, and a
+composite aspect through ``SHAPE_ASPECT_RELATIONSHIP``\\s to its members. Items may be faces,
+shells or whole solids (their faces); anything else (edges, points, curves) bounds no area.
+
+OCCT keeps no map from STEP face entities to the faces it builds, so each face is described
+by what survives the translation: the kind of its surface and the points of its vertices (in
+mm, in its product's frame). :mod:`propgeo_occ.occ.face_groups` finds the faces OCCT built
+from that.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .part21 import Part21, Ref
+
+# STEP surface entity → the family OCCT's Geom class names (see occ.face_groups.surface_family)
+SURFACE_FAMILY = {
+    "PLANE": "plane", "CYLINDRICAL_SURFACE": "cylinder", "CONICAL_SURFACE": "cone",
+    "SPHERICAL_SURFACE": "sphere", "TOROIDAL_SURFACE": "torus", "DEGENERATE_TOROIDAL_SURFACE": "torus",
+    "SURFACE_OF_REVOLUTION": "revolution", "SURFACE_OF_LINEAR_EXTRUSION": "extrusion",
+    "OFFSET_SURFACE": "offset", "RECTANGULAR_TRIMMED_SURFACE": "trimmed",
+}
+FACE_TYPES = ("ADVANCED_FACE", "FACE_SURFACE")
+SHELL_TYPES = ("CLOSED_SHELL", "OPEN_SHELL", "CONNECTED_FACE_SET")
+SOLID_TYPES = ("MANIFOLD_SOLID_BREP", "BREP_WITH_VOIDS")
+
+
+@dataclass(frozen=True, slots=True)
+class FaceRef:
+    """A face of the file: its entity id, surface family and vertex points (mm)."""
+
+    entity: int
+    surface: str
+    vertices: tuple[tuple[float, float, float], ...]
+
+
+@dataclass(frozen=True, slots=True)
+class AspectFaces:
+    """The faces a shape aspect stands for, or why it stands for none (``problem``)."""
+
+    faces: tuple[FaceRef, ...] = ()
+    problem: str = ""
+    solids: tuple[str, ...] = ()  # names of the whole solids it names (then its faces are theirs)
+
+
+def _kind(rec: dict, names) -> str | None:
+    return next((k for k in rec if k in names), None)
+
+
+def surface_family(p21: Part21, ref) -> str:
+    rec = p21.get(ref)
+    if any("B_SPLINE_SURFACE" in k or "BEZIER_SURFACE" in k for k in rec):
+        return "bspline"
+    return next((SURFACE_FAMILY[k] for k in rec if k in SURFACE_FAMILY), "other")
+
+
+def _point(p21: Part21, ref, mm: float) -> tuple[float, float, float] | None:
+    rec = p21.get(ref)
+    if "VERTEX_POINT" in rec:
+        return _point(p21, rec["VERTEX_POINT"][1], mm)
+    if "CARTESIAN_POINT" in rec:
+        c = [float(x) * mm for x in rec["CARTESIAN_POINT"][1]] + [0.0, 0.0, 0.0]
+        return c[0], c[1], c[2]
+    return None
+
+
+def face_ref(p21: Part21, face_id: int, mm: float) -> FaceRef:
+    """The :class:`FaceRef` of an ADVANCED_FACE / FACE_SURFACE entity."""
+    rec = p21.get(Ref(face_id))
+    args = rec[_kind(rec, FACE_TYPES)]
+    points = []
+    for bound in args[1] or ():
+        b = p21.get(bound)
+        loop = p21.get(next(iter(b.values()))[1]) if b else {}
+        if "EDGE_LOOP" in loop:
+            for oe in loop["EDGE_LOOP"][1]:
+                edge = p21.get(p21.get(oe).get("ORIENTED_EDGE", (None,) * 4)[3])
+                ec = edge.get("EDGE_CURVE")
+                if ec:
+                    points += [_point(p21, ec[1], mm), _point(p21, ec[2], mm)]
+        elif "VERTEX_LOOP" in loop:
+            points.append(_point(p21, loop["VERTEX_LOOP"][1], mm))
+        elif "POLY_LOOP" in loop:
+            points += [_point(p21, q, mm) for q in loop["POLY_LOOP"][1]]
+    unique = tuple(sorted({p for p in points if p is not None}))
+    return FaceRef(face_id, surface_family(p21, args[2]), unique)
+
+
+def _item_faces(p21: Part21, ref, depth: int = 0) -> tuple[list[int], str]:
+    """Face entity ids an identified item stands for, or a problem."""
+    rec = p21.get(ref)
+    if depth > 8 or not rec:
+        return [], "a dangling item"
+    if _kind(rec, FACE_TYPES):
+        return [ref.id], ""
+    shell = _kind(rec, SHELL_TYPES)
+    if shell:
+        return [f.id for f in rec[shell][1]], ""
+    nested = []
+    if "MANIFOLD_SOLID_BREP" in rec:
+        nested.append(rec["MANIFOLD_SOLID_BREP"][1])
+    if "BREP_WITH_VOIDS" in rec:
+        nested += [rec["BREP_WITH_VOIDS"][1], *rec["BREP_WITH_VOIDS"][2]]
+    if "SHELL_BASED_SURFACE_MODEL" in rec:
+        nested += list(rec["SHELL_BASED_SURFACE_MODEL"][1])
+    if nested:
+        out: list[int] = []
+        for n in nested:
+            faces, problem = _item_faces(p21, n, depth + 1)
+            if problem:
+                return [], problem
+            out += faces
+        return out, ""
+    what = next(iter(rec)).lower().replace("_", " ")
+    return [], f"it names {'an' if what[0] in 'aeiou' else 'a'} {what} (#{ref.id}), which bounds no area"
+
+
+def aspect_faces(p21: Part21, aspect_id: int, mm: float, _index: dict | None = None) -> AspectFaces:
+    """The faces shape aspect ``#aspect_id`` stands for (coordinates times ``mm``)."""
+    index = _index if _index is not None else aspect_index(p21)
+    items, members = index
+    seen, todo, face_ids, solids, n_items = set(), [aspect_id], [], [], 0
+    while todo:
+        a = todo.pop()
+        if a in seen:
+            continue
+        seen.add(a)
+        todo += members.get(a, [])
+        for item in items.get(a, []):
+            n_items += 1
+            faces, problem = _item_faces(p21, item)
+            if problem:
+                return AspectFaces(problem=problem)
+            face_ids += faces
+            rec = p21.get(item)
+            if _kind(rec, SOLID_TYPES):
+                solids.append(str(rec[_kind(rec, SOLID_TYPES)][0] or f"#{item.id}"))
+    if not face_ids:
+        return AspectFaces(problem="the items it names hold no faces" if n_items else
+                           "no GEOMETRIC_ITEM_SPECIFIC_USAGE names its geometry")
+    return AspectFaces(tuple(face_ref(p21, f, mm) for f in dict.fromkeys(face_ids)),
+                       solids=tuple(solids) if len(solids) == n_items else ())
+
+
+def aspect_index(p21: Part21) -> tuple[dict[int, list], dict[int, list]]:
+    """(aspect → identified items, composite aspect → member aspects), read once per file."""
+    items: dict[int, list] = {}
+    for i in p21.of_type("GEOMETRIC_ITEM_SPECIFIC_USAGE"):
+        args = p21.get(i).get("GEOMETRIC_ITEM_SPECIFIC_USAGE")
+        if args and len(args) >= 5 and isinstance(args[2], Ref) and isinstance(args[4], Ref):
+            items.setdefault(args[2].id, []).append(args[4])
+    members: dict[int, list] = {}
+    for i in p21.of_type("SHAPE_ASPECT_RELATIONSHIP"):
+        args = p21.get(i).get("SHAPE_ASPECT_RELATIONSHIP")
+        if args and len(args) >= 4 and isinstance(args[2], Ref) and isinstance(args[3], Ref):
+            members.setdefault(args[2].id, []).append(args[3].id)
+    return items, members
