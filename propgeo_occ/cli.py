@@ -242,7 +242,7 @@ def _props_command(args) -> int:
     reports, failures = [], []
     for path in args.files:  # one failure never stops the others
         try:
-            reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine))
+            reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine, faces=args.faces))
         except Exception as exc:  # noqa: BLE001 - each file gets a result or a one-line diagnostic
             msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
             failures.append((path, msg))
@@ -282,6 +282,7 @@ def _props_report_text(rep) -> str:
         cmp = b.comparison().get("occt_adaptive")
         if cmp:
             lines.append("      RIM vs OCCT adaptive (relative): " + ", ".join(f"{k} {v:.1e}" for k, v in cmp.items()))
+        lines += _face_check_lines(b, u)
     if rep.total is not None and len([b for b in rep.bodies if b.rim is not None]) > 1:
         t = rep.total
         lines.append(f"  total: volume {t.volume:.12g} {u}³, area {t.area:.12g} {u}², centroid ("
@@ -297,6 +298,20 @@ def _props_report_text(rep) -> str:
                 ours = ", ".join(found) + f" (vs {v.matched})" + (f"; {v.note}" if v.note else "")
             lines.append(f"    {v.kind} of {v.target!r} ({v.attached_to}): {fv}; {ours}")
     return "\n".join(lines)
+
+
+def _face_check_lines(b, u: str) -> list[str]:
+    """The per-face cross-check of a body: the faces where RIM and OCCT (eps 1e-12) disagree."""
+    if not b.face_checks:
+        return []
+    bad = sorted((c for c in b.face_checks if c.cause), key=lambda c: -c.difference)
+    out = [f"      faces: {len(b.face_checks)} checked against OCCT (eps 1e-12 and default); "
+           f"{len(bad)} differ beyond 1e-12 of their area" + (":" if bad else "")]
+    for c in bad:
+        out.append(f"        face {c.index}: area {c.rim:.12g} {u}², OCCT {c.occt_tight:.12g} (default {c.occt_default:.12g});"
+                   f" differ {c.difference:.2g}, RIM estimate {c.rim_error:.2g}"
+                   f" ({'covers it' if c.covered else 'does not cover it'}): {c.cause}")
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -337,6 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="rim: our quadrature only; occt: OCCT's BRepGProp only; all (default): both, compared")
     pr.add_argument("--eps", type=_number("eps"), default=TOL.occt_eps, help=f"OCCT adaptive-mode eps (default {TOL.occt_eps:g})")
     pr.add_argument("--units", choices=units, default=None, help="unit of the results (default: the file's)")
+    pr.add_argument("--faces", action="store_true",
+                    help="per-face cross-check: RIM's area and estimate against OCCT's at eps 1e-12 and default, "
+                         "with the cause of each disagreement")
     sc = sub.add_parser("section", help="exact section properties of a plane figure (JSON, DXF or a planar STEP face)")
     sc.add_argument("file", metavar="FILE", help="section .json, .dxf, or .step/.stp with --face N")
     sc.add_argument("--face", type=_number("count"), default=None, help="STEP: the planar face to analyse (1-based; see --list-faces)")

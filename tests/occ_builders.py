@@ -67,3 +67,33 @@ def capped_band(surface, v0: float, v1: float, u0: float, shift: float):
     b.Add(solid, shell)
     assert BRepCheck_Analyzer(solid).IsValid()
     return solid, face
+
+
+def square_with_a_pcurve_gap(delta: float):
+    """The unit square of the plane z = 0 as one face whose top edge's p-curve is moved by
+    ``delta`` in v (to v = 1 + δ), so consecutive p-curves miss each other by δ at two vertices;
+    that edge's tolerance is raised to hold the face together (as a sloppy writer's file is).
+    Closed by straight pieces the region is 1 × (1 + δ); its boundary is undefined by δ."""
+    from OCP.Geom import Geom_Plane
+    from OCP.gp import gp_Pln, gp_Pnt
+
+    plane = Geom_Plane(gp_Pln())
+    corners = [gp_Pnt(0, 0, 0), gp_Pnt(1, 0, 0), gp_Pnt(1, 1, 0), gp_Pnt(0, 1, 0)]
+    verts = [BRepBuilderAPI_MakeVertex(p).Vertex() for p in corners]
+    b = BRep_Builder()
+    face = TopoDS_Face()
+    b.MakeFace(face, plane, TopLoc_Location(), TOL)
+    wire = TopoDS_Wire()
+    b.MakeWire(wire)
+    for k in range(4):
+        v0, v1 = verts[k], verts[(k + 1) % 4]
+        edge = BRepBuilderAPI_MakeEdge(v0, v1).Edge()
+        p0, p1 = corners[k], corners[(k + 1) % 4]
+        shift = delta if k == 2 else 0.0
+        length = p0.Distance(p1)
+        line = Geom2d_Line(gp_Pnt2d(p0.X(), p0.Y() + shift), gp_Dir2d((p1.X() - p0.X()) / length, (p1.Y() - p0.Y()) / length))
+        b.UpdateEdge(edge, line, face, max(TOL, 2 * shift))
+        b.Range(edge, face, 0.0, length)
+        b.Add(wire, edge)
+    b.Add(face, wire)
+    return face

@@ -43,8 +43,18 @@ def _scaled_surface(sp: SurfaceProperties, f: float) -> SurfaceProperties:
     return SurfaceProperties(sp.area * f * f, sp.centroid * f, sp.area_error * f * f, sp.centroid_error * f)
 
 
-def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
-    """One body's report in the unit ``f`` (output units per mm) converts to."""
+def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
+    """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
+    the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
+    rep = _analyse_body(body, eps=eps, engines=engines, f=f)
+    if faces and body.faces and not body.diagnostics and "rim" in engines:
+        from .faces import face_checks
+
+        rep = dataclasses.replace(rep, face_checks=tuple(c.scaled(f) for c in face_checks(body)))
+    return rep
+
+
+def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
     base = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
                 approximated_faces=body.approximated_faces)
     diagnostics = list(body.diagnostics)
@@ -95,7 +105,7 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bod
 
 
 def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "all",
-                 model=None) -> FileReport:
+                 model=None, faces: bool = False) -> FileReport:
     """Everything ``propgeo props`` reports for one file.
 
     Parameters
@@ -105,6 +115,7 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     eps : OCCT's adaptive-mode eps
     engine : "rim", "occt" or "all"
     model : the file already read with :func:`~propgeo_occ.occ.load.load_step`
+    faces : add the per-face cross-check (RIM vs OCCT at eps 1e-12 and default, with causes)
 
     Raises
     ------
@@ -118,7 +129,7 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     rows = []
     for body in model.bodies:
         try:
-            rep = analyse_body(body, eps=eps, engines=engines, f=f)
+            rep = analyse_body(body, eps=eps, engines=engines, f=f, faces=faces)
         except PropgeoError as exc:
             rep = BodyReport(body.name, body.product, BodyKind(body.kind), BodyStatus.ERROR, faces=len(body.faces),
                              diagnostics=(str(exc),))

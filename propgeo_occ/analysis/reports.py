@@ -9,6 +9,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from .faces import FaceCheck
 from ..properties import MassProperties, SurfaceProperties
 from ..properties.compare import relative_differences
 
@@ -121,6 +122,7 @@ class BodyReport:
     reversed: bool = False
     rim_seconds: float = 0.0
     occt_seconds: tuple[float, float] = (0.0, 0.0)
+    face_checks: tuple[FaceCheck, ...] = ()  # the per-face cross-check, when asked for (props --faces)
 
     @property
     def mass(self) -> MassProperties | None:
@@ -162,6 +164,8 @@ class BodyReport:
             d["comparison"] = self.comparison()
         if self.note:
             d["note"] = self.note
+        if self.face_checks:
+            d["face_checks"] = [c.to_dict() for c in self.face_checks]
         if self.rim_surface is not None:
             s = self.rim_surface
             d["rim_surface"] = {"area": s.area, "centroid": s.centroid.tolist(),

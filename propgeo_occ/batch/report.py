@@ -47,7 +47,9 @@ def solid_rows(rows: list[dict]) -> list[dict]:
             for k, cmp in (s.get("comparison") or {}).items():
                 for q in QUANTITIES:
                     row[f"rim_vs_{k}_{q}"] = cmp.get(q)
-            mine = [v for v in vps if v.get("matched") == s.get("name") and "rim_rel_diff" in v]
+            name = s.get("name")
+            mine = [v for v in vps if "rim_rel_diff" in v
+                    and (v.get("matched") == name or str(v.get("matched")).endswith(f"faces of {name}"))]
             if mine:
                 row["file_values"] = "; ".join(f"{v['kind']} {_fmt_value(v['file_value'])} ({v.get('verdict', '')})"
                                                for v in mine)
@@ -63,7 +65,9 @@ def solid_rows(rows: list[dict]) -> list[dict]:
                     row[f"{tag}_volume_diff"] = m.get("volume_rel_diff")
                     row[f"{tag}_watertight"] = m.get("watertight")
             row["rim_seconds"] = s.get("rim_seconds")
-            row["diagnostics"] = " | ".join(s.get("diagnostics", []))
+            row["diagnostics"] = " | ".join(s.get("diagnostics", []) + [
+                f"face {c['index']}: RIM vs OCCT {c['difference']:.2g} ({'within' if c['covered'] else 'beyond'} "
+                f"the estimate): {c['cause']}" for c in s.get("face_checks", [])[:5]])
             out.append(row)
     return out
 

@@ -75,6 +75,9 @@ def thumbnail(shapes, size: float) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
+FACE_CHECK_FROM = 1e-10  # a body whose RIM and OCCT areas differ by more gets the per-face cross-check
+
+
 def _rel(a: float, b: float) -> float:
     return abs(a - b) / abs(b) if b else math.inf
 
@@ -156,6 +159,12 @@ def process_file(path: str, settings: dict) -> dict:
             entry["verdict"], entry["reason"] = str(verdict), reason
             if again is not None:
                 entry["comparison"]["occt_1e-12"] = again
+            area_diff = (entry.get("comparison") or {}).get("occt_adaptive", {}).get("area", 0.0)
+            if rep.rim is not None and (again is not None or area_diff > FACE_CHECK_FROM):
+                from ..analysis.faces import face_checks
+
+                flagged = [c.scaled(f) for c in face_checks(body) if c.cause]
+                entry["face_checks"] = [c.to_dict() for c in flagged]
             size = rep.size / f
             sizes.append(size)
             if settings.get("mesh", True) and size > 0 and rep.status is BodyStatus.OK:

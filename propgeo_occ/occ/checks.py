@@ -33,3 +33,47 @@ def occ_surface_properties(shape, eps: float) -> tuple[float, list[float]]:
     BRepGProp.SurfaceProperties_s(shape, g, eps)
     c = g.CentreOfMass()
     return g.Mass(), [c.X(), c.Y(), c.Z()]
+
+
+def occ_face_areas(shape, eps: float | None) -> list[float]:
+    """OCCT's area of each face of ``shape`` (in the order faces are converted), at ``eps``
+    (None: its default Gauss rule)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+
+    out = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        g = GProp_GProps()
+        if eps is None:
+            BRepGProp.SurfaceProperties_s(exp.Current(), g)
+        else:
+            BRepGProp.SurfaceProperties_s(exp.Current(), g, eps)
+        out.append(g.Mass())
+        exp.Next()
+    return out
+
+
+def face_edge_facts(shape) -> list[tuple[int, int]]:
+    """(seam edges, degenerated edges) of each face of ``shape``, in conversion order."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    out = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        face = TopoDS.Face_s(exp.Current())
+        seams = degenerated = 0
+        e = TopExp_Explorer(face, TopAbs_EDGE)
+        while e.More():
+            edge = TopoDS.Edge_s(e.Current())
+            degenerated += BRep_Tool.Degenerated_s(edge)
+            seams += BRep_Tool.IsClosed_s(edge, face)
+            e.Next()
+        out.append((seams // 2, degenerated))
+        exp.Next()
+    return out

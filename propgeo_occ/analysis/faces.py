@@ -1,0 +1,123 @@
+"""The per-face cross-check: each face's RIM area and estimate against OCCT's area at a tight
+eps and at its default, with the cause of any disagreement named from measured facts:
+
+* gaps between consecutive p-curves at vertices (we close them, OCCT integrates the open loop,
+  whose value then depends on where its origin lies);
+* p-curves that stray from their 3D edges (the face's boundary is undefined by that much);
+* an approximated surface; seams and degenerated edges (where conversion could go wrong).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..brep import TrimmedFace
+from ..errors import GeometryError
+from ..properties import surface_properties
+from ..settings import TOL
+
+AGREE = 1e-12  # RIM and OCCT (tight) agree to this relative: no cause to look for
+GAP_FLOOR = 1e-9  # p-curve gaps below this (times the face's size) are round-off, not a cause
+
+
+@dataclass(frozen=True, slots=True)
+class FaceCheck:
+    """One face: ``rim`` area and ``rim_error`` (quadrature, closing pieces and the source's
+    uncertain area), OCCT's ``occt_tight`` (eps ``TOL.occt_eps_tight``) and ``occt_default``
+    areas, the largest p-curve ``gap`` at a vertex (3D length), its edges' largest tolerance or
+    deviation, seam and degenerated edge counts, and the ``cause`` of a disagreement ("" when
+    RIM and OCCT agree to ``AGREE``)."""
+
+    index: int
+    name: str
+    rim: float
+    rim_error: float
+    occt_tight: float
+    occt_default: float
+    gap: float
+    tolerance: float
+    seams: int
+    degenerated: int
+    approximated: float
+    cause: str
+
+    @property
+    def difference(self) -> float:
+        return abs(self.rim - self.occt_tight)
+
+    @property
+    def covered(self) -> bool:
+        """The estimate covers the disagreement with OCCT (tight eps)."""
+        return self.difference <= self.rim_error
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__slots__} | {"difference": self.difference, "covered": self.covered}
+
+    def scaled(self, f: float) -> "FaceCheck":
+        """The same check with lengths multiplied by ``f`` (a change of unit)."""
+        a = f * f
+        return FaceCheck(self.index, self.name, self.rim * a, self.rim_error * a, self.occt_tight * a,
+                         self.occt_default * a, self.gap * f, self.tolerance * f, self.seams, self.degenerated,
+                         self.approximated * f, self.cause)
+
+
+def loop_gap(face: TrimmedFace) -> float:
+    """The largest 3D distance between the end of a trimming curve and the start of the next."""
+    ends, starts = [], []
+    for loop in face.loops:
+        for a, b in zip(loop, loop[1:] + loop[:1]):
+            ends.append(a.points(np.array([a.domain[1]]))[0])
+            starts.append(b.points(np.array([b.domain[0]]))[0])
+    if not ends:
+        return 0.0
+    e, s = np.array(ends), np.array(starts)
+    pe, _ = face.evaluate(e[:, 0], e[:, 1])
+    ps, _ = face.evaluate(s[:, 0], s[:, 1])
+    return float(np.linalg.norm(pe - ps, axis=1).max())
+
+
+def _cause(f: TrimmedFace, area: float, diff: float, occt_moves: float, gap: float, seams: int,
+           degenerated: int) -> str:
+    if diff <= AGREE * abs(area):
+        return ""
+    causes = []
+    if occt_moves >= 0.5 * diff:
+        causes.append(f"OCCT has not converged: its default and eps {TOL.occt_eps_tight:g} areas differ by "
+                      f"{occt_moves:.2g}, as much as it differs from ours")
+    if gap > GAP_FLOOR * math.sqrt(abs(area)):
+        causes.append(f"p-curves miss each other at a vertex by up to {gap:.2g}: we close the loop, OCCT "
+                      "integrates it open (its value then depends on its origin)")
+    if f.tolerance > 0 and f.uncertain_area >= 0.1 * diff:
+        causes.append(f"p-curves stray from their 3D edges by up to {f.tolerance:.2g} (the boundary is "
+                      f"undefined by {f.uncertain_area:.2g} in area)")
+    if f.approximated > 0:
+        causes.append(f"the surface is approximated to {f.approximated:.2g}")
+    if seams or degenerated:
+        causes.append(f"{seams} seam(s), {degenerated} degenerated edge(s)")
+    return "; ".join(causes) or "unexplained"
+
+
+def face_checks(body, shape=None) -> tuple[FaceCheck, ...]:
+    """The cross-check of every face of ``body`` (a read STEP body, lengths in mm)."""
+    from ..occ.checks import face_edge_facts, occ_face_areas
+
+    shape = body.shape if shape is None else shape
+    tight = occ_face_areas(shape, TOL.occt_eps_tight)
+    default = occ_face_areas(shape, None)
+    facts = face_edge_facts(shape)
+    out = []
+    for k, f in enumerate(body.faces):
+        try:
+            sp = surface_properties((f,))
+            area, err = sp.area, sp.area_error + f.uncertain_area
+        except GeometryError:  # a face without area (a sliver): say so, compare nothing
+            area, err = 0.0, math.inf
+        gap = loop_gap(f) if f.loops else 0.0
+        seams, degenerated = facts[k]
+        diff = abs(area - tight[k])
+        out.append(FaceCheck(k + 1, f.name, area, err, tight[k], default[k], gap, f.tolerance, seams, degenerated,
+                             f.approximated, _cause(f, area, diff, abs(default[k] - tight[k]), gap, seams, degenerated)))
+    return tuple(out)
