@@ -179,7 +179,7 @@ def _batch_settings(args):
 
     return BatchSettings(eps=args.eps, units=args.units, mesh=not args.no_mesh, thumbnails=not args.no_thumbnails,
                          timeout=args.timeout, max_memory_mb=args.max_memory, workers=args.workers,
-                         scheduler=args.scheduler, force=args.force, progress=not args.quiet)
+                         scheduler=args.scheduler, force=args.force, retry=not args.no_retry, progress=not args.quiet)
 
 
 def _batch_command(args) -> int:
@@ -375,6 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--max-memory", type=_number("megabytes"), default=batch.max_memory_mb, metavar="MB",
                    help=f"memory limit per worker (default {batch.max_memory_mb} MB)")
     v.add_argument("--force", action="store_true", help="recompute files already in the store")
+    v.add_argument("--no-retry", action="store_true",
+                   help="keep stored failures of the environment (timed out, crashed, out of memory) instead of "
+                        "computing them again")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask distributed cluster (tcp://host:8786)")
     v.add_argument("--units", choices=units, default=None, help="unit of the results (default: each file's)")
     v.add_argument("--no-mesh", action="store_true", help="skip the mesh cross-check")

@@ -98,8 +98,9 @@ LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
 class BatchSettings:
     """One collection run (``propgeo validate PATH...``).
 
-    What changes a result (and so keys the results store): eps, units, mesh, thumbnails. What
-    only limits a run: timeout, max_memory_mb, workers, scheduler; force recomputes stored rows.
+    What changes a result (and so keys the results store, with the code's fingerprint): eps,
+    units, mesh, thumbnails. What only limits a run: timeout, max_memory_mb, workers, scheduler;
+    force recomputes stored rows, retry (the default) recomputes stored environment failures.
 
     Attributes
     ----------
@@ -112,6 +113,8 @@ class BatchSettings:
     workers : local worker processes; None: the number of cores.
     scheduler : a Dask distributed scheduler address instead of local workers.
     force : recompute files already in the store.
+    retry : recompute stored failures of the environment (timed out, crashed, out of memory,
+        failed), which other limits or another machine may not meet; False keeps them.
     progress : a progress line on stderr.
     """
 
@@ -124,6 +127,7 @@ class BatchSettings:
     workers: int | None = None
     scheduler: str | None = None
     force: bool = False
+    retry: bool = True
     progress: bool = True
 
     def result_settings(self) -> dict:

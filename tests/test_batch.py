@@ -171,17 +171,19 @@ def test_killed_worker_and_killed_run_resume_without_recomputing(tmp_path):
     before = _count(db)
     assert 90 <= before < n
     with sqlite3.connect(db) as con:
-        first = dict(con.execute("SELECT key, created FROM results").fetchall())
+        first = {k: (c, s) for k, c, s in con.execute("SELECT key, created, status FROM results")}
+    failed = sum(1 for _, s in first.values() if s != "ok")  # the killed worker's file: retried
+    assert failed <= 1
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert again.returncode in (0, 1), again.stderr[-2000:]
     out = json.loads(again.stdout)
-    assert out["files"] == n and out["computed"] == n - before and out["reused"] == before
+    assert out["files"] == n and out["computed"] == n - before + failed and out["reused"] == before - failed
     with sqlite3.connect(db) as con:
         rows = con.execute("SELECT key, path, status, created FROM results").fetchall()
     assert len(rows) == n and len({r[1] for r in rows}) == n  # exactly one result per file
-    assert all(first[k] == c for k, _, _, c in rows if k in first)  # none recomputed
+    assert all(first[k][0] == c for k, _, _, c in rows if k in first and first[k][1] == "ok")  # none recomputed
     statuses = [r[2] for r in rows]
-    assert statuses.count("ok") >= n - 2 and set(statuses) <= {"ok", "crashed"}
+    assert statuses.count("ok") == n  # the retried file computes on the rerun
 
 
 def _mutants(tmp_path) -> Path:

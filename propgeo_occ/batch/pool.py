@@ -21,16 +21,59 @@ import time
 from pathlib import Path
 
 from ..analysis.reports import Verdict
+from ..errors import PropgeoError
 from ..io import dumps
+from .worker import EXIT_OVERTIME
+
+MEMORY_SAMPLE_S = 0.25  # how often a working worker's peak memory is read
+NEAR_LIMIT = 0.9  # a worker killed by a signal at this share of its memory limit ran out of memory
+
+
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel sends SIGKILL to this process when the thread that started it dies
+    (a kill -9 of the run included). Elsewhere the worker's own watchdog notices the orphaning."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _limits(max_memory_mb: int | None):
     def apply():  # runs in the child before exec
         os.setsid()  # its own process group: a kill of the worker takes its children too
+        _die_with_parent()
         if max_memory_mb:
             limit = int(max_memory_mb) << 20
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     return apply
+
+
+def check_memory_limit(max_memory_mb: int | None) -> None:
+    """A worker limit above the hard limit of this shell cannot be set: say so before starting
+    (otherwise every worker fails in its preexec_fn)."""
+    if not max_memory_mb:
+        return
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    if hard != resource.RLIM_INFINITY and int(max_memory_mb) << 20 > hard:
+        raise PropgeoError(f"--max-memory {max_memory_mb} MB is above this shell's hard memory limit "
+                           f"(ulimit -v: {hard >> 20} MB); give at most {hard >> 20}")
+
+
+def _vm_peak_mb(pid: int) -> float:
+    """The process's peak virtual memory (VmPeak, MB); 0 when it cannot be read."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmPeak:"):
+                    return int(line.split()[1]) / 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0.0
 
 
 class WorkerProcess:
@@ -40,6 +83,7 @@ class WorkerProcess:
         self.max_memory_mb = max_memory_mb
         self.log = log
         self.proc: subprocess.Popen | None = None
+        self.peak_mb = 0.0
 
     def _start(self) -> None:
         err = open(self.log, "ab") if self.log else subprocess.DEVNULL
@@ -78,8 +122,9 @@ class WorkerProcess:
         if self.proc is None or self.proc.poll() is not None:
             self._start()
         t0 = time.perf_counter()
-        try:
-            self.proc.stdin.write((dumps(task, indent=None) + "\n").encode())
+        self.peak_mb = 0.0
+        try:  # the worker enforces the limit itself too (see worker.py), in case we die
+            self.proc.stdin.write((dumps(task | {"timeout": timeout}, indent=None) + "\n").encode())
             self.proc.stdin.flush()
         except OSError:
             return self._crashed(t0)
@@ -89,10 +134,13 @@ class WorkerProcess:
         try:
             while not buf.endswith(b"\n"):
                 left = timeout - (time.perf_counter() - t0)
-                if left <= 0 or not sel.select(left):
+                if left <= 0:
                     self.kill()
                     return {"status": "timed out", "verdict": str(Verdict.TIMED_OUT), "seconds": time.perf_counter() - t0,
                             "error": f"no result within the time limit ({timeout:g} s); the worker was killed"}
+                if not sel.select(min(left, MEMORY_SAMPLE_S)):
+                    self.peak_mb = max(self.peak_mb, _vm_peak_mb(self.proc.pid))
+                    continue
                 chunk = os.read(self.proc.stdout.fileno(), 1 << 20)
                 if not chunk:
                     return self._crashed(t0)
@@ -102,28 +150,85 @@ class WorkerProcess:
         return json.loads(buf)["result"]
 
     def _crashed(self, t0: float) -> dict:
-        code = self.proc.wait() if self.proc else None
-        self.proc = None
-        if code is not None and code < 0:
+        code, rss_mb = None, 0.0
+        if self.proc:
+            self.peak_mb = max(self.peak_mb, _vm_peak_mb(self.proc.pid))
             try:
-                why = f"killed by signal {signal.Signals(-code).name}"
-            except ValueError:
-                why = f"killed by signal {-code}"
-        else:
-            why = f"exited with status {code}"
-        return {"status": "crashed", "verdict": str(Verdict.CRASHED), "seconds": time.perf_counter() - t0,
+                _, status, usage = os.wait4(self.proc.pid, 0)
+                code = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
+                self.proc.returncode = code
+                rss_mb = usage.ru_maxrss / 1024
+            except ChildProcessError:
+                code = self.proc.wait()
+        self.proc = None
+        seconds = time.perf_counter() - t0
+        peak = max(self.peak_mb, rss_mb)
+        if code is not None and code < 0 and self.max_memory_mb and peak >= NEAR_LIMIT * self.max_memory_mb:
+            # OCCT dies by SIGSEGV or SIGABRT when an allocation fails deep inside it
+            return {"status": "out of memory", "verdict": str(Verdict.OUT_OF_MEMORY), "seconds": seconds,
+                    "error": f"out of memory (at {peak:.0f} MB of {self.max_memory_mb} MB): the worker died by "
+                             f"{_signal_name(-code)} at its memory limit"}
+        why = f"killed by signal {_signal_name(-code)}" if code is not None and code < 0 else f"exited with status {code}"
+        if code == -signal.SIGXCPU or code == EXIT_OVERTIME:
+            return {"status": "timed out", "verdict": str(Verdict.TIMED_OUT), "seconds": seconds,
+                    "error": "the worker stopped itself at its own time limit (the --timeout, enforced in the worker)"}
+        return {"status": "crashed", "verdict": str(Verdict.CRASHED), "seconds": seconds,
                 "error": f"the worker process {why} while working on this file"}
 
 
+def _signal_name(n: int) -> str:
+    try:
+        return signal.Signals(n).name
+    except ValueError:
+        return str(n)
+
+
+class Deferred:
+    """Tasks another run holds: retried (claimed once its lease is free or stale) until a
+    result we keep is in the store."""
+
+    def __init__(self, gate, poll: float = 1.0):
+        self.gate, self.poll = gate, poll
+        self.waiting: list[dict] = []
+        self.lock = threading.Lock()
+
+    def take(self, task: dict) -> bool:
+        """True when this run may compute ``task`` now; else it waits here."""
+        if self.gate is None or self.gate.claim(task):
+            return True
+        with self.lock:
+            self.waiting.append(task)
+        return False
+
+    def next(self) -> dict | None:
+        """A waiting task that became ours, or None when none waits any more (blocks while
+        others hold them)."""
+        while True:
+            with self.lock:
+                if not self.waiting:
+                    return None
+                for task in list(self.waiting):
+                    if self.gate.settled(task):
+                        self.waiting.remove(task)
+                    elif self.gate.claim(task):
+                        self.waiting.remove(task)
+                        return task
+                if not self.waiting:
+                    return None
+            time.sleep(self.poll)
+
+
 def run_local(tasks: list[dict], on_result, *, workers: int, timeout: float, max_memory_mb: int | None,
-              log: Path | None = None) -> None:
+              log: Path | None = None, gate=None) -> None:
     """Run ``tasks`` on ``workers`` isolated processes; ``on_result(task, result)`` is called (from
-    the worker threads) as each finishes."""
+    the worker threads) as each finishes. ``gate`` (claim, settled): leases shared with other
+    runs on the same store; a task another run holds is left to it."""
     todo: queue.Queue = queue.Queue()
     for t in tasks:
         todo.put(t)
     procs = [WorkerProcess(max_memory_mb, log) for _ in range(max(1, workers))]
     errors: list[BaseException] = []
+    deferred = Deferred(gate)
 
     def slot(w: WorkerProcess):
         try:
@@ -131,7 +236,12 @@ def run_local(tasks: list[dict], on_result, *, workers: int, timeout: float, max
                 try:
                     task = todo.get_nowait()
                 except queue.Empty:
-                    return
+                    task = deferred.next()
+                    if task is None:
+                        return
+                else:
+                    if not deferred.take(task):
+                        continue
                 on_result(task, w.run(task, timeout))
         except BaseException as exc:  # noqa: BLE001 - surfaced after the other slots stop
             errors.append(exc)
@@ -161,17 +271,24 @@ def isolated_task(task: dict, timeout: float, max_memory_mb: int | None) -> dict
         w.stop()
 
 
-def run_dask(tasks: list[dict], on_result, *, address: str, timeout: float, max_memory_mb: int | None) -> None:
+def run_dask(tasks: list[dict], on_result, *, address: str, timeout: float, max_memory_mb: int | None,
+             gate=None) -> None:
     """Send the tasks to the Dask distributed scheduler at ``address``; results come back to
-    this process (the store stays on the client)."""
+    this process (the store and the leases stay on the client)."""
     from distributed import Client, as_completed
 
+    deferred = Deferred(gate)
     with Client(address, timeout="30s") as client:
-        futures = {client.submit(isolated_task, t, timeout, max_memory_mb, pure=False): t for t in tasks}
-        for fut in as_completed(futures):
-            task = futures[fut]
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a lost Dask worker is a crash of that file
-                result = {"status": "crashed", "verdict": str(Verdict.CRASHED), "error": f"Dask task failed: {type(exc).__name__}: {exc}"}
-            on_result(task, result)
+        mine = [t for t in tasks if deferred.take(t)]
+        while mine:
+            futures = {client.submit(isolated_task, t, timeout, max_memory_mb, pure=False): t for t in mine}
+            for fut in as_completed(futures):
+                task = futures[fut]
+                try:
+                    result = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost Dask worker is a crash of that file
+                    result = {"status": "crashed", "verdict": str(Verdict.CRASHED),
+                              "error": f"Dask task failed: {type(exc).__name__}: {exc}"}
+                on_result(task, result)
+            nxt = deferred.next()
+            mine = [nxt] if nxt is not None else []

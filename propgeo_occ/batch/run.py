@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..analysis.reports import Verdict
+from ..errors import PropgeoError
 from ..settings import BatchSettings
-from ..version import __version__
-from .discover import discover
-from .store import Store, file_hash, result_key
+from .discover import discover_all
+from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, file_hash, result_key
 
 
 
@@ -29,6 +29,7 @@ class BatchSummary:
     seconds: float = 0.0
     report_dir: Path | None = None
     rows: list = field(default_factory=list)
+    code: str = ""  # the code fingerprint the results are keyed on
 
 
 class Progress:
@@ -38,7 +39,7 @@ class Progress:
         self.total, self.done, self.failed = total, 0, 0
         self.t0 = time.perf_counter()
         self.enabled = enabled and total > 0
-        self.tty = sys.stderr.isatty()
+        self.tty = progress_wanted()
         self._lock = threading.Lock()
         self._last_tenth = -1
 
@@ -60,6 +61,46 @@ class Progress:
                 print(line, file=sys.stderr, flush=True)
 
 
+def progress_wanted() -> bool:
+    """Progress goes to stderr when it is a terminal (or PROPGEO_PROGRESS=1 asks for it)."""
+    return os.environ.get("PROPGEO_PROGRESS") == "1" or sys.stderr.isatty()
+
+
+def _check_run(run: BatchSettings, report_dir: Path) -> None:
+    """Environment problems as one named line (PropgeoError), before any work."""
+    import math
+
+    from .pool import check_memory_limit
+
+    if not (isinstance(run.timeout, (int, float)) and math.isfinite(run.timeout) and run.timeout > 0):
+        raise PropgeoError(f"--timeout {run.timeout!r}: must be a finite number of seconds above 0")
+    if run.max_memory_mb is not None and not (isinstance(run.max_memory_mb, int) and run.max_memory_mb > 0):
+        raise PropgeoError(f"--max-memory {run.max_memory_mb!r}: must be a positive number of MB")
+    check_memory_limit(run.max_memory_mb)
+    try:
+        report_dir.mkdir(parents=True, exist_ok=True)
+        probe = report_dir / f".propgeo-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise PropgeoError(f"--report {report_dir}: cannot write there ({exc.strerror or exc})") from None
+
+
+class _Gate:
+    """Leases for runs sharing a store: a file is computed by the run that claims it."""
+
+    def __init__(self, store: Store, retry: bool):
+        self.store, self.retry = store, retry
+
+    def claim(self, task: dict) -> bool:
+        return self.store.claim(task["id"])
+
+    def settled(self, task: dict) -> bool:
+        """Another run has stored a result we keep."""
+        status = self.store.status(task["id"])
+        return status is not None and not (self.retry and status in ENVIRONMENT_FAILURES)
+
+
 def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | Path, db: str | Path | None = None,
               reports: bool = True, preface: str = "", batch_name: str = "report") -> BatchSummary:
     """Validate the STEP files in ``paths`` (files or folders) under ``run``'s settings.
@@ -75,52 +116,87 @@ def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | 
 
     Returns
     -------
-    BatchSummary : counts, statuses, verdicts and the stored rows of every file
+    BatchSummary : counts, statuses, verdicts and one row per path (files with the same
+        content share one computed result)
+
+    Raises
+    ------
+    PropgeoError : a path that does not exist, an unusable store or report folder, limits
+        that cannot be applied (each named)
     """
     t0 = time.perf_counter()
     report_dir = Path(report_dir)
-    report_dir.mkdir(parents=True, exist_ok=True)
-    store = Store(db or report_dir / "results.sqlite")
-    settings = run.result_settings()
-    force, progress, timeout, max_memory_mb = run.force, run.progress, run.timeout, run.max_memory_mb
+    _check_run(run, report_dir)
     run_id = uuid.uuid4().hex[:12]
-    files = discover(paths)
-    keys, tasks, hashes, queued = [], [], {}, set()
+    store = Store(db or report_dir / "results.sqlite", run_id)
+    heart = Heartbeat(store)
+    heart.start()
+    try:
+        return _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0)
+    finally:
+        heart.stop()
+        store.release_all()
+        store.close()
+
+
+def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0) -> BatchSummary:
+    settings = run.result_settings()
+    code = code_fingerprint()
+    files, problems = discover_all(paths)
+    path_keys: list[tuple[str, str]] = []
+    tasks, hashes, queued = [], {}, set()
+
+    def bad(path, sha, message):
+        key = result_key(sha, settings, code)
+        store.put(key, sha256=sha, settings=settings, version=code, path=str(path), run_id=run_id,
+                  result={"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": f"{path}: {message}"})
+        path_keys.append((str(path), key))
+
+    for path, why in problems:
+        bad(path, f"not-a-file:{path}", why)
     for f in files:  # over files: hashing decides what is already known
         try:
             sha = file_hash(f)
         except OSError as exc:
-            sha = f"unreadable:{f}"
-            key = result_key(sha, settings, __version__)
-            store.put(key, sha256=sha, settings=settings, version=__version__, path=str(f), run_id=run_id,
-                      result={"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": f"{f}: {exc.strerror or exc}"})
-            keys.append(key)
+            bad(f, f"unreadable:{f}", exc.strerror or str(exc))
             continue
-        key = result_key(sha, settings, __version__)
-        keys.append(key)
+        key = result_key(sha, settings, code)
+        path_keys.append((str(f), key))
         hashes[key] = sha
-        if (force or not store.has(key)) and key not in queued:  # identical copies run once
+        status = store.status(key)
+        stale = status is None or run.force or (run.retry and status in ENVIRONMENT_FAILURES)
+        if stale and key not in queued:  # identical copies run once; every path gets its row
             queued.add(key)
             tasks.append({"id": key, "path": str(f), "settings": settings})
-    bar = Progress(len(tasks), progress)
+    bar = Progress(len(tasks), run.progress)
+    computed: set[str] = set()
 
     def on_result(task, result):
         result["path"] = task["path"]
-        store.put(task["id"], sha256=hashes[task["id"]], settings=settings, version=__version__,
+        store.put(task["id"], sha256=hashes[task["id"]], settings=settings, version=code,
                   path=task["path"], result=result, run_id=run_id)
+        computed.add(task["id"])
         bar.update(result.get("status") == "ok")
 
     if tasks:
         from .pool import run_dask, run_local
 
+        gate = _Gate(store, run.retry)
         if run.scheduler:
-            run_dask(tasks, on_result, address=run.scheduler, timeout=timeout, max_memory_mb=max_memory_mb)
+            run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
+                     gate=gate)
         else:
-            run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=timeout,
-                      max_memory_mb=max_memory_mb, log=report_dir / "workers.log")
-    rows = store.rows(list(dict.fromkeys(keys)))
-    store.close()
-    summary = BatchSummary(len(rows), len(tasks), len(rows) - len(tasks))
+            run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=run.timeout,
+                      max_memory_mb=run.max_memory_mb, log=report_dir / "workers.log", gate=gate)
+    stored = {r["key"]: r for r in store.rows(list(dict.fromkeys(k for _, k in path_keys)))}
+    rows = []
+    for path, key in path_keys:  # one row per path, pointing at the (possibly shared) result
+        if key in stored:
+            r = dict(stored[key], path=path)
+            r["result"] = dict(r["result"], path=path)
+            rows.append(r)
+    summary = BatchSummary(len(rows), sum(1 for _, k in path_keys if k in computed),
+                           sum(1 for _, k in path_keys if k not in computed), code=code)
     for r in rows:
         summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
         summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1
