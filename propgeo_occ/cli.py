@@ -193,12 +193,14 @@ def _batch_command(args) -> int:
             print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
     if args.json:
         print(dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
+                          "copies": summary.copies, "code": summary.code,
                           "statuses": summary.statuses, "verdicts": summary.verdicts,
                           "report": str(summary.report_dir)}, indent=1))
     else:
         print(f"report: {summary.report_dir / 'report.html'} (and report.md, report.json, report.csv; "
               f"store {args.db or summary.report_dir / 'results.sqlite'})")
-        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store) in "
+        copies = f", {summary.copies} identical copies" if summary.copies else ""
+        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store{copies}) in "
               f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
     from .analysis.reports import Verdict
 

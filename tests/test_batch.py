@@ -2,10 +2,12 @@
 store (resume after kill -9, nothing recomputed), mutated files, Dask, the reports."""
 
 import base64
+import csv
 import io
 import json
 import os
 import random
+import re
 import signal
 import sqlite3
 import subprocess
@@ -18,6 +20,7 @@ import numpy as np
 import pytest
 
 from propgeo_occ.batch.discover import discover
+from propgeo_occ.batch.report import solid_rows
 from propgeo_occ.batch.run import run_batch
 from propgeo_occ.settings import BatchSettings
 from propgeo_occ.batch.store import Store
@@ -269,3 +272,96 @@ def test_report_opens_in_a_headless_browser(tmp_path):
     img = np.asarray(Image.open(shot).convert("RGB"))
     blue = np.mean((img[..., 2] > img[..., 0] + 40) & (img[..., 2] > 120))  # plots' bars, shaded parts
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 100 and blue > 0.005
+
+
+HOSTILE_FILE = "<img src=x onerror=alert(1)> & \"q\" 'é' ü"
+HOSTILE_PRODUCT = "<script>alert(1)</script> [x](javascript:y) |*_ & \"q\""
+
+
+def test_reports_neutralise_hostile_names(tmp_path):
+    """File and product names with tags, quotes, ampersands, unicode and formula prefixes reach
+    the page, the Markdown and the CSV as text: no tag, no link, no formula."""
+    d = tmp_path / "in"
+    text = (REF / "box_twin.step").read_text()
+    product = HOSTILE_PRODUCT.replace("'", "''")
+    (d).mkdir()
+    (d / f"{HOSTILE_FILE}.step").write_text(text.replace("'box (build123d twin)'", f"'{product}'"))
+    (d / "=HYPERLINK(1).step").write_text(text.replace("'box (build123d twin)'", "'=HYPERLINK(\"http://x\")'"))
+    (d / "@cmd.step").write_text(text)
+    rep = tmp_path / "rep"
+    s = run_batch([d], BatchSettings(workers=2, **FAST), report_dir=rep)
+    assert s.files == 3 and set(s.verdicts) == {"pass"}
+    names = {r["solid"] for r in solid_rows(s.rows)}
+    assert any(n.startswith(HOSTILE_PRODUCT) for n in names)  # the name read back exactly, quotes and all
+    page = (rep / "report.html").read_text()
+    _Page().feed(page)  # no <script> or <link> element
+    assert "<img src=x" not in page and "<script>alert" not in page
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page and "é" in page and "ü" in page
+    md = (rep / "report.md").read_text()
+    assert "<script" not in md and "<img" not in md
+    assert not re.search(r"(?<!\\)\]\(", md)  # no unescaped link syntax
+    assert "&lt;script&gt;" in md and "\\[x\\]" in md and "'é' ü" in md
+    cells = [c for row in csv.reader(io.StringIO((rep / "report.csv").read_text())) for c in row]
+    assert not any(c.startswith(("=", "+", "@", "\t", "\r")) for c in cells)
+    assert "'=HYPERLINK(1).step" in cells and "'@cmd.step" in cells
+    assert any(c.startswith('\'=HYPERLINK("http://x")') for c in cells)
+    assert any(HOSTILE_FILE in c for c in cells)
+    assert s.code and s.code in md and s.code in page  # the code fingerprint is shown
+
+
+def _one_line_exit_2(capsys, argv, *names):
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("propgeo") and "error:" in err[0], (code, err)
+    assert all(n in err[0] for n in names), err[0]
+    return err[0]
+
+
+def test_environment_problems_are_one_line_exit_2(tmp_path, capsys):
+    """Unusable report folders, stores and limits: exit 2 with one line naming the path or the option."""
+    step = _copy(REF / "box_twin.step", tmp_path / "in" / "box.step")
+    base = ["validate", str(step), "--quiet", "--no-mesh", "--no-thumbnails"]
+    rep = ["--report", str(tmp_path / "rep")]
+    not_a_dir = tmp_path / "plain.txt"
+    not_a_dir.write_text("x")
+    _one_line_exit_2(capsys, base + ["--report", str(not_a_dir / "rep")], str(not_a_dir))
+    _one_line_exit_2(capsys, base + ["--report", "/sys/propgeo-report"], "/sys/propgeo-report")
+    if os.geteuid() != 0:  # root writes through permissions
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        _one_line_exit_2(capsys, base + ["--report", str(ro)], str(ro))
+    text_db = tmp_path / "notes.sqlite"
+    text_db.write_text("these are my notes, not a database\n" * 50)
+    _one_line_exit_2(capsys, base + rep + ["--db", str(text_db)], str(text_db))
+    assert text_db.read_text().startswith("these are my notes")  # untouched
+    good = tmp_path / "good.sqlite"
+    assert main(base + rep + ["--db", str(good)]) == 0
+    capsys.readouterr()
+    truncated = tmp_path / "truncated.sqlite"
+    truncated.write_bytes(good.read_bytes()[:3000])
+    _one_line_exit_2(capsys, base + rep + ["--db", str(truncated)], str(truncated))
+    folder = tmp_path / "a-folder"
+    folder.mkdir()
+    _one_line_exit_2(capsys, base + rep + ["--db", str(folder)], str(folder))
+    for opt, value in (("--timeout", "inf"), ("--timeout", "nan"), ("--timeout", "0"), ("--max-memory", "0"),
+                       ("--max-memory", "-1")):
+        _one_line_exit_2(capsys, base + rep + [opt, value], opt)
+
+
+def test_hard_memory_ulimit_below_max_memory_is_named(tmp_path):
+    import resource
+
+    step = _copy(REF / "box_twin.step", tmp_path / "box.step")
+    hard = 6 << 30
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (hard, hard))
+
+    r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "validate", str(step), "--report", str(tmp_path / "rep"),
+                        "--max-memory", "8000", "--quiet"], capture_output=True, text=True, timeout=120, preexec_fn=limit)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and "--max-memory" in err[0] and "6144" in err[0], r.stderr[-2000:]

@@ -1,6 +1,7 @@
 """The files a batch run covers: files as given, folders searched recursively for *.step and
-*.stp (any case), without following links to folders. Entries with a STEP name that are not regular files (FIFOs, sockets,
-devices, symlink loops, dangling links) are not skipped in silence: each becomes a problem row."""
+*.stp (any case), following links to folders once. Entries that cannot be read are not skipped
+in silence: each becomes a problem row (STEP-named FIFOs, sockets, devices and dangling links;
+symlink loops of any name, and links back into a folder already searched)."""
 
 from __future__ import annotations
 
@@ -31,6 +32,43 @@ def _problem(p: Path) -> str | None:
     return f"not a regular file ({kind})"
 
 
+def _walk(top: Path, files: dict, problems: dict) -> None:
+    """Every STEP file under ``top``: links to folders are followed once; a link back into a
+    folder already searched is a "symlink loop" row, as is any entry that loops on itself."""
+    seen: set[tuple[int, int]] = set()
+    for here, dirs, names in os.walk(top, followlinks=True):
+        st = os.stat(here)
+        if (st.st_dev, st.st_ino) in seen:
+            dirs[:] = []
+            continue
+        seen.add((st.st_dev, st.st_ino))
+        keep = []
+        for d in dirs:
+            link = Path(here) / d
+            dst = os.stat(link)
+            if link.is_symlink() and (dst.st_dev, dst.st_ino) in seen | _ancestors(link):
+                problems[link.absolute()] = f"symlink loop (to {os.readlink(link)}, a folder already searched)"
+            else:
+                keep.append(d)
+        dirs[:] = keep
+        for n in names:
+            f = Path(here) / n
+            why = _problem(f)
+            if why is None:
+                if n.lower().endswith(SUFFIXES):
+                    files[f.resolve()] = None
+            elif why == "symlink loop" or n.lower().endswith(SUFFIXES):
+                problems[f.absolute()] = why
+
+
+def _ancestors(link: Path) -> set[tuple[int, int]]:
+    out = set()
+    for a in link.absolute().parents:
+        st = os.stat(a)
+        out.add((st.st_dev, st.st_ino))
+    return out
+
+
 def discover_all(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
     """(sorted, de-duplicated STEP files, [(path, why it cannot be read)]) under ``paths``; a
     path given that does not exist at all is an error."""
@@ -39,15 +77,7 @@ def discover_all(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
-            found = []
-            for top, dirs, names in os.walk(p, followlinks=False):  # a linked folder is not entered: no loops
-                found += [Path(top) / n for n in names + dirs if n.lower().endswith(SUFFIXES)]
-            for f in sorted(found):
-                why = _problem(f)
-                if why is None:
-                    files[f.resolve()] = None
-                elif why != "not a regular file (folder)":
-                    problems[f.absolute()] = why
+            _walk(p, files, problems)
         elif os.path.lexists(p):
             why = _problem(p)
             if why is None:
@@ -56,7 +86,7 @@ def discover_all(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
                 problems[p.absolute()] = why
         else:
             raise PropgeoError(f"{p}: no such file or folder")
-    return list(files), sorted(problems.items())
+    return sorted(files), sorted(problems.items())
 
 
 def discover(paths) -> list[Path]:

@@ -1,5 +1,5 @@
 """Fault injection for the batch's own tests (never active in a normal run): with
-``PROPGEO_FAULT="crash:NAME,hang:NAME,oom:NAME"`` in its environment, a worker misbehaves on
+``PROPGEO_FAULT="crash:NAME,hang:NAME,oom:NAME,oomsegv:NAME"`` in its environment, a worker misbehaves on
 files whose name contains NAME, to prove that the batch survives it. The task calls
 :func:`inject` only when the variable is set."""
 
@@ -13,7 +13,8 @@ FAULT_ENV = "PROPGEO_FAULT"
 
 
 def inject(path: str, spec: str) -> None:
-    """Crash (SIGSEGV), hang, or run out of memory on ``path`` as ``spec`` says."""
+    """Crash (SIGSEGV), hang, run out of memory (MemoryError), or die by SIGSEGV once memory is
+    exhausted, as OCCT does when an allocation fails deep inside it, on ``path`` as ``spec`` says."""
     for item in filter(None, spec.split(",")):
         kind, _, name = item.partition(":")
         if name and name in os.path.basename(path):
@@ -21,6 +22,15 @@ def inject(path: str, spec: str) -> None:
                 os.kill(os.getpid(), signal.SIGSEGV)
             if kind == "hang":
                 time.sleep(3600)
+            if kind == "oomsegv":
+                import numpy as np
+
+                blocks = []
+                try:
+                    while True:
+                        blocks.append(np.ones(1 << 24))
+                except MemoryError:
+                    os.kill(os.getpid(), signal.SIGSEGV)
             if kind == "oom":
                 import numpy as np
 

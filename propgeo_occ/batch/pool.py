@@ -193,9 +193,16 @@ class Deferred:
         self.lock = threading.Lock()
 
     def take(self, task: dict) -> bool:
-        """True when this run may compute ``task`` now; else it waits here."""
-        if self.gate is None or self.gate.claim(task):
+        """True when this run may compute ``task`` now; False when another run has stored its
+        result meanwhile (dropped) or holds it (it waits here)."""
+        if self.gate is None:
             return True
+        if self.gate.settled(task):
+            return False
+        if self.gate.claim(task):
+            if not self.gate.settled(task):  # finished by the other run just before our claim
+                return True
+            return False
         with self.lock:
             self.waiting.append(task)
         return False
@@ -212,7 +219,8 @@ class Deferred:
                         self.waiting.remove(task)
                     elif self.gate.claim(task):
                         self.waiting.remove(task)
-                        return task
+                        if not self.gate.settled(task):  # not finished by its holder just before our claim
+                            return task
                 if not self.waiting:
                     return None
             time.sleep(self.poll)

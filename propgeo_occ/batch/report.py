@@ -154,11 +154,14 @@ COLUMNS = [("file", "file"), ("solid", "solid"), ("faces", "faces"), ("verdict",
 def _summary_items(summary, srows) -> list[tuple[str, str]]:
     solids = [r for r in srows if r.get("solid")]
     return [("files", str(summary.files)), ("computed this run", str(summary.computed)),
-            ("taken from the store", str(summary.reused)), ("solids", str(len(solids))),
+            ("taken from the store", str(summary.reused)),
+            ("identical copies (one result, a row each)", str(getattr(summary, "copies", 0))),
+            ("solids", str(len(solids))),
             ("file statuses", ", ".join(f"{k} {v}" for k, v in sorted(summary.statuses.items()))),
             ("file verdicts", ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items()))),
             ("solid verdicts", ", ".join(f"{k} {sum(1 for r in solids if r['verdict'] == k)}"
                                          for k in sorted({r["verdict"] for r in solids}))),
+            ("code fingerprint (results are keyed on it)", getattr(summary, "code", "") or "unknown"),
             ("wall time of this run", f"{summary.seconds:.1f} s"),
             ("computation time of the stored results", f"{sum(r['result'].get('seconds') or 0 for r in summary.rows):.1f} s")]
 
@@ -203,7 +206,7 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
 
 
 def markdown_report(srows, summary) -> str:
-    lines = ["# propgeo validation report", ""] + [f"- {k}: {v}" for k, v in _summary_items(summary, srows)]
+    lines = ["# propgeo validation report", ""] + [f"- {k}: {md_escape(v)}" for k, v in _summary_items(summary, srows)]
     lines += ["", "| " + " | ".join(t for _, t in COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for r in srows:
         vals = []
@@ -211,9 +214,30 @@ def markdown_report(srows, summary) -> str:
             v = r.get(k)
             if k == "reason":
                 v = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
-            vals.append(_fmt(v).replace("|", "/")[:200])
+            vals.append(md_escape(_fmt(v)[:200]))
         lines.append("| " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"
+
+
+_MD_SPECIAL = str.maketrans({c: "\\" + c for c in "\\`*_[]|~!#"})
+
+
+def md_escape(text: str) -> str:
+    """A table cell that Markdown renders as the text it is: HTML escaped (no tag from a file or
+    product name reaches the page), Markdown punctuation backslash-escaped, one line."""
+    one_line = " ".join(str(text).split())
+    return html.escape(one_line, quote=False).translate(_MD_SPECIAL)
+
+
+_CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(v):
+    """OWASP's CSV-injection rule: a text cell that a spreadsheet would read as a formula
+    (starting with = + - @ tab or CR) gets a leading apostrophe. Numbers stay numbers."""
+    if isinstance(v, str) and v.startswith(_CSV_FORMULA):
+        return "'" + v
+    return v
 
 
 def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", batch_name: str = "report") -> None:
@@ -231,5 +255,5 @@ def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", ba
     w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore")
     w.writeheader()
     for r in srows:
-        w.writerow({k: (dumps(v, indent=None) if isinstance(v, list) else v) for k, v in r.items()})
+        w.writerow({k: csv_cell(dumps(v, indent=None) if isinstance(v, list) else v) for k, v in r.items()})
     write_atomic(out / f"{batch_name}.csv", buf.getvalue())

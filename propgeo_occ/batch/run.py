@@ -21,6 +21,9 @@ from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, fil
 
 @dataclass
 class BatchSummary:
+    """``files`` paths = ``computed`` (results computed by this run) + ``reused`` (taken from the
+    store) + ``copies`` (paths whose content another path of this run already has)."""
+
     files: int
     computed: int
     reused: int
@@ -30,6 +33,7 @@ class BatchSummary:
     report_dir: Path | None = None
     rows: list = field(default_factory=list)
     code: str = ""  # the code fingerprint the results are keyed on
+    copies: int = 0
 
 
 class Progress:
@@ -91,14 +95,18 @@ class _Gate:
 
     def __init__(self, store: Store, retry: bool):
         self.store, self.retry = store, retry
+        self.since = time.time()  # failures stored after this were found by a run alongside ours: kept
 
     def claim(self, task: dict) -> bool:
         return self.store.claim(task["id"])
 
     def settled(self, task: dict) -> bool:
         """Another run has stored a result we keep."""
-        status = self.store.status(task["id"])
-        return status is not None and not (self.retry and status in ENVIRONMENT_FAILURES)
+        state = self.store.state(task["id"])
+        if state is None:
+            return False
+        status, created = state
+        return not (self.retry and status in ENVIRONMENT_FAILURES and created < self.since)
 
 
 def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | Path, db: str | Path | None = None,
@@ -145,12 +153,14 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
     files, problems = discover_all(paths)
     path_keys: list[tuple[str, str]] = []
     tasks, hashes, queued = [], {}, set()
+    computed: set[str] = set()  # keys whose result this run wrote
 
     def bad(path, sha, message):
         key = result_key(sha, settings, code)
         store.put(key, sha256=sha, settings=settings, version=code, path=str(path), run_id=run_id,
                   result={"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": f"{path}: {message}"})
         path_keys.append((str(path), key))
+        computed.add(key)
 
     for path, why in problems:
         bad(path, f"not-a-file:{path}", why)
@@ -169,7 +179,6 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
             queued.add(key)
             tasks.append({"id": key, "path": str(f), "settings": settings})
     bar = Progress(len(tasks), run.progress)
-    computed: set[str] = set()
 
     def on_result(task, result):
         result["path"] = task["path"]
@@ -195,8 +204,8 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
             r = dict(stored[key], path=path)
             r["result"] = dict(r["result"], path=path)
             rows.append(r)
-    summary = BatchSummary(len(rows), sum(1 for _, k in path_keys if k in computed),
-                           sum(1 for _, k in path_keys if k not in computed), code=code)
+    first = len({k for _, k in path_keys})
+    summary = BatchSummary(len(rows), len(computed), first - len(computed), code=code, copies=len(path_keys) - first)
     for r in rows:
         summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
         summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1

@@ -115,6 +115,12 @@ class Store:
             row = self._db.execute("SELECT status FROM results WHERE key = ?", (key,)).fetchone()
         return row[0] if row else None
 
+    def state(self, key: str) -> tuple[str, float] | None:
+        """(status, created) of ``key``'s row, or None when it has none."""
+        with self._lock:
+            row = self._db.execute("SELECT status, created FROM results WHERE key = ?", (key,)).fetchone()
+        return (row[0], row[1]) if row else None
+
     def has(self, key: str) -> bool:
         return self.status(key) is not None
 
