@@ -244,7 +244,8 @@ def _props_command(args) -> int:
     reports, failures = [], []
     for path in args.files:  # one failure never stops the others
         try:
-            reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine, faces=args.faces))
+            reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine, faces=args.faces,
+                                        progress=True))
         except Exception as exc:  # noqa: BLE001 - each file gets a result or a one-line diagnostic
             msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
             failures.append((path, msg))

@@ -235,3 +235,36 @@ def test_out_of_memory_inside_the_kernel_is_named(tmp_path):
     assert by["oomsegv_me"]["status"] == "out of memory", by["oomsegv_me"]["result"]
     assert "out of memory (at " in by["oomsegv_me"]["result"]["error"] and "MB of 2500 MB" in by["oomsegv_me"]["result"]["error"]
     assert by["crash_me"]["status"] == "crashed" and "SIGSEGV" in by["crash_me"]["result"]["error"]
+
+
+CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+
+
+@pytest.mark.skipif(not (CORPUS / "as1-oc-214.stp").exists(), reason="needs ../shared/corpus")
+def test_props_on_an_assembly_shows_progress_per_solid(tmp_path):
+    """PROPGEO_PROGRESS=1 (or a terminal): each solid, how many are done and an ETA on stderr;
+    stdout stays strict JSON."""
+    env = dict(os.environ, PROPGEO_PROGRESS="1")
+    r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(CORPUS / "as1-oc-214.stp"), "--json",
+                        "--engine", "rim"], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    bodies = json.loads(r.stdout)["solids"]
+    lines = [l for l in r.stderr.splitlines() if "solids of as1-oc-214.stp" in l]
+    assert lines and lines[0].startswith("[") and "0/" in lines[0] and "now " in lines[0]
+    assert f"{len(bodies)}/{len(bodies)} solids" in lines[-1] and "ETA" in " ".join(lines)
+    quiet = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(CORPUS / "as1-oc-214.stp"), "--json",
+                            "--engine", "rim"], capture_output=True, text=True, timeout=300,
+                           env={k: v for k, v in os.environ.items() if k != "PROPGEO_PROGRESS"})
+    assert quiet.returncode == 0 and quiet.stderr == ""  # not a terminal, not asked: silent
+
+
+def test_suite_shows_progress_per_case(capsys, monkeypatch):
+    from propgeo_occ.suite.cases import builtin_cases
+    from propgeo_occ.suite.run import run_suite
+
+    monkeypatch.setenv("PROPGEO_PROGRESS", "1")
+    cases = builtin_cases()[:2]
+    run_suite(None, cases=cases, progress=True)
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("[") and f"0/2 cases" in err[0] and f"now {cases[0].name}" in err[0]
+    assert "2/2 cases" in err[-1]

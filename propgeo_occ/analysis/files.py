@@ -6,12 +6,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..brep import Solid
 from ..errors import NotClosedError, PropgeoError
+from ..progress import Progress
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
 from ..settings import TOL
 from .matching import match_validation
@@ -105,7 +107,7 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
 
 
 def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "all",
-                 model=None, faces: bool = False) -> FileReport:
+                 model=None, faces: bool = False, progress: bool = False) -> FileReport:
     """Everything ``propgeo props`` reports for one file.
 
     Parameters
@@ -116,6 +118,8 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     engine : "rim", "occt" or "all"
     model : the file already read with :func:`~propgeo_occ.occ.load.load_step`
     faces : add the per-face cross-check (RIM vs OCCT at eps 1e-12 and default, with causes)
+    progress : solids done, the one running and an ETA on stderr when it is a terminal
+        (or PROPGEO_PROGRESS=1)
 
     Raises
     ------
@@ -127,13 +131,16 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     model = model or load_step(path, units)
     f = 1.0 / model.unit[1]
     rows = []
+    bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1)
     for body in model.bodies:
+        bar.begin(f"{body.name} ({len(body.faces)} faces)")
         try:
             rep = analyse_body(body, eps=eps, engines=engines, f=f, faces=faces)
         except PropgeoError as exc:
             rep = BodyReport(body.name, body.product, BodyKind(body.kind), BodyStatus.ERROR, faces=len(body.faces),
                              diagnostics=(str(exc),))
         rows.append((body, rep))
+        bar.update(rep.status != BodyStatus.ERROR)
     solids = [r.mass for _, r in rows if r.mass is not None]
     total = combined(solids) if solids else None
     products: dict[str, list] = {}

@@ -4,8 +4,6 @@ isolated workers (local pool or Dask), store each result as it arrives, write th
 from __future__ import annotations
 
 import os
-import sys
-import threading
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -13,6 +11,7 @@ from pathlib import Path
 
 from ..analysis.reports import Verdict
 from ..errors import PropgeoError
+from ..progress import Progress
 from ..settings import BatchSettings
 from .discover import discover_all
 from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, file_hash, result_key
@@ -34,40 +33,6 @@ class BatchSummary:
     rows: list = field(default_factory=list)
     code: str = ""  # the code fingerprint the results are keyed on
     copies: int = 0
-
-
-class Progress:
-    """Files done, failures and an ETA on stderr: a bar on a terminal, a line per tenth else."""
-
-    def __init__(self, total: int, enabled: bool = True):
-        self.total, self.done, self.failed = total, 0, 0
-        self.t0 = time.perf_counter()
-        self.enabled = enabled and total > 0
-        self.tty = progress_wanted()
-        self._lock = threading.Lock()
-        self._last_tenth = -1
-
-    def update(self, ok: bool) -> None:
-        with self._lock:
-            self.done += 1
-            self.failed += 0 if ok else 1
-            if not self.enabled:
-                return
-            el = time.perf_counter() - self.t0
-            eta = el / self.done * (self.total - self.done)
-            bar = "#" * int(30 * self.done / self.total)
-            line = (f"[{bar:30s}] {self.done}/{self.total} files, {self.failed} failed, "
-                    f"elapsed {el:.0f} s, ETA {eta:.0f} s")
-            if self.tty:
-                print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
-            elif self.done * 10 // self.total > self._last_tenth:
-                self._last_tenth = self.done * 10 // self.total
-                print(line, file=sys.stderr, flush=True)
-
-
-def progress_wanted() -> bool:
-    """Progress goes to stderr when it is a terminal (or PROPGEO_PROGRESS=1 asks for it)."""
-    return os.environ.get("PROPGEO_PROGRESS") == "1" or sys.stderr.isatty()
 
 
 def _check_run(run: BatchSettings, report_dir: Path) -> None:
@@ -178,7 +143,7 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
         if stale and key not in queued:  # identical copies run once; every path gets its row
             queued.add(key)
             tasks.append({"id": key, "path": str(f), "settings": settings})
-    bar = Progress(len(tasks), run.progress)
+    bar = Progress(len(tasks), "files", enabled=run.progress, always=True)
 
     def on_result(task, result):
         result["path"] = task["path"]

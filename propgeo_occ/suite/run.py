@@ -131,10 +131,20 @@ def run_suite(
     tolerance: float = TOL.suite,
     cases: list[Case] | None = None,
     export_step: bool = True,
+    progress: bool = False,
 ) -> list[dict]:
-    """Run every case; write ``report.md``, ``report.json`` and ``step/`` into ``report_dir``."""
+    """Run every case; write ``report.md``, ``report.json`` and ``step/`` into ``report_dir``.
+    ``progress``: cases done, the one running and an ETA on stderr when it is a terminal."""
+    from ..progress import Progress
+
     step_dir = Path(report_dir) / "step" if report_dir is not None and export_step else None
-    rows = [run_case(c, eps=eps, step_dir=step_dir, tolerance=tolerance) for c in (cases or builtin_cases())]
+    cases = cases or builtin_cases()
+    bar = Progress(len(cases), "cases", enabled=progress)
+    rows = []
+    for c in cases:
+        bar.begin(c.name)
+        rows.append(run_case(c, eps=eps, step_dir=step_dir, tolerance=tolerance))
+        bar.update(rows[-1].get("verdict") == Verdict.PASS)
     if report_dir is not None:
         header = {
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -179,13 +189,15 @@ def validate_builtin(report_dir: Path | None, run=None, *, tolerance: float = TO
     from dataclasses import replace
 
     from ..batch.run import run_batch
+    from ..progress import progress_wanted
     from ..settings import BatchSettings
     from .report import suite_table
 
     run = run or BatchSettings()
-    rows = run_suite(report_dir, eps=run.eps, tolerance=tolerance)
+    rows = run_suite(report_dir, eps=run.eps, tolerance=tolerance, progress=run.progress)
     batch = None
-    if report_dir is not None:
-        batch = run_batch([Path(report_dir) / "step"], replace(run, progress=False, force=False, scheduler=None, units=None),
+    if report_dir is not None:  # progress only where it is wanted (a terminal): the suite prints its table
+        batch = run_batch([Path(report_dir) / "step"],
+                          replace(run, progress=run.progress and progress_wanted(), force=False, scheduler=None, units=None),
                           report_dir=report_dir, preface=suite_table(rows), batch_name="batch")
     return SuiteRun(rows, tolerance, Path(report_dir) if report_dir is not None else None, batch)
