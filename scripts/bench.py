@@ -49,6 +49,8 @@ MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine m
 HIGH_ORDER = 28  # our own reference: a fixed 28-point rule on every span
 
 
+SOURCE_NOTES = ("closed to ", "its faces point inward")  # notes about the file, not the quadrature
+
 def timed_fresh(solid, repeat: int, **kw):
     """RIM on a fresh copy of ``solid`` every time (its plan built anew): (props, median
     seconds), and the seconds of one more call on the last copy (the kept plan)."""
@@ -227,6 +229,8 @@ def _corpus_file(args) -> list[dict]:
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
                                    "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure),
                                    "loop_gaps": float(rim.error.gaps), "notes": list(rim.notes), "points": rim.n_points,
+                                   "file_precision": float(rim.error.tolerance_area / rim.area),
+                                   "limits": [n for n in rim.notes if not n.startswith(SOURCE_NOTES)],
                                    "vs_refined": worst(rim, fine, size), "refined_covered": _covered(rim, fine, size),
                                    "vs_high_order": worst(rim, high, size)},
                            "rim_cached": {"seconds": t_cached}}}
@@ -388,23 +392,26 @@ def summary(rows: list[dict]) -> list[str]:
                             "inertia are not always converged at 1e-12)"))
         if g == "corpus":
             rims = [r["engines"]["rim"] for r in rs]
-            tight = [e for e in rims if e["closure"] <= 1e-12 and e["loop_gaps"] == 0]
-            over = [e for e in tight if e["estimate"] > 1e-12 or e["notes"]]
+            tight = [e for e in rims if e["closure"] <= 1e-12 and e["loop_gaps"] == 0 and e["file_precision"] <= 1e-12]
+            over = [e for e in tight if e["estimate"] > 1e-12 or e["limits"]]
             lines.append(f"target {g}: RIM error estimate <= 1e-12 (volume, area, centroid, inertia) with no limit hit "
-                         f"on {len(tight) - len(over)} of the {len(tight)} solids that close to round-off (vector area "
-                         f"<= 1e-12 of the area, no gaps between trimming curves); worst of them "
-                         f"{max((e['estimate'] for e in tight), default=0):.1e}")
+                         f"on {len(tight) - len(over)} of the {len(tight)} solids that are exact to round-off (vector area "
+                         f"<= 1e-12 of the area, no gaps between trimming curves, p-curves on their 3D edges to 1e-12 "
+                         f"of the area); worst of them {max((e['estimate'] for e in tight), default=0):.1e}")
             gapped = [e for e in rims if e not in tight]
             if gapped:
-                lines.append(f"{g}: the other {len(gapped)} solids close only to their file's precision; their estimates "
-                             f"carry it (median {statistics.median(e['estimate'] for e in gapped):.1e}, "
-                             f"worst {max(e['estimate'] for e in gapped):.1e})")
+                lines.append(f"{g}: the other {len(gapped)} solids are exact only to their file's precision (area it "
+                             f"leaves undefined: median {statistics.median(e['file_precision'] for e in gapped):.1e} of "
+                             f"the area, worst {max(e['file_precision'] for e in gapped):.1e}); their estimates carry it "
+                             f"(median {statistics.median(e['estimate'] for e in gapped):.1e}, "
+                             f"worst {max(e['estimate'] for e in gapped):.1e}, while RIM vs OCCT 1e-12 is at most "
+                             f"{max(e['error'] for e in gapped):.1e})")
             lines.append(f"{g}: estimate covers the difference to a rule twice as fine (every block bisected once more) "
                          f"on {sum(e['refined_covered'] for e in rims)} of {len(rims)} solids; worst difference "
                          f"{max(e['vs_refined'] for e in rims):.1e}")
             lines.append(f"{g}: RIM vs its own fixed 28-point rule: worst {max(e['vs_high_order'] for e in rims):.1e} "
                          f"({len(rims)} solids)")
-            limited = [r["name"] for r in rs if r["engines"]["rim"]["notes"]]
+            limited = [r["name"] for r in rs if r["engines"]["rim"]["limits"]]
             lines.append(f"{g}: quadrature limits hit (in words, on the result): {len(limited)} solids"
                          + (f" ({', '.join(limited[:5])})" if limited else ""))
             peaks = [r["peak_mb_file"] for r in rs if "peak_mb_file" in r]
