@@ -19,11 +19,12 @@ from .properties import (IntegralResult, MassErrors, MassProperties, SurfaceProp
 from .sections import Section
 from .sections.figure import PlaneFigure
 from .sections.properties import SectionProperties, section_properties
-from .settings import TOL, BatchSettings, Tolerances
+from .settings import TOL, BatchSettings, CompareSettings, Tolerances
 from .solids import extrude, revolve
 from .version import __version__
 
 if TYPE_CHECKING:
+    from .compare.pairs import Comparison
     from .occ.load import StepModel
 
 
@@ -48,8 +49,17 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
 
     return _load(path, units)
 
+
+def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
+    """Compare model A with model B (paths or :class:`StepModel`): bodies matched by name or by
+    their invariants, RIM properties and their differences against both estimates, geometric
+    deviation both ways, face-level findings. See :func:`propgeo_occ.compare.pairs.compare`."""
+    from .compare.pairs import compare as _compare
+
+    return _compare(a, b, settings)
+
 __all__ = [
-    "TOL", "BatchSettings", "GeometryError", "IntegralResult", "InwardOrientedError", "MassErrors", "MassProperties",
+    "TOL", "BatchSettings", "CompareSettings", "compare", "GeometryError", "IntegralResult", "InwardOrientedError", "MassErrors", "MassProperties",
     "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
     "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
     "extrude", "integrate", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",

@@ -318,7 +318,7 @@ def _face_check_lines(b, u: str) -> list[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .settings import TOL, BatchSettings
+    from .settings import TOL, BatchSettings, CompareSettings
     from .version import __version__
 
     batch = BatchSettings()
@@ -391,7 +391,84 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--tolerance", type=_number("positive"), default=TOL.suite,
                    help=f"built-in suite: largest relative error of the RIM against a closed form (default {TOL.suite:g})")
     v.add_argument("--json", action="store_true", help="print JSON instead of the table (null = not computed)")
+    cmp_ = CompareSettings()
+    c = sub.add_parser("compare", help="compare two STEP files (a translation against its original), or two folders of them")
+    c.add_argument("a", metavar="A", help="the original: a STEP file, or a folder (paired with B's files by relative path)")
+    c.add_argument("b", metavar="B", nargs="?", help="the translation: a STEP file or a folder")
+    c.add_argument("--manifest", metavar="PAIRS.csv", default=None,
+                   help="explicit pairs: a CSV with columns a,b (paths relative to the manifest's folder or absolute)")
+    c.add_argument("--json", action="store_true", help="print JSON instead of the text")
+    c.add_argument("--report", metavar="DIR", default=None, help="write compare.html, compare.json and compare.txt there")
+    c.add_argument("--units", choices=units, default=None, help="unit of the results (default: A's)")
+    c.add_argument("--tolerance", type=_number("positive"), default=cmp_.properties,
+                   help=f"relative difference of volume, area, centroid, inertia still within tolerance (default {cmp_.properties:g})")
+    c.add_argument("--deviation", type=_number("positive"), default=cmp_.deviation,
+                   help=f"geometric deviation still within tolerance, relative to the body's size (default {cmp_.deviation:g})")
+    c.add_argument("--match", type=_number("positive"), default=cmp_.match,
+                   help=f"largest normalised invariant difference of two matched bodies (default {cmp_.match:g})")
+    c.add_argument("--budget", type=_number("positive"), default=cmp_.budget,
+                   help=f"seconds of deviation sampling per body pair and direction (default {cmp_.budget:g})")
+    c.add_argument("--no-pictures", action="store_true", help="no thumbnails or deviation picture in the HTML report")
+    c.add_argument("--db", default=None, help="folders: results store (default DIR/results.sqlite)")
+    c.add_argument("--workers", type=_number("count"), default=batch.workers, help="folders: worker processes")
+    c.add_argument("--timeout", type=_number("positive"), default=batch.timeout, help="folders: seconds per pair")
+    c.add_argument("--max-memory", type=_number("megabytes"), default=batch.max_memory_mb, metavar="MB",
+                   help="folders: memory limit per worker")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS", help="folders: run on a Dask distributed cluster")
+    c.add_argument("--force", action="store_true", help="folders: recompute pairs already in the store")
+    c.add_argument("--quiet", action="store_true", help="folders: no progress")
     return p
+
+
+def _compare_settings(args):
+    from .settings import CompareSettings
+
+    return CompareSettings(properties=args.tolerance, deviation=args.deviation, match=args.match, budget=args.budget,
+                           units=args.units)
+
+
+def _compare_command(args) -> int:
+    from .errors import PropgeoError
+
+    if args.manifest or Path(args.a).is_dir():
+        return _compare_collection(args)
+    if args.b is None:
+        raise PropgeoError("compare: give two STEP files (A B), two folders, or --manifest PAIRS.csv")
+    from .compare.pairs import compare
+    from .compare.report import comparison_dict, comparison_text, write_comparison
+
+    for x in (args.a, args.b):
+        if not Path(x).is_file():
+            raise PropgeoError(f"{x}: no such file" if not Path(x).exists() else f"{x}: not a STEP file but a folder")
+    result = compare(args.a, args.b, _compare_settings(args))
+    if args.report:
+        write_comparison(result, Path(args.report), pictures=not args.no_pictures)
+    print(dumps(comparison_dict(result)) if args.json else comparison_text(result))
+    return EXIT_FAIL if result.verdict.is_failure else EXIT_OK
+
+
+def _compare_collection(args) -> int:
+    from .batch.compare_run import pairs_of, run_compare_batch
+    from .settings import BatchSettings
+
+    pairs, unpaired = pairs_of(args.a, args.b, args.manifest)
+    run = BatchSettings(workers=args.workers, timeout=args.timeout, max_memory_mb=args.max_memory, force=args.force,
+                        scheduler=args.scheduler, progress=not args.quiet, units=args.units)
+    report = Path(args.report or "propgeo-compare")
+    summary = run_compare_batch(pairs, unpaired, run, _compare_settings(args), report_dir=report, db=args.db)
+    for row in summary.rows:
+        if row["status"] != "ok":
+            print(f"propgeo: error: {row['path']}: {row['status']}: {row['result'].get('error', '')}", file=sys.stderr)
+    if args.json:
+        print(dumps({"pairs": summary.files, "computed": summary.computed, "reused": summary.reused,
+                     "verdicts": summary.verdicts, "unpaired": [str(u) for u in unpaired], "report": str(report)}))
+    else:
+        print(f"report: {report / 'compare.html'} (and compare.json, compare.csv)")
+        print(f"{summary.files} pairs ({summary.computed} computed, {summary.reused} from the store), "
+              f"{len(unpaired)} files without a partner: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
+    if any(r["status"] == "bad input" for r in summary.rows):
+        return EXIT_BAD_INPUT
+    return EXIT_FAIL if unpaired or any(r["verdict"] != "pass" for r in summary.rows) else EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -406,6 +483,8 @@ def main(argv: list[str] | None = None) -> int:
             code = _props_command(args)
         elif args.command == "section":
             code = _section_command(args)
+        elif args.command == "compare":
+            code = _compare_command(args)
         else:
             code = _validate_command(args)
         sys.stdout.flush()  # a reader that went away (``| head``) is met here, not at exit

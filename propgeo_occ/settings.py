@@ -90,6 +90,35 @@ class Tolerances:
 
 TOL = Tolerances()
 
+@dataclass(frozen=True, slots=True)
+class CompareSettings:
+    """What ``propgeo compare`` / :func:`propgeo_occ.compare` call the same.
+
+    Attributes
+    ----------
+    properties : largest relative difference of volume, area, centroid (to the body's size) and
+        inertia (to its largest entry) between matched bodies that is still "within tolerance".
+        Differences inside what the two results' own error estimates allow (quadrature and the
+        files' closure gaps and edge tolerances) are "equal within the files' own precision",
+        whatever this is.
+    deviation : largest geometric deviation (distance between the two bodies' surfaces, both
+        ways), relative to the body's box diagonal, still "within tolerance" (1e-6: 0.1 µm on a
+        100 mm part; a translation that approximates surfaces to a modelling tolerance of 1e-3 mm
+        shows as a deviation of that size).
+    match : largest normalised difference of invariants (volume, area, principal moments,
+        centroid to the assembly's size) for two bodies to be matched at all.
+    budget : seconds of deviation sampling per body pair and direction (faces not reached are
+        listed as not sampled).
+    units : unit of the results (default: A's).
+    """
+
+    properties: float = 1e-6
+    deviation: float = 1e-6
+    match: float = 0.05
+    budget: float = 60.0
+    units: str | None = None
+
+
 # length units by name: millimetres per unit (OCCT works in mm)
 LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
 

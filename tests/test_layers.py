@@ -19,6 +19,7 @@ LAYERS = [
     {"stepfile"},
     {"occ"},
     {"analysis"},
+    {"compare"},
     {"batch"},
     {"suite"},
     {"testing"},

@@ -4,22 +4,18 @@ never raises: a bad file is a result with status "bad input", an unexpected erro
 
 from __future__ import annotations
 
-import base64
-import io
 import math
 import os
 import time
 import traceback
 
-import numpy as np
 
 from ..analysis.reports import BodyReport, BodyStatus, ValidationMatch, ValueVerdict, Verdict
 from ..settings import TOL
+from ..occ.pictures import thumbnail
 from .faults import FAULT_ENV
 
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
-THUMB_PX = (200, 150)
-MAX_THUMB_TRIANGLES = 20000
 
 
 def _mesh_check(body, rim: dict | None, size: float, f: float) -> list[dict]:
@@ -34,45 +30,6 @@ def _mesh_check(body, rim: dict | None, size: float, f: float) -> list[dict]:
             row["area_rel_diff"] = abs(m["area"] * f**2 - rim["area"]) / abs(rim["area"])
         out.append(row)
     return out
-
-
-def thumbnail(shapes, size: float) -> str:
-    """A small shaded picture of the shapes (PNG, base64) from a coarse tessellation."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    from ..occ.mesh import tessellate
-
-    tris = []
-    for shape in shapes:
-        v, t = tessellate(shape, 5e-3 * size)
-        if len(t):
-            tris.append(v[t])
-    fig = plt.figure(figsize=(THUMB_PX[0] / 50, THUMB_PX[1] / 50), dpi=50)
-    try:
-        ax = fig.add_subplot(projection="3d")
-        ax.set_axis_off()
-        if tris:
-            tri = np.concatenate(tris)
-            if len(tri) > MAX_THUMB_TRIANGLES:
-                tri = tri[:: math.ceil(len(tri) / MAX_THUMB_TRIANGLES)]
-            n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-            shade = 0.35 + 0.65 * np.abs(n @ np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8]))
-            ax.add_collection3d(Poly3DCollection(tri, facecolors=np.outer(shade, [0.35, 0.55, 0.8]), edgecolors="none"))
-            lo, hi = tri.reshape(-1, 3).min(0), tri.reshape(-1, 3).max(0)
-            c, r = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) or 1.0
-            ax.set_xlim(c[0] - r, c[0] + r)
-            ax.set_ylim(c[1] - r, c[1] + r)
-            ax.set_zlim(c[2] - r, c[2] + r)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=50, transparent=False)
-    finally:
-        plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
 
 
 FACE_CHECK_FROM = 1e-10  # a body whose RIM and OCCT areas differ by more gets the per-face cross-check
@@ -135,8 +92,31 @@ def file_value_verdict(v: ValidationMatch, single_body: bool) -> ValueVerdict:
     return ValueVerdict.EXPLAINED if v.explained else ValueVerdict.DIFFERS
 
 
+def process_task(task: dict) -> dict:
+    """A worker's task: one file to validate, or (with ``other``) a pair to compare."""
+    if task.get("other"):
+        return _guarded(task["path"], lambda: compare_pair(task["path"], task["other"], task["settings"]))
+    return process_file(task["path"], task["settings"])
+
+
+def compare_pair(a: str, b: str, settings: dict) -> dict:
+    """The result record of comparing A with B (``settings["compare"]``: CompareSettings fields)."""
+    from ..compare.pairs import compare
+    from ..compare.report import comparison_dict
+    from ..settings import CompareSettings
+
+    c = compare(a, b, CompareSettings(**settings.get("compare", {})))
+    verdict = Verdict.DIFFERS if c.verdict.is_failure else Verdict.PASS
+    return {"status": "ok", "verdict": str(verdict), "comparison": comparison_dict(c)}
+
+
 def process_file(path: str, settings: dict) -> dict:
     """The result record of one file (JSON-ready: the store and the reports read it)."""
+    return _guarded(path, lambda: _validate_file(path, settings))
+
+
+def _guarded(path: str, work) -> dict:
+    """``work()``'s record, or the record of how it failed; never raises; with its seconds."""
     from ..errors import PropgeoError
 
     t0 = time.perf_counter()
@@ -145,45 +125,7 @@ def process_file(path: str, settings: dict) -> dict:
             from .faults import inject
 
             inject(path, os.environ[FAULT_ENV])
-        from ..analysis.files import analyse_step
-        from ..occ.load import load_step
-
-        model = load_step(path, settings.get("units"))
-        report = analyse_step(path, eps=settings.get("eps", TOL.occt_eps), model=model)
-        f = 1.0 / model.unit[1]
-        data = report.to_dict()
-        sizes, verdicts = [], set()
-        for body, rep, entry in zip(model.bodies, report.bodies, data["solids"]):
-            verdict, reason, again = solid_verdict(rep, body, f)
-            verdicts.add(verdict)
-            entry["verdict"], entry["reason"] = str(verdict), reason
-            if again is not None:
-                entry["comparison"]["occt_1e-12"] = again
-            area_diff = (entry.get("comparison") or {}).get("occt_adaptive", {}).get("area", 0.0)
-            if rep.rim is not None and (again is not None or area_diff > FACE_CHECK_FROM):
-                from ..analysis.faces import face_checks
-
-                flagged = [c.scaled(f) for c in face_checks(body) if c.cause]
-                entry["face_checks"] = [c.to_dict() for c in flagged]
-            size = rep.size / f
-            sizes.append(size)
-            if settings.get("mesh", True) and size > 0 and rep.status is BodyStatus.OK:
-                try:
-                    entry["mesh"] = _mesh_check(body, entry.get("rim"), size, f)
-                except Exception as exc:  # noqa: BLE001 - a mesh failure is itself a finding
-                    entry["mesh"] = [{"error": f"{type(exc).__name__}: {exc}"}]
-        single = sum(1 for b in report.bodies if b.rim is not None) == 1
-        for v, entry in zip(report.validation, data["validation_properties"]):
-            entry["verdict"] = str(file_value_verdict(v, single))
-        if any(e["verdict"] == ValueVerdict.DIFFERS for e in data["validation_properties"]):
-            verdicts.add(Verdict.FILE_DIFFERS)
-        out = {"status": "ok", "verdict": str(Verdict.worst(verdicts)), "report": data,
-               "faces": sum(b.faces for b in report.bodies)}
-        if settings.get("thumbnails", True) and sizes and max(sizes) > 0:
-            try:
-                out["thumbnail"] = thumbnail([b.shape for b in model.bodies], max(sizes))
-            except Exception as exc:  # noqa: BLE001
-                out["thumbnail_error"] = f"{type(exc).__name__}: {exc}"
+        out = work()
     except PropgeoError as exc:
         out = {"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": str(exc)}
     except MemoryError:
@@ -193,4 +135,48 @@ def process_file(path: str, settings: dict) -> dict:
         out = {"status": "failed", "verdict": str(Verdict.FAILED), "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(limit=8)}
     out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _validate_file(path: str, settings: dict) -> dict:
+    """Everything the batch records for one file (may raise: see :func:`_guarded`)."""
+    from ..analysis.files import analyse_step
+    from ..occ.load import load_step
+
+    model = load_step(path, settings.get("units"))
+    report = analyse_step(path, eps=settings.get("eps", TOL.occt_eps), model=model)
+    f = 1.0 / model.unit[1]
+    data = report.to_dict()
+    sizes, verdicts = [], set()
+    for body, rep, entry in zip(model.bodies, report.bodies, data["solids"]):
+        verdict, reason, again = solid_verdict(rep, body, f)
+        verdicts.add(verdict)
+        entry["verdict"], entry["reason"] = str(verdict), reason
+        if again is not None:
+            entry["comparison"]["occt_1e-12"] = again
+        area_diff = (entry.get("comparison") or {}).get("occt_adaptive", {}).get("area", 0.0)
+        if rep.rim is not None and (again is not None or area_diff > FACE_CHECK_FROM):
+            from ..analysis.faces import face_checks
+
+            flagged = [c.scaled(f) for c in face_checks(body) if c.cause]
+            entry["face_checks"] = [c.to_dict() for c in flagged]
+        size = rep.size / f
+        sizes.append(size)
+        if settings.get("mesh", True) and size > 0 and rep.status is BodyStatus.OK:
+            try:
+                entry["mesh"] = _mesh_check(body, entry.get("rim"), size, f)
+            except Exception as exc:  # noqa: BLE001 - a mesh failure is itself a finding
+                entry["mesh"] = [{"error": f"{type(exc).__name__}: {exc}"}]
+    single = sum(1 for b in report.bodies if b.rim is not None) == 1
+    for v, entry in zip(report.validation, data["validation_properties"]):
+        entry["verdict"] = str(file_value_verdict(v, single))
+    if any(e["verdict"] == ValueVerdict.DIFFERS for e in data["validation_properties"]):
+        verdicts.add(Verdict.FILE_DIFFERS)
+    out = {"status": "ok", "verdict": str(Verdict.worst(verdicts)), "report": data,
+           "faces": sum(b.faces for b in report.bodies)}
+    if settings.get("thumbnails", True) and sizes and max(sizes) > 0:
+        try:
+            out["thumbnail"] = thumbnail([b.shape for b in model.bodies], max(sizes))
+        except Exception as exc:  # noqa: BLE001
+            out["thumbnail_error"] = f"{type(exc).__name__}: {exc}"
     return out

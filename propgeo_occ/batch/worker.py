@@ -60,7 +60,7 @@ def main() -> int:
     os.dup2(2, 1)  # anything printed to stdout (OCCT messages) lands in the log
     dog = Watchdog(os.getppid())
     dog.start()
-    from .task import process_file
+    from .task import process_task
 
     for line in sys.stdin:
         if not line.strip():
@@ -69,7 +69,7 @@ def main() -> int:
         timeout = task.get("timeout")
         _cpu_limit(timeout)
         dog.deadline = time.monotonic() + MARGIN * timeout + GRACE if timeout else None
-        result = process_file(task["path"], task["settings"])
+        result = process_task(task)
         dog.deadline = None
         out.write(dumps({"id": task["id"], "result": result}, indent=None) + "\n")
         out.flush()

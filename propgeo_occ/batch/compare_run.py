@@ -1,0 +1,161 @@
+"""``propgeo compare DIR_A DIR_B`` (or ``--manifest pairs.csv``): every pair one isolated task
+through the batch machinery (the store keyed on both files' contents, the settings and the
+code; workers with time and memory limits; leases; resume; Dask), then a collection report
+(compare.html / .json / .csv, atomically)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import html
+import io
+import os
+import time
+import uuid
+from pathlib import Path
+
+from ..analysis.reports import Verdict
+from ..errors import PropgeoError
+from ..io import dumps, write_atomic
+from ..progress import Progress
+from ..settings import BatchSettings, CompareSettings
+from .discover import discover_all
+from .report import csv_cell
+from .run import BatchSummary, _check_run, _Gate
+from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, file_hash, result_key
+
+
+def pairs_of(a, b, manifest=None) -> tuple[list[tuple[Path, Path]], list[Path]]:
+    """(pairs, files without a partner): from a manifest (CSV, columns a,b; relative paths are
+    relative to the manifest's folder), or by relative path (case-insensitive) under two folders."""
+    if manifest:
+        m = Path(manifest)
+        try:
+            rows = list(csv.reader(io.StringIO(m.read_text())))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise PropgeoError(f"--manifest {m}: cannot be read ({getattr(exc, 'strerror', None) or exc})") from None
+        if rows and [c.strip().lower() for c in rows[0][:2]] == ["a", "b"]:
+            rows = rows[1:]
+        pairs = []
+        for k, row in enumerate(rows, start=2):
+            if not any(c.strip() for c in row):
+                continue
+            if len(row) < 2:
+                raise PropgeoError(f"--manifest {m}, line {k}: needs two paths (a,b)")
+            pa, pb = (Path(c.strip()) if Path(c.strip()).is_absolute() else m.parent / c.strip() for c in row[:2])
+            pairs.append((pa, pb))
+        return pairs, []
+    da, db = Path(a), Path(b) if b else None
+    if db is None or not db.is_dir():
+        raise PropgeoError(f"{b}: not a folder (compare a folder with a folder, or give --manifest)")
+    fa, pa_ = discover_all([da])
+    fb, pb_ = discover_all([db])
+    rel_a = {str(f.relative_to(da.resolve())).lower(): f for f in fa}
+    rel_b = {str(f.relative_to(db.resolve())).lower(): f for f in fb}
+    pairs = [(rel_a[k], rel_b[k]) for k in sorted(rel_a) if k in rel_b]
+    unpaired = [rel_a[k] for k in sorted(rel_a) if k not in rel_b] + [rel_b[k] for k in sorted(rel_b) if k not in rel_a]
+    return pairs, unpaired + [p for p, _ in pa_ + pb_]
+
+
+def run_compare_batch(pairs, unpaired, run: BatchSettings, cmp: CompareSettings, *, report_dir, db=None) -> BatchSummary:
+    """Compare every pair as an isolated task; one row per pair (status, verdict, the comparison)."""
+    t0 = time.perf_counter()
+    report_dir = Path(report_dir)
+    _check_run(run, report_dir)
+    store = Store(db or report_dir / "results.sqlite", uuid.uuid4().hex[:12])
+    heart = Heartbeat(store)
+    heart.start()
+    try:
+        settings = {"compare": dataclasses.asdict(cmp)}
+        code = code_fingerprint()
+        keys, tasks, computed, hashes = [], [], set(), {}
+        for a, b in pairs:
+            label = f"{a} ↔ {b}"
+            try:
+                sha = f"{file_hash(a)}:{file_hash(b)}"
+            except OSError as exc:
+                key = result_key(f"unreadable:{label}", settings, code)
+                store.put(key, sha256="", settings=settings, version=code, path=label, run_id=store.run_id,
+                          result={"status": "bad input", "verdict": str(Verdict.BAD_INPUT),
+                                  "error": f"{exc.filename}: {exc.strerror or exc}"})
+                keys.append(key)
+                computed.add(key)
+                continue
+            key = result_key(sha, settings, code)
+            keys.append(key)
+            hashes[key] = sha
+            status = store.status(key)
+            if (status is None or run.force or (run.retry and status in ENVIRONMENT_FAILURES)) and key not in {t["id"] for t in tasks}:
+                tasks.append({"id": key, "path": str(a), "other": str(b), "settings": settings, "label": label})
+        bar = Progress(len(tasks), "pairs", enabled=run.progress, always=True)
+
+        def on_result(task, result):
+            store.put(task["id"], sha256=hashes[task["id"]], settings=settings, version=code, path=task["label"],
+                      result=result, run_id=store.run_id)
+            computed.add(task["id"])
+            bar.update(result.get("status") == "ok")
+
+        if tasks:
+            from .pool import run_dask, run_local
+
+            gate = _Gate(store, run.retry)
+            if run.scheduler:
+                run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
+                         gate=gate)
+            else:
+                run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=run.timeout,
+                          max_memory_mb=run.max_memory_mb, log=report_dir / "workers.log", gate=gate)
+        stored = {r["key"]: r for r in store.rows(list(dict.fromkeys(keys)))}
+        rows = [dict(stored[k], path=f"{a} ↔ {b}") for k, (a, b) in zip(keys, pairs) if k in stored]
+    finally:
+        heart.stop()
+        store.release_all()
+        store.close()
+    summary = BatchSummary(len(rows), len(computed), len(set(keys)) - len(computed), code=code,
+                           copies=len(keys) - len(set(keys)))
+    for r in rows:
+        summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
+        summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1
+    summary.rows, summary.report_dir, summary.seconds = rows, report_dir, time.perf_counter() - t0
+    write_collection_reports(rows, unpaired, summary, report_dir)
+    return summary
+
+
+def _row(r: dict) -> dict:
+    c = r["result"].get("comparison") or {}
+    pairs = c.get("pairs", [])
+    worst = max((d["relative"] for p in pairs for d in p["differences"].values()), default=None)
+    return {"pair": r["path"], "status": r["status"], "verdict": r["verdict"], "detail": c.get("verdict", r["result"].get("error", "")),
+            "bodies": len(pairs), "unmatched": len(c.get("unmatched", [])), "scale": c.get("scale"),
+            "worst_property_difference": worst,
+            "max_deviation": max((p["deviation"]["hausdorff"] for p in pairs), default=None),
+            "unit": c.get("unit", "")}
+
+
+def write_collection_reports(rows, unpaired, summary: BatchSummary, out: Path) -> None:
+    flat = [_row(r) for r in rows]
+    head = {"pairs": summary.files, "computed": summary.computed, "reused": summary.reused, "verdicts": summary.verdicts,
+            "code": summary.code, "unpaired": [str(u) for u in unpaired]}
+    write_atomic(out / "compare.json", dumps({"summary": head, "pairs": [dict(f, comparison=r["result"].get("comparison"))
+                                                                         for f, r in zip(flat, rows)]}))
+    buf = io.StringIO()
+    keys = list(_row({"path": "", "status": "", "verdict": "", "result": {}}))
+    w = csv.DictWriter(buf, fieldnames=keys)
+    w.writeheader()
+    for f in flat:
+        w.writerow({k: csv_cell(v) for k, v in f.items()})
+    write_atomic(out / "compare.csv", buf.getvalue())
+    e = html.escape
+    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>propgeo compare</title><style>"
+         "body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:12px}"
+         "td,th{border:1px solid #ccc;padding:3px 6px}th{background:#f0f0f0}.bad{background:#fddbc7}</style></head><body>",
+         "<h1>propgeo compare: collection</h1><p>" + e(", ".join(f"{k}: {v}" for k, v in head.items() if k != "unpaired"))
+         + "</p><table id='pairs'><tr>" + "".join(f"<th>{e(k)}</th>" for k in keys) + "</tr>"]
+    for f in flat:
+        bad = " class='bad'" if f["verdict"] != "pass" else ""
+        h.append(f"<tr{bad}>" + "".join(f"<td>{e('' if f[k] is None else str(f[k]))}</td>" for k in keys) + "</tr>")
+    h.append("</table>")
+    if unpaired:
+        h.append("<h2>Without a partner</h2><ul>" + "".join(f"<li>{e(str(u))}</li>" for u in unpaired) + "</ul>")
+    h.append("</body></html>")
+    write_atomic(out / "compare.html", "\n".join(h))

@@ -1,0 +1,188 @@
+"""propgeo compare: pairs whose true difference is known (moved, scaled, a fillet removed,
+faces converted to B-splines, an assembly missing an instance), a file against itself, the
+corpus's three writers of as1, bad input, and folders through the batch machinery."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from propgeo_occ.cli import main
+from propgeo_occ.compare.pairs import PairVerdict, compare
+from propgeo_occ.settings import CompareSettings
+
+CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+FAST = CompareSettings(budget=30)
+
+
+@pytest.fixture(scope="module")
+def parts(tmp_path_factory):
+    """A filleted box and its variants, written as STEP by build123d."""
+    from build123d import Box, Compound, Pos, Shape, export_step, fillet, scale
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+
+    d = tmp_path_factory.mktemp("parts")
+    full = fillet(Box(10, 20, 30).edges(), 2)
+    out = {"a": full, "moved": Pos(1e-3, 0, 0) * full, "scaled": scale(full, 1 + 1e-6),
+           "less": fillet(Box(10, 20, 30).edges()[1:], 2),
+           "nurbs": Shape(BRepBuilderAPI_NurbsConvert(full.wrapped, True).Shape()),
+           "three": Compound(children=[Pos(40 * k, 0, 0) * full for k in range(3)]),
+           "two": Compound(children=[Pos(40 * k, 0, 0) * full for k in (0, 2)])}
+    paths = {}
+    for name, shape in out.items():
+        paths[name] = d / f"{name}.step"
+        export_step(shape, str(paths[name]))
+    return paths
+
+
+def _diff(pair, q):
+    return next(d for d in pair.differences if d.quantity == q)
+
+
+def test_a_file_against_itself_is_an_exact_match(parts):
+    c = compare(parts["a"], parts["a"], FAST)
+    (p,) = c.pairs
+    assert c.verdict is PairVerdict.EQUAL and not c.unmatched and c.matched_by == "name"
+    assert all(d.relative == 0.0 for d in p.differences)
+    assert p.hausdorff == 0.0 and p.deviation_ab.rms == 0.0 and p.deviation_ba.rms == 0.0
+    assert p.faces.types_a == p.faces.types_b and not (p.faces.changed or p.faces.missing_in_b or p.faces.missing_in_a)
+
+
+def test_moved_by_1e_3(parts):
+    (p,) = compare(parts["a"], parts["moved"], FAST).pairs
+    assert p.hausdorff == pytest.approx(1e-3, rel=1e-9)  # the faces across x moved by exactly that
+    assert _diff(p, "volume").relative < 1e-13 and _diff(p, "area").relative < 1e-13
+    size = math.dist((0, 0, 0), (10, 20, 30))
+    assert _diff(p, "centroid").relative * size == pytest.approx(1e-3, rel=1e-3)
+    assert p.verdict is PairVerdict.DIFFERS
+    # RMS as a surface integral: only the two x faces (and part of the blends) are off by 1e-3
+    assert 0 < p.deviation_ab.rms < 1e-3
+
+
+def test_scaled_by_1_plus_1e_6(parts):
+    (p,) = compare(parts["a"], parts["scaled"], FAST).pairs
+    assert _diff(p, "volume").relative == pytest.approx(3e-6, rel=1e-3)
+    assert _diff(p, "area").relative == pytest.approx(2e-6, rel=1e-3)
+    far = math.dist((0, 0, 0), (5, 10, 15))  # the box is centred on the origin: its corners move most
+    assert 0.5e-6 * far < p.hausdorff <= 1e-6 * far * (1 + 1e-6)
+    assert p.verdict is PairVerdict.DIFFERS
+    loose = compare(parts["a"], parts["scaled"], CompareSettings(properties=1e-5, deviation=1e-5, budget=30)).pairs[0]
+    assert loose.verdict is PairVerdict.WITHIN
+
+
+def test_one_fillet_removed(parts):
+    (p,) = compare(parts["a"], parts["less"], FAST).pairs
+    r, length = 2.0, 10 - 2 * 2.0  # the removed fillet's radius and straight length (plus its corners)
+    dv = _diff(p, "volume").relative * p.props_a.volume
+    assert dv > (1 - math.pi / 4) * r * r * length  # at least the straight part of the fillet
+    assert p.hausdorff == pytest.approx(r * (math.sqrt(2) - 1), rel=1e-3)  # the sharp edge's distance to the round
+    assert len(p.faces.missing_in_b) >= 1  # the fillet face has no counterpart
+    assert p.faces.types_a["cylinder"] == p.faces.types_b["cylinder"] + 1
+    assert p.verdict is PairVerdict.DIFFERS
+
+
+def test_faces_converted_to_bsplines(parts):
+    (p,) = compare(parts["a"], parts["nurbs"], FAST).pairs
+    assert p.verdict is not PairVerdict.DIFFERS
+    assert p.hausdorff < 1e-10 and max(d.relative for d in p.differences) < 1e-12
+    assert len(p.faces.changed) == 26 and {t for _, t, _, _ in p.faces.changed} >= {"plane", "cylinder"}
+    assert p.faces.types_b == {"bspline": 26}
+
+
+def test_assembly_with_an_instance_missing(parts):
+    c = compare(parts["three"], parts["two"], FAST)
+    assert len(c.pairs) == 2 and all(p.verdict is PairVerdict.EQUAL for p in c.pairs)
+    (gone,) = c.unmatched
+    assert gone.side == "A" and c.verdict is PairVerdict.DIFFERS
+    # the one missing is the middle instance (x = 40): matched by placement, not by order
+    kept = sorted(round(float(p.props_a.centroid[0])) for p in c.pairs)
+    assert kept == [0, 80]
+
+
+def test_cli_text_json_report_and_exit_codes(parts, tmp_path, capsys):
+    assert main(["compare", str(parts["a"]), str(parts["nurbs"]), "--json", "--report", str(tmp_path / "r")]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["pairs"][0]["faces"]["changed"] and data["verdict"] != "differs"
+    for name in ("compare.html", "compare.json", "compare.txt"):
+        assert (tmp_path / "r" / name).stat().st_size > 0
+    page = (tmp_path / "r" / "compare.html").read_text()
+    assert page.count("data:image/png;base64,") >= 2  # both parts side by side
+    assert main(["compare", str(parts["a"]), str(parts["moved"])]) == 1
+    out = capsys.readouterr().out
+    assert "deviation: max 0.001 mm" in out and "differs" in out
+
+
+@pytest.mark.parametrize("args, names", [
+    (["missing.step", "other.step"], "missing.step"),
+    (["{a}", "{garbage}"], "garbage.step"),
+    (["{a}"], "two STEP files"),
+    (["{a}", "{a}", "--tolerance", "nan"], "--tolerance"),
+])
+def test_bad_input_is_one_line_exit_2(parts, tmp_path, args, names):
+    garbage = tmp_path / "garbage.step"
+    garbage.write_text("not a step file\n")
+    argv = [x.format(a=parts["a"], garbage=garbage) for x in args]
+    r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "compare", *argv], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and "error" in err[0] and names in err[0], r.stderr
+
+
+def test_folders_pair_by_relative_path_through_the_batch(parts, tmp_path, capsys):
+    da, db = tmp_path / "A", tmp_path / "B"
+    for d, names in ((da, ("a", "less")), (db, ("nurbs", "less", "moved"))):
+        (d / "sub").mkdir(parents=True)
+    (da / "part.step").write_bytes(parts["a"].read_bytes())
+    (db / "part.step").write_bytes(parts["nurbs"].read_bytes())
+    (da / "sub" / "x.stp").write_bytes(parts["a"].read_bytes())
+    (db / "sub" / "X.STP").write_bytes(parts["less"].read_bytes())
+    (db / "only_b.step").write_bytes(parts["moved"].read_bytes())
+    rep = tmp_path / "rep"
+    argv = ["compare", str(da), str(db), "--report", str(rep), "--json", "--quiet", "--workers", "2", "--budget", "30"]
+    assert main(argv) == 1  # one pair differs, one file has no partner
+    out = json.loads(capsys.readouterr().out)
+    assert out["pairs"] == 2 and out["computed"] == 2 and out["verdicts"] == {"pass": 1, "differs": 1}
+    assert [Path(u).name for u in out["unpaired"]] == ["only_b.step"]
+    data = json.loads((rep / "compare.json").read_text())
+    assert {Path(p["pair"].split(" ↔ ")[0]).name: p["verdict"] for p in data["pairs"]} == {"part.step": "pass", "x.stp": "differs"}
+    assert main(argv) == 1
+    again = json.loads(capsys.readouterr().out)
+    assert again["computed"] == 0 and again["reused"] == 2  # from the store
+    manifest = tmp_path / "pairs.csv"
+    manifest.write_text(f"a,b\n{da / 'part.step'},B/part.step\n")
+    assert main(["compare", "--manifest", str(manifest), "x", "--report", str(tmp_path / "rep2"), "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdicts"] == {"pass": 1}
+
+
+@pytest.mark.skipif(not (CORPUS / "as1-oc-214.stp").exists(), reason="needs ../shared/corpus")
+def test_as1_oc_and_tu_every_body_matched_and_equal():
+    c = compare(CORPUS / "as1-oc-214.stp", CORPUS / "as1-tu-203.stp", CompareSettings(budget=20))
+    assert len(c.pairs) == 18 and not c.unmatched and c.scale == 1.0 and not c.notes
+    for p in c.pairs:
+        assert p.a.split("/")[-1].split()[0] == p.b.split("/")[-1].split()[0]  # nut ↔ nut, rod ↔ rod, ...
+        assert max(d.relative for d in p.differences) < 1e-6
+        assert p.hausdorff < 1e-4 and p.verdict is not PairVerdict.DIFFERS
+
+
+@pytest.mark.skipif(not (CORPUS / "as1_pe_203.stp").exists(), reason="needs ../shared/corpus")
+def test_as1_pe_matched_through_its_unit_and_placement():
+    """as1_pe_203 declares inches but writes millimetres, and places the assembly elsewhere:
+    both are found and reported; the bodies that kept their shape then agree as with tu."""
+    c = compare(CORPUS / "as1-oc-214.stp", CORPUS / "as1_pe_203.stp", CompareSettings(budget=20))
+    assert len(c.pairs) == 18 and not c.unmatched and c.scale == 25.4
+    assert any("placed differently" in n for n in c.notes) and any("scaled by 25.4" in n for n in c.notes)
+    kinds = {}
+    for p in c.pairs:
+        kinds.setdefault(p.a.split("/")[-1].split()[0], []).append(p)
+    assert sorted(kinds) == ["bolt", "l-bracket", "nut", "plate", "rod"]
+    for name in ("rod", "plate", "l-bracket"):
+        for p in kinds[name]:
+            assert max(d.relative for d in p.differences) < 1e-6 and p.hausdorff < 1e-4
+    for p in kinds["bolt"]:  # pe's bolt is another bolt
+        assert _diff(p, "volume").relative > 0.05 and p.verdict is PairVerdict.DIFFERS
+    for p in kinds["nut"]:  # the same nut, placed otherwise in its assembly
+        assert _diff(p, "volume").relative < 1e-6 and _diff(p, "inertia").relative > 0.1
