@@ -108,53 +108,65 @@ def _scales(a: list[Item], b: list[Item]) -> list[float]:
 
 def match_bodies(a: list[Item], b: list[Item], *, size: float, limit: float) -> Matching:
     """Match the bodies of A and B; ``size``: the assembly's box diagonal (for the centroids);
-    ``limit``: the largest invariant cost of a match. B may differ from A by a common scale and
-    a rigid placement of the whole model (another assembly origin): both are found (the unit
-    ratios and the 24 axis rotations as starts, then a least-squares fit on the matched
-    centroids) and reported in the result."""
+    ``limit``: the largest shape cost (relative difference of the size invariants) of a match:
+    a body that moved is still matched, and its move is a difference to report.
+
+    B may differ from A by a common scale (a unit declared wrongly: the unit ratios are tried)
+    and by a rigid placement of the whole model (another assembly origin). A placement is
+    fitted (the 24 axis rotations as starts, then least squares on the centroids) only from at
+    least three matched bodies that kept their shape, and kept only when it brings the bodies
+    closer; a single moved part is reported as moved, never aligned away."""
     if not a or not b:
         return Matching((), tuple(range(len(a))), tuple(range(len(b))), "invariants", 1.0)
     ia0 = np.array([_invariants(x.props) for x in a])
     wa = ia0[:, 0] ** 3
     keys_a, keys_b = [_key(x.name) for x in a], [_key(x.name) for x in b]
     by_name = len(set(keys_a)) == len(a) and len(set(keys_b)) == len(b) and set(keys_a) == set(keys_b)
+    where = {k: j for j, k in enumerate(keys_b)}
+
+    def assign(ib0, r, t):
+        ib = ib0.copy()
+        ib[:, 5:] = ib0[:, 5:] @ r.T + t
+        cost = _costs(ia0, ib, size)
+        shape = _costs(ia0[:, :5], ib0[:, :5], size)
+        if by_name:
+            rows, cols = np.arange(len(a)), np.array([where[k] for k in keys_a])
+        else:
+            rows, cols = linear_sum_assignment(cost)
+        found = tuple((int(i), int(j), float(cost[i, j])) for i, j in zip(rows, cols) if by_name or shape[i, j] <= limit)
+        return found, shape
+
     best = None
     for scale in _scales(a, b):
         ib0 = np.array([_invariants(x.props, 1.0 / scale) for x in b])
-        starts = [(np.eye(3), np.zeros(3))]
-        wb = ib0[:, 0] ** 3
-        ca, cb = wa @ ia0[:, 5:] / wa.sum(), wb @ ib0[:, 5:] / wb.sum()
-        starts += [(r, ca - r @ cb) for r in _rotations()]
-        for k, (r, t) in enumerate(starts):
-            if k and best is not None and best[0][0] == min(len(a), len(b)):
-                break  # everything matched in place: no placement is looked for
-            for _ in range(1 if k == 0 else 4):  # assignment, then refit the placement on what matched
-                ib = ib0.copy()
-                ib[:, 5:] = ib0[:, 5:] @ r.T + t
-                cost = _costs(ia0, ib, size)
-                if by_name:
-                    where = {k: j for j, k in enumerate(keys_b)}
-                    rows = np.arange(len(a))
-                    cols = np.array([where[k] for k in keys_a])
-                else:
-                    rows, cols = linear_sum_assignment(cost)
-                found = tuple((int(i), int(j), float(cost[i, j])) for i, j in zip(rows, cols)
-                              if by_name or cost[i, j] <= limit)
-                if len(found) < 3 or k == 0:
-                    break
-                shape_cost = _costs(ia0[:, :5], ib0[:, :5], size)  # no placement columns: shape only
-                alike = [(i, j) for i, j, _ in found if shape_cost[i, j] < 1e-4]  # fit on bodies that kept their shape
-                use = alike if len(alike) >= 3 else [(i, j) for i, j, _ in found]
-                r2, t2 = _kabsch(ib0[[j for _, j in use], 5:], ia0[[i for i, _ in use], 5:])
-                if np.allclose(r2, r) and np.allclose(t2, t, atol=1e-12 * size):
-                    break
-                r, t = r2, t2
-            score = (len(found), -sum(c for _, _, c in found))
-            # more matches win; at equal count an earlier scale (1, then the exact unit ratios)
-            # wins, and within one scale the lower total cost
-            if best is None or score[0] > best[0][0] or (scale == best[1] and score > best[0]):
-                best = (score, scale, r, t, found)
+        found, shape = assign(ib0, np.eye(3), np.zeros(3))
+        cand = [((len(found), -sum(c for _, _, c in found)), np.eye(3), np.zeros(3), found)]
+        placed = all(c - shape[i, j] <= limit for i, j, c in found)
+        if found and not placed:  # bodies matched but away from their places: the whole model may be placed elsewhere
+            wb = ib0[:, 0] ** 3
+            ca, cb = wa @ ia0[:, 5:] / wa.sum(), wb @ ib0[:, 5:] / wb.sum()
+            for r in _rotations():
+                t = ca - r @ cb
+                for _ in range(4):  # assignment, then refit the placement on the bodies that kept their shape
+                    got, _ = assign(ib0, r, t)
+                    # fit on bodies that kept their shape and are already near their place
+                    alike = [(i, j) for i, j, c in got if shape[i, j] < 1e-4 and c <= limit]
+                    if len(alike) < 3:
+                        break
+                    r2, t2 = _kabsch(ib0[[j for _, j in alike], 5:], ia0[[i for i, _ in alike], 5:])
+                    if np.allclose(r2, r) and np.allclose(t2, t, atol=1e-12 * size):
+                        break
+                    r, t = r2, t2
+                if len(alike) >= 3:
+                    got, _ = assign(ib0, r, t)
+                    cand.append(((len(got), -sum(c for _, _, c in got)), r, t, got))
+        score, r, t, found = max(cand, key=lambda x: x[0])
+        # more matches win; at equal count an earlier scale (1, then the exact unit ratios) wins
+        if best is None or score[0] > best[0][0]:
+            best = (score, scale, r, t, found)
     _, scale, r, t, pairs = best
+    if np.allclose(r, np.eye(3), atol=1e-12) and np.linalg.norm(t) <= 1e-12 * size:
+        r, t = np.eye(3), np.zeros(3)
     used_a, used_b = {p[0] for p in pairs}, {p[1] for p in pairs}
     return Matching(pairs, tuple(i for i in range(len(a)) if i not in used_a),
                     tuple(j for j in range(len(b)) if j not in used_b), "name" if by_name else "invariants", scale,

@@ -237,7 +237,7 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     mm = LENGTH_UNITS[unit]
     bodies_a, skip_a = _bodies(ma, 1.0 / mm, "A")
     bodies_b, skip_b = _bodies(mb, 1.0 / mm, "B")
-    boxes = np.array([bd.solid.control_box() for bd in bodies_a + bodies_b]).reshape(-1, 2, 3)
+    boxes = np.array([bd.solid.control_box() for bd in bodies_a or bodies_b]).reshape(-1, 2, 3)  # A's size (B may be scaled)
     size = float(np.linalg.norm(boxes[:, 1].max(0) - boxes[:, 0].min(0))) if len(boxes) else 1.0
     m = match_bodies([Item(x.name, x.props) for x in bodies_a], [Item(x.name, x.props) for x in bodies_b],
                      size=size, limit=settings.match)
