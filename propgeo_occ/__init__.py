@@ -11,14 +11,15 @@ from os import PathLike
 from typing import TYPE_CHECKING
 
 from .analysis.figures import load_figure
+from .analysis.inputs import integrate, mass_properties, section_properties, solids_of
 from .brep import Solid, TrimmedFace
 from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,
                      StepReadError, StepWriteError)
-from .properties import (IntegralResult, MassErrors, MassProperties, SurfaceProperties, integrate, mass_properties,
+from .properties import (IntegralResult, MassErrors, MassProperties, SurfaceProperties,
                          surface_properties)
 from .sections import Section
 from .sections.figure import PlaneFigure
-from .sections.properties import SectionProperties, section_properties
+from .sections.properties import SectionProperties
 from .settings import TOL, BatchSettings, CompareSettings, Tolerances
 from .solids import extrude, revolve
 from .version import __version__
@@ -63,5 +64,5 @@ __all__ = [
     "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
     "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
     "extrude", "integrate", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
-    "surface_properties",
+    "solids_of", "surface_properties",
 ]

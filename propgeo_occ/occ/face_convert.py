@@ -275,6 +275,7 @@ def edge_tolerances(face) -> tuple[float, float]:
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.BRepLib import BRepLib_ValidateEdge
     from OCP.GCPnts import GCPnts_AbscissaPoint
+    from OCP.gp import gp_TrsfForm
     from OCP.TopAbs import TopAbs_EDGE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopLoc import TopLoc_Location
@@ -293,8 +294,13 @@ def edge_tolerances(face) -> tuple[float, float]:
         try:
             curve = BRepAdaptor_Curve(edge)
             length = GCPnts_AbscissaPoint.Length_s(curve)
-            check = BRepLib_ValidateEdge(curve, BRepAdaptor_Curve(edge, local).CurveOnSurface(),
-                                         BRep_Tool.SameParameter_s(edge))
+            on_face = BRepAdaptor_Curve(edge, local)
+            # the curve-on-surface lives in the frame before the adaptor's own transformation
+            # (an edge placed inside its face); bring the 3D reference into that frame too
+            moved = on_face.Trsf()
+            reference = curve if moved.Form() == gp_TrsfForm.gp_Identity else BRepAdaptor_Curve(
+                TopoDS.Edge_s(edge.Moved(TopLoc_Location(moved.Inverted()))))
+            check = BRepLib_ValidateEdge(reference, on_face.CurveOnSurface(), BRep_Tool.SameParameter_s(edge))
             check.Process()
             measured = check.GetMaxDistance() if check.IsDone() else tol
         except Exception:  # OCCT raises Standard_Failure subclasses: take the file's bound

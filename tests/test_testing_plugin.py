@@ -1,0 +1,85 @@
+"""propgeo_occ.testing: the assertion helpers and the pytest snapshot plugin, run under pytester
+on test files written as a user would write them."""
+
+import json
+
+import pytest
+
+pytest_plugins = ["pytester"]
+
+USER_TEST = '''
+import os
+from build123d import Box, fillet
+
+RADIUS = float(os.environ.get("FILLET_RADIUS", "2.0"))
+
+
+def bracket():
+    return fillet(Box(20, 10, 5).edges().group_by()[-1], RADIUS)
+
+
+def test_bracket(propgeo_snapshot):
+    propgeo_snapshot.check(bracket())
+'''
+
+
+def test_snapshot_stores_then_catches_a_1e_6_fillet_change(pytester, monkeypatch):
+    pytester.makepyfile(test_part=USER_TEST)
+    first = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    first.assert_outcomes(passed=1)
+    (snap,) = (pytester.path / "__propgeo_snapshots__" / "test_part").glob("*.json")
+    record = json.loads(snap.read_text())
+    assert record["propgeo"] and record["occt"].startswith("7.") and record["values"]["volume"][0] > 0
+    assert len(record["values"]["inertia"]) == 9
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)  # unchanged: passes
+    monkeypatch.setenv("FILLET_RADIUS", repr(2.0 + 1e-6))
+    moved = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    moved.assert_outcomes(failed=1)
+    out = moved.stdout.str()
+    assert "volume" in out and "moved" in out and "OCCT default off by" in out and "--propgeo-update" in out
+    updated = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--propgeo-update")
+    updated.assert_outcomes(passed=1)
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
+
+
+def test_assert_mass_properties_passes_and_fails_with_a_table():
+    import math
+
+    from build123d import Box, Cylinder
+
+    from propgeo_occ.testing import PropertiesMismatch, assert_mass_properties, assert_same_properties
+
+    assert_mass_properties(Box(10, 20, 30), volume=6000, area=2200, centroid=(0, 0, 0), rtol=1e-14)
+    with pytest.raises(PropertiesMismatch) as info:
+        assert_mass_properties(Cylinder(2, 10), volume=40 * math.pi * (1 + 1e-9), area=2 * math.pi * 2 * 12, rtol=1e-12)
+    text = str(info.value)
+    assert "volume" in text and "expected" in text and "estimate" in text and "OCCT default off by" in text
+    assert [r[0] for r in info.value.rows if not r[5]] == ["volume"]  # the area was right
+    assert_same_properties(Cylinder(2, 10), Cylinder(2, 10))
+    with pytest.raises(PropertiesMismatch, match="volume"):
+        assert_same_properties(Cylinder(2, 10), Cylinder(2 + 1e-6, 10))
+
+
+def test_shapes_straight_in():
+    import math
+
+    import cadquery as cq
+    from build123d import Box, Circle, Compound, Cylinder, Pos, Rectangle
+
+    import propgeo_occ as pg
+
+    assert pg.mass_properties(Pos(5, 0, 0) * Cylinder(2, 10)).volume == pytest.approx(40 * math.pi, rel=1e-14)
+    two = Compound(children=[Box(1, 1, 1), Pos(10, 0, 0) * Box(1, 1, 1)])
+    assert len(pg.solids_of(two)) == 2 and pg.mass_properties(two).centroid[0] == pytest.approx(5.0, rel=1e-14)
+    assert pg.section_properties(Rectangle(10, 4) - Circle(1)).area == pytest.approx(40 - math.pi, rel=1e-14)
+    wp = cq.Workplane().box(1, 2, 3).faces(">Z").hole(0.5)
+    assert pg.mass_properties(wp).volume == pytest.approx(6 - math.pi * 0.0625 * 3, rel=1e-14)
+    assy = cq.Assembly().add(cq.Workplane().box(1, 1, 1), loc=cq.Location((10, 0, 0)), name="cube")
+    assy = assy.add(cq.Workplane().sphere(1), name="ball")
+    mp = pg.mass_properties(assy)  # placements honoured
+    assert mp.volume == pytest.approx(1 + 4 / 3 * math.pi, rel=1e-13)
+    assert mp.centroid[0] == pytest.approx(10 / (1 + 4 / 3 * math.pi), rel=1e-13)
+    assert pg.mass_properties(Box(1, 2, 3).wrapped).volume == pytest.approx(6, rel=1e-15)  # an OCP TopoDS_Shape
+    assert pg.integrate(Box(10, 20, 30), lambda x, y, z: x * x).value == pytest.approx(50000, rel=1e-13)
+    with pytest.raises(pg.PropgeoError, match="cannot read a builtins.str"):
+        pg.mass_properties("box.step")
