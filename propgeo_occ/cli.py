@@ -417,7 +417,36 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scheduler", default=None, metavar="ADDRESS", help="folders: run on a Dask distributed cluster")
     c.add_argument("--force", action="store_true", help="folders: recompute pairs already in the store")
     c.add_argument("--quiet", action="store_true", help="folders: no progress")
+    st = sub.add_parser("stamp", help="add RIM volume, area and centroid validation properties to a STEP file "
+                                      "(appended: the rest of the file stays byte for byte)")
+    st.add_argument("file", metavar="IN.step", help="the STEP file to stamp")
+    st.add_argument("-o", "--output", required=True, metavar="OUT.step", help="where to write the stamped file")
+    st.add_argument("--replace", action="store_true", help="replace the file's own geometric validation properties")
+    st.add_argument("--json", action="store_true", help="print what was stamped as JSON")
     return p
+
+
+def _stamp_command(args) -> int:
+    from .analysis.stamp import stamp_step
+    from .errors import PropgeoError
+
+    if Path(args.output).resolve() == Path(args.file).resolve():
+        raise PropgeoError(f"-o {args.output}: give another file than the input")
+    rep = stamp_step(args.file, args.output, replace=args.replace)
+    if args.json:
+        print(dumps({"source": rep.source, "target": rep.target, "unit": rep.unit, "replaced": rep.replaced,
+                     "skipped": list(rep.skipped),
+                     "stamped": [{"product": s.product, "kind": s.kind, "volume": s.volume, "area": s.area,
+                                  "centroid": list(s.centroid), "entities": list(s.entities)} for s in rep.stamped]}))
+    else:
+        u = rep.unit
+        print(f"{rep.target}: {len(rep.stamped)} products stamped" + (f", {rep.replaced} entities replaced" if rep.replaced else ""))
+        for s in rep.stamped:
+            print(f"  {s.product} ({s.kind}): volume {s.volume:.12g} {u}³, area {s.area:.12g} {u}², centroid "
+                  f"({', '.join(f'{c:.10g}' for c in s.centroid)}) {u}")
+        for k in rep.skipped:
+            print(f"  note: {k}")
+    return EXIT_OK
 
 
 def _compare_settings(args):
@@ -485,6 +514,8 @@ def main(argv: list[str] | None = None) -> int:
             code = _section_command(args)
         elif args.command == "compare":
             code = _compare_command(args)
+        elif args.command == "stamp":
+            code = _stamp_command(args)
         else:
             code = _validate_command(args)
         sys.stdout.flush()  # a reader that went away (``| head``) is met here, not at exit

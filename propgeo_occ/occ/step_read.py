@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 
 from ..errors import PropgeoError
 from ..brep import TrimmedFace
@@ -36,6 +38,7 @@ class Body:
     shape: "TopoDS_Shape"
     diagnostics: tuple[str, ...] = ()
     approximated_faces: int = 0
+    placement: np.ndarray | None = None  # (4, 4) the assembly placement applied (None: none); mm
 
     @property
     def has_volume(self) -> bool:
@@ -73,7 +76,7 @@ def _convert_faces(shape, body_name: str, size: float):
     return tuple(faces), tuple(problems)
 
 
-def _bodies_of(shape, product: str, out: list) -> None:
+def _bodies_of(shape, product: str, out: list, placement: np.ndarray | None = None) -> None:
     from OCP.BRep import BRep_Tool
     from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
@@ -109,7 +112,7 @@ def _bodies_of(shape, product: str, out: list) -> None:
         name = f"{product or 'unnamed'} {kind} {count[kind]}"
         faces, problems = _convert_faces(sub, name, size)
         approx = sum(1 for f in faces if f.approximated > 0)
-        out.append(Body(name, product, kind, faces, sub, problems, approx))
+        out.append(Body(name, product, kind, faces, sub, problems, approx, placement))
 
 
 def _walk(tool, label, loc, path: list[str], out: list) -> None:
@@ -131,7 +134,19 @@ def _walk(tool, label, loc, path: list[str], out: list) -> None:
     if shape.IsNull():
         return
     product = "/".join(p for p in path[1:] + [name] if p) or name
-    _bodies_of(shape.Moved(loc), product, out)
+    _bodies_of(shape.Moved(loc), product, out, _matrix(loc))
+
+
+def _matrix(loc) -> np.ndarray | None:
+    """A TopLoc_Location as a 4×4 matrix (None for the identity)."""
+    if loc.IsIdentity():
+        return None
+    t = loc.Transformation()
+    m = np.eye(4)
+    for i in range(3):
+        for j in range(4):
+            m[i, j] = t.Value(i + 1, j + 1)
+    return m
 
 
 def read_bodies(path: str | Path) -> list[Body]:

@@ -1,0 +1,264 @@
+"""``propgeo stamp``: geometric validation properties computed by the RIM, added to a user's
+STEP file as Part 21 entities appended to its DATA section, so the rest of the file stays
+byte for byte as it was (rewriting through OCCT would renumber and rewrite every entity).
+
+Following the CAx-IF Recommended Practices for Geometric and Assembly Validation Properties,
+each product gets, on its PRODUCT_DEFINITION_SHAPE, a PROPERTY_DEFINITION('geometric validation
+property', 'volume' | 'surface area' | 'centroid') with a PROPERTY_DEFINITION_REPRESENTATION to
+a REPRESENTATION in the context of the product's shape representation, holding a
+MEASURE_REPRESENTATION_ITEM (VOLUME_MEASURE / AREA_MEASURE with a DERIVED_UNIT of the
+context's length unit) or a CARTESIAN_POINT('centre point', ...). Parts get their values in
+their own coordinates; an assembly (the root product) gets the values of all its solids in the
+assembly's frame. Values are in the file's length unit.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PropgeoError
+from ..io import atomic_path
+from ..properties import MassProperties, combined, mass_properties
+from ..stepfile.part21 import Part21, Ref, read_part21
+from ..stepfile.validation import validation_properties
+
+
+@dataclass(frozen=True, slots=True)
+class Stamped:
+    product: str
+    kind: str  # "part" or "assembly"
+    volume: float
+    area: float
+    centroid: tuple[float, float, float]
+    entities: tuple[int, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class StampReport:
+    source: str
+    target: str
+    unit: str
+    stamped: tuple[Stamped, ...]
+    replaced: int
+    skipped: tuple[str, ...]
+
+
+def _real(x: float) -> str:
+    return f"{float(x):.17E}"
+
+
+def _string(s: str) -> str:
+    return "'" + s.replace("'", "''") + "'"
+
+
+def _products(p21: Part21) -> dict[int, tuple[int, str, str]]:
+    """PRODUCT_DEFINITION_SHAPE id → (PRODUCT_DEFINITION id, product id, product name) for the
+    shapes that stand for a product definition."""
+    out = {}
+    for i in p21.of_type("PRODUCT_DEFINITION_SHAPE"):
+        args = p21.get(i).get("PRODUCT_DEFINITION_SHAPE")
+        if not args or not isinstance(args[2], Ref):
+            continue
+        pd = p21.get(args[2]).get("PRODUCT_DEFINITION")
+        if not pd or not isinstance(pd[2], Ref):
+            continue
+        form = p21.get(pd[2])
+        f = form.get("PRODUCT_DEFINITION_FORMATION") or form.get("PRODUCT_DEFINITION_FORMATION_WITH_SPECIFIED_SOURCE")
+        prod = p21.get(f[2]).get("PRODUCT") if f and isinstance(f[2], Ref) else None
+        if prod:
+            out[i] = (args[2].id, str(prod[0] or ""), str(prod[1] or ""))
+    return out
+
+
+def _children(p21: Part21) -> tuple[set[int], set[int]]:
+    """(product definitions used as a child of an assembly, those that have children)."""
+    child, parent = set(), set()
+    for i in p21.of_type("NEXT_ASSEMBLY_USAGE_OCCURRENCE"):
+        args = p21.get(i).get("NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+        if args and isinstance(args[3], Ref) and isinstance(args[4], Ref):
+            parent.add(args[3].id)
+            child.add(args[4].id)
+    return child, parent
+
+
+def _context(p21: Part21, pds: int) -> int | None:
+    """The representation context of the product's shape representation."""
+    for i in p21.of_type("SHAPE_DEFINITION_REPRESENTATION"):
+        args = p21.get(i).get("SHAPE_DEFINITION_REPRESENTATION")
+        if args and isinstance(args[0], Ref) and args[0].id == pds and isinstance(args[1], Ref):
+            rep = p21.get(args[1])
+            key = next((k for k in rep if k.endswith("REPRESENTATION")), None)
+            if key and len(rep[key]) > 2 and isinstance(rep[key][2], Ref):
+                return rep[key][2].id
+    return None
+
+
+def _length_unit(p21: Part21, ctx: int) -> int | None:
+    rec = p21.get(ctx)
+    units = rec.get("GLOBAL_UNIT_ASSIGNED_CONTEXT")
+    for u in (units[0] if units else ()):
+        if isinstance(u, Ref) and "LENGTH_UNIT" in p21.get(u):
+            return u.id
+    return None
+
+
+def _statement_spans(text: str, start: int, end: int, ids: set[int]) -> list[tuple[int, int]]:
+    """Spans of the statements ``#id = ...;`` (with their line end) of ``ids`` in the DATA section."""
+    spans = []
+    for m in re.finditer(r"(?m)^[ \t]*#(\d+)\s*=", text[start:end]):
+        if int(m.group(1)) not in ids:
+            continue
+        i, quote = start + m.start(), False
+        j = start + m.end()
+        while j < end:
+            c = text[j]
+            if c == "'":
+                quote = not quote
+            elif c == ";" and not quote:
+                break
+            j += 1
+        j += 1
+        while j < end and text[j] in "\r\n":
+            j += 1
+        spans.append((i, j))
+    return spans
+
+
+def _local(solid, placement: np.ndarray | None, f: float):
+    """The solid in its part's own frame (the assembly placement undone), in the file's unit."""
+    if placement is None:
+        return solid
+    inv = np.linalg.inv(placement)
+    return solid.transformed(inv[:3, :3], inv[:3, 3] * f)
+
+
+def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> StampReport:
+    """Write ``dst``: ``src`` with RIM volume, area and centroid validation properties appended
+    for every product (parts in their own frame, the root assembly in its frame).
+
+    Raises
+    ------
+    StepReadError : ``src`` cannot be read
+    PropgeoError : ``src`` already has validation properties (and not ``replace``), or has no
+        product whose solids could be computed
+    """
+    from ..brep import Solid
+    from ..occ.load import load_step
+
+    src, dst = Path(src), Path(dst)
+    model = load_step(src)
+    p21 = read_part21(src)
+    raw = src.read_bytes()
+    text = raw.decode("latin-1")
+    existing = validation_properties(p21)
+    if existing and not replace:
+        raise PropgeoError(f"{src}: already carries {len(existing)} geometric validation properties "
+                           "(--replace to replace them)")
+    f = 1.0 / model.unit[1]  # mm → the file's unit
+    products = _products(p21)
+    child, parent = _children(p21)
+    roots = [pds for pds, (pd, _, _) in products.items() if pd not in child]
+    by_part: dict[str, list] = {}
+    solids = []
+    skipped = []
+    for b in model.bodies:
+        if not (b.has_volume and b.faces and not b.diagnostics):
+            skipped.append(f"{b.name}: not stamped ({'no volume' if not b.has_volume else 'not converted'})")
+            continue
+        s = Solid(b.faces, b.name).transformed(f * np.eye(3))
+        solids.append(s)
+        by_part.setdefault(b.product.split("/")[-1], []).append((s, b.placement))
+    if not solids:
+        raise PropgeoError(f"{src}: no solid whose properties could be computed")
+    values: list[tuple[int, str, str, MassProperties]] = []
+    seen_names: dict[str, int] = {}
+    for pds, (pd, pid, pname) in products.items():
+        seen_names[pname] = seen_names.get(pname, 0) + 1
+    for pds, (pd, pid, pname) in sorted(products.items()):
+        if pd in parent:  # an assembly: only the root one, in its frame
+            if pds in roots:
+                values.append((pds, pname or pid, "assembly", combined([mass_properties(s) for s in solids])))
+            continue
+        parts = by_part.get(pname) or by_part.get(pid)
+        if not parts:
+            if pds in roots and len(roots) == 1:
+                parts = [(s, None) for s in solids]  # a single part whose XCAF name differs
+            else:
+                skipped.append(f"product {pname or pid!r}: no solid found for it")
+                continue
+        if seen_names.get(pname, 0) > 1:
+            skipped.append(f"product {pname!r}: its name is not unique in the file")
+            continue
+        first_placement = parts[0][1]
+        instance = [s for s, pl in parts if (pl is None and first_placement is None) or
+                    (pl is not None and first_placement is not None and np.array_equal(pl, first_placement))]
+        props = combined([mass_properties(_local(s, first_placement, f)) for s in instance])
+        values.append((pds, pname or pid, "part", props))
+    if not values:
+        raise PropgeoError(f"{src}: no product to stamp ({'; '.join(skipped)})")
+    m_data = re.search(r"\bDATA\s*(\([^;]*\))?\s*;", text)
+    if m_data is None:  # read_part21 found it: cannot happen on a file that was read
+        raise PropgeoError(f"{src}: no DATA section")
+    data_start = m_data.end()
+    end = text.index("ENDSEC", data_start)
+    line_end = "\r\n" if "\r\n" in text[:4000] else "\n"
+    removed = 0
+    if existing and replace:
+        drop = set()
+        for i in p21.of_type("PROPERTY_DEFINITION_REPRESENTATION"):
+            args = p21.get(i).get("PROPERTY_DEFINITION_REPRESENTATION")
+            if args and isinstance(args[0], Ref) and args[0].id in {e.entity for e in existing}:
+                drop.add(i)
+                rep = p21.get(args[1])
+                key = next((k for k in rep if k.endswith("REPRESENTATION")), None)
+                drop.add(args[1].id)
+                for item in (rep[key][1] if key else ()):
+                    if isinstance(item, Ref):
+                        drop.add(item.id)
+        drop |= {e.entity for e in existing}
+        spans = _statement_spans(text, data_start, end, drop)
+        removed = len(spans)
+        for a, b_ in sorted(spans, reverse=True):
+            text = text[:a] + text[b_:]
+        end = text.index("ENDSEC", data_start)
+    next_id = max(p21.raw) + 1
+    lines, stamped = [], []
+    for pds, name, kind, props in values:
+        ctx = _context(p21, pds)
+        unit = _length_unit(p21, ctx) if ctx is not None else None
+        if ctx is None or unit is None:
+            skipped.append(f"product {name!r}: no representation context with a length unit")
+            continue
+        ids = []
+
+        def add(body: str) -> int:
+            nonlocal next_id
+            i = next_id
+            next_id += 1
+            lines.append(f"#{i}={body};")
+            ids.append(i)
+            return i
+
+        for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, props.volume),
+                                             ("surface area", "AREA_MEASURE", 2, props.area)):
+            pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{_string(label)},#{pds})")
+            du = add(f"DERIVED_UNIT((#{next_id + 1}))")
+            add(f"DERIVED_UNIT_ELEMENT(#{unit},{_real(power)})")
+            item = add(f"MEASURE_REPRESENTATION_ITEM({_string(label + ' measure')},{measure}({_real(value)}),#{du})")
+            rep_id = add(f"REPRESENTATION({_string(label)},(#{item}),#{ctx})")
+            add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
+        pd_ = add(f"PROPERTY_DEFINITION('geometric validation property','centroid',#{pds})")
+        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(_real(c) for c in props.centroid) + "))")
+        rep_id = add(f"REPRESENTATION('centroid',(#{pt}),#{ctx})")
+        add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
+        cx, cy, cz = (float(c) for c in props.centroid)
+        stamped.append(Stamped(name, kind, props.volume, props.area, (cx, cy, cz), tuple(ids)))
+    block = line_end.join(["/* geometric validation properties computed by propgeo (RIM) */"] + lines) + line_end
+    out = text[:end] + block + text[end:]
+    with atomic_path(dst, suffix=dst.suffix or ".step") as tmp:  # bytes: the file's own encoding kept
+        Path(tmp).write_bytes(out.encode("latin-1"))
+    return StampReport(str(src), str(dst), model.unit[0], tuple(stamped), removed, tuple(skipped))
