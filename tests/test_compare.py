@@ -50,6 +50,12 @@ def test_a_file_against_itself_is_an_exact_match(parts):
     assert all(d.relative == 0.0 for d in p.differences)
     assert p.hausdorff == 0.0 and p.deviation_ab.rms == 0.0 and p.deviation_ba.rms == 0.0
     assert p.faces.types_a == p.faces.types_b and not (p.faces.changed or p.faces.missing_in_b or p.faces.missing_in_a)
+    import propgeo_occ as pg
+
+    model = pg.load_step(parts["a"])  # a StepModel works as well as a path
+    assert pg.compare(model, parts["a"], FAST).verdict is PairVerdict.EQUAL
+    with pytest.raises(pg.PropgeoError, match="paths or StepModels"):
+        pg.compare(42, parts["a"])
 
 
 def test_moved_by_1e_3(parts):
