@@ -25,7 +25,7 @@ from .solids import extrude, revolve
 from .version import __version__
 
 if TYPE_CHECKING:
-    from .compare.pairs import Comparison
+    from .translation.pairs import Comparison
     from .occ.load import StepModel
 
 
@@ -54,8 +54,8 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
 def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     """Compare model A with model B (paths or :class:`StepModel`): bodies matched by name or by
     their invariants, RIM properties and their differences against both estimates, geometric
-    deviation both ways, face-level findings. See :func:`propgeo_occ.compare.pairs.compare`."""
-    from .compare.pairs import compare as _compare
+    deviation both ways, face-level findings. See :func:`propgeo_occ.translation.pairs.compare`."""
+    from .translation.pairs import compare as _compare
 
     return _compare(a, b, settings)
 

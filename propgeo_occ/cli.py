@@ -463,8 +463,8 @@ def _compare_command(args) -> int:
         return _compare_collection(args)
     if args.b is None:
         raise PropgeoError("compare: give two STEP files (A B), two folders, or --manifest PAIRS.csv")
-    from .compare.pairs import compare
-    from .compare.report import comparison_dict, comparison_text, write_comparison
+    from .translation.pairs import compare
+    from .translation.report import comparison_dict, comparison_text, write_comparison
 
     for x in (args.a, args.b):
         if not Path(x).is_file():

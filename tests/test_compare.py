@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from propgeo_occ.cli import main
-from propgeo_occ.compare.pairs import PairVerdict, compare
+from propgeo_occ.translation.pairs import PairVerdict, compare
 from propgeo_occ.settings import CompareSettings
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"

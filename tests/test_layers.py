@@ -19,7 +19,7 @@ LAYERS = [
     {"stepfile"},
     {"occ"},
     {"analysis"},
-    {"compare"},
+    {"translation"},
     {"batch"},
     {"suite"},
     {"testing"},

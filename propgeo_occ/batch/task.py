@@ -101,8 +101,8 @@ def process_task(task: dict) -> dict:
 
 def compare_pair(a: str, b: str, settings: dict) -> dict:
     """The result record of comparing A with B (``settings["compare"]``: CompareSettings fields)."""
-    from ..compare.pairs import compare
-    from ..compare.report import comparison_dict
+    from ..translation.pairs import compare
+    from ..translation.report import comparison_dict
     from ..settings import CompareSettings
 
     c = compare(a, b, CompareSettings(**settings.get("compare", {})))

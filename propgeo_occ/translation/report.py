@@ -1,4 +1,4 @@
-"""A :class:`~propgeo_occ.compare.pairs.Comparison` as text, strict JSON and a self-contained
+"""A :class:`~propgeo_occ.translation.pairs.Comparison` as text, strict JSON and a self-contained
 HTML page (the batch report's escaping and atomic writes; the two parts side by side, and A
 coloured by its deviation from B)."""
 
