@@ -69,18 +69,13 @@ def inside_trim(face: TrimmedFace, uv: np.ndarray, polys: list[np.ndarray] | Non
     box = (uv[:, 0] >= u0 - tol) & (uv[:, 0] <= u1 + tol) & (uv[:, 1] >= v0 - tol) & (uv[:, 1] <= v1 + tol)
     if not face.loops:
         return box
+    from matplotlib.path import Path as Polygon  # compiled point-in-polygon
+
     polys = _polylines(face) if polys is None else polys
-    a = np.concatenate(polys)
-    b = np.concatenate([np.roll(p, -1, axis=0) for p in polys])
-    crossings = np.zeros(len(uv), dtype=np.int64)
-    for lo in range(0, len(a), 2048):  # chunks of edges: memory stays bounded
-        pa, pb = a[lo:lo + 2048], b[lo:lo + 2048]
-        y = uv[:, 1:2]
-        straddle = (pa[None, :, 1] > y) != (pb[None, :, 1] > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xcross = pa[None, :, 0] + (y - pa[None, :, 1]) * (pb[None, :, 0] - pa[None, :, 0]) / (pb[None, :, 1] - pa[None, :, 1])
-        crossings += np.count_nonzero(straddle & (uv[:, 0:1] < xcross), axis=1)
-    return box & (crossings % 2 == 1)
+    inside = np.zeros(len(uv), dtype=bool)
+    for poly in polys:  # even-odd over the loops: holes and islands, whatever their orientation
+        inside ^= Polygon(poly, closed=False).contains_points(uv)
+    return box & inside
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,7 +180,15 @@ class DistanceField:
             rows.append(np.repeat(np.arange(len(points)), k))
             cand.append(index[np.asarray(idx).reshape(-1)])
         rows, cand = np.concatenate(rows), np.concatenate(cand)
+        # one start per point and face (and per trimming curve): the nearest sample there
         s = self.samples
+        curve = np.where(s.boundary[cand], s.uv[cand, 0], -1.0)
+        gap = np.linalg.norm(s.points[cand] - points[rows], axis=1)
+        order = np.lexsort((gap, curve, s.face[cand], rows))
+        rows, cand, curve = rows[order], cand[order], curve[order]
+        key = np.stack([rows, s.face[cand], curve], axis=1)
+        first = np.r_[True, np.any(key[1:] != key[:-1], axis=1)]
+        rows, cand = rows[first], cand[first]
         for f in np.unique(s.face[cand]):
             sel = s.face[cand] == f
             r, c = rows[sel], cand[sel]
