@@ -192,3 +192,22 @@ def test_as1_pe_matched_through_its_unit_and_placement():
         assert _diff(p, "volume").relative > 0.05 and p.verdict is PairVerdict.DIFFERS
     for p in kinds["nut"]:  # the same nut, placed otherwise in its assembly
         assert _diff(p, "volume").relative < 1e-6 and _diff(p, "inertia").relative > 0.1
+
+
+def test_split_and_merged_faces(tmp_path):
+    """A box against the same box fused from two halves (OCCT keeps the four side faces split):
+    four faces of A are split in B, and the other way round four faces of B merge two of A's."""
+    from build123d import Box, Pos, Shape, export_step
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
+
+    fuse = BRepAlgoAPI_Fuse((Pos(-2.5, 0, 0) * Box(5, 10, 10)).wrapped, (Pos(2.5, 0, 0) * Box(5, 10, 10)).wrapped)
+    fuse.Build()
+    whole, halves = tmp_path / "whole.step", tmp_path / "halves.step"
+    export_step(Box(10, 10, 10), str(whole))
+    export_step(Shape(fuse.Shape()), str(halves))
+    (p,) = compare(whole, halves, FAST).pairs
+    assert p.verdict is PairVerdict.EQUAL and p.hausdorff < 1e-12
+    assert p.faces.types_a == {"plane": 6} and p.faces.types_b == {"plane": 10}
+    assert len(p.faces.split) == 4 and all(len(js) == 2 for _, js in p.faces.split) and not p.faces.merged
+    (q,) = compare(halves, whole, FAST).pairs
+    assert len(q.faces.merged) == 4 and not q.faces.split
