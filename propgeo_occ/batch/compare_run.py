@@ -9,9 +9,7 @@ import csv
 import dataclasses
 import html
 import io
-import os
 import time
-import uuid
 from pathlib import Path
 
 from ..analysis.reports import Verdict
@@ -21,8 +19,8 @@ from ..progress import Progress
 from ..settings import BatchSettings, CompareSettings
 from .discover import discover_all
 from .report import csv_cell
-from .run import BatchSummary, _check_run, _Gate
-from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, file_hash, result_key
+from .run import BatchSummary, dispatch, opened_store, summarise, wanted
+from .store import code_fingerprint, file_hash, result_key
 
 
 def pairs_of(a, b, manifest=None) -> tuple[list[tuple[Path, Path]], list[Path]]:
@@ -61,14 +59,10 @@ def run_compare_batch(pairs, unpaired, run: BatchSettings, cmp: CompareSettings,
     """Compare every pair as an isolated task; one row per pair (status, verdict, the comparison)."""
     t0 = time.perf_counter()
     report_dir = Path(report_dir)
-    _check_run(run, report_dir)
-    store = Store(db or report_dir / "results.sqlite", uuid.uuid4().hex[:12])
-    heart = Heartbeat(store)
-    heart.start()
-    try:
+    with opened_store(run, report_dir, db) as store:
         settings = {"compare": dataclasses.asdict(cmp)}
         code = code_fingerprint()
-        keys, tasks, computed, hashes = [], [], set(), {}
+        keys, tasks, computed, hashes, queued = [], [], set(), {}, set()
         for a, b in pairs:
             label = f"{a} ↔ {b}"
             try:
@@ -84,8 +78,8 @@ def run_compare_batch(pairs, unpaired, run: BatchSettings, cmp: CompareSettings,
             key = result_key(sha, settings, code)
             keys.append(key)
             hashes[key] = sha
-            status = store.status(key)
-            if (status is None or run.force or (run.retry and status in ENVIRONMENT_FAILURES)) and key not in {t["id"] for t in tasks}:
+            if wanted(store, key, run) and key not in queued:
+                queued.add(key)
                 tasks.append({"id": key, "path": str(a), "other": str(b), "settings": settings, "label": label})
         bar = Progress(len(tasks), "pairs", enabled=run.progress, always=True)
 
@@ -95,28 +89,10 @@ def run_compare_batch(pairs, unpaired, run: BatchSettings, cmp: CompareSettings,
             computed.add(task["id"])
             bar.update(result.get("status") == "ok")
 
-        if tasks:
-            from .pool import run_dask, run_local
-
-            gate = _Gate(store, run.retry)
-            if run.scheduler:
-                run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
-                         gate=gate)
-            else:
-                run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=run.timeout,
-                          max_memory_mb=run.max_memory_mb, log=report_dir / "workers.log", gate=gate)
+        dispatch(tasks, on_result, store, run, report_dir)
         stored = {r["key"]: r for r in store.rows(list(dict.fromkeys(keys)))}
         rows = [dict(stored[k], path=f"{a} ↔ {b}") for k, (a, b) in zip(keys, pairs) if k in stored]
-    finally:
-        heart.stop()
-        store.release_all()
-        store.close()
-    summary = BatchSummary(len(rows), len(computed), len(set(keys)) - len(computed), code=code,
-                           copies=len(keys) - len(set(keys)))
-    for r in rows:
-        summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
-        summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1
-    summary.rows, summary.report_dir, summary.seconds = rows, report_dir, time.perf_counter() - t0
+    summary = summarise(rows, keys, computed, code, t0, report_dir)
     write_collection_reports(rows, unpaired, summary, report_dir)
     return summary
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 import time
 import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,17 +101,59 @@ def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | 
     """
     t0 = time.perf_counter()
     report_dir = Path(report_dir)
+    with opened_store(run, report_dir, db) as store:
+        return _run(paths, run, store, store.run_id, report_dir, reports, preface, batch_name, t0)
+
+
+@contextmanager
+def opened_store(run: BatchSettings, report_dir: Path, db=None) -> Iterator[Store]:
+    """The run's store (after the environment checks), its leases renewed while the run lasts
+    and released at its end."""
     _check_run(run, report_dir)
-    run_id = uuid.uuid4().hex[:12]
-    store = Store(db or report_dir / "results.sqlite", run_id)
+    store = Store(db or report_dir / "results.sqlite", uuid.uuid4().hex[:12])
     heart = Heartbeat(store)
     heart.start()
     try:
-        return _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0)
+        yield store
     finally:
         heart.stop()
         store.release_all()
         store.close()
+
+
+def wanted(store: Store, key: str, run: BatchSettings) -> bool:
+    """``key`` must be computed: no row yet, ``--force``, or a failure of the environment to retry."""
+    status = store.status(key)
+    return status is None or run.force or (run.retry and status in ENVIRONMENT_FAILURES)
+
+
+def dispatch(tasks: list[dict], on_result, store: Store, run: BatchSettings, report_dir: Path) -> None:
+    """Run ``tasks`` on the local pool or the Dask cluster, leases shared through ``store``."""
+    if not tasks:
+        return
+    from .pool import run_dask, run_local
+
+    gate = _Gate(store, run.retry)
+    if run.scheduler:
+        run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
+                 gate=gate)
+    else:
+        run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=run.timeout,
+                  max_memory_mb=run.max_memory_mb, log=report_dir / "workers.log", gate=gate)
+
+
+def summarise(rows: list[dict], keys: list[str], computed: set[str], code: str, t0: float,
+              report_dir: Path) -> BatchSummary:
+    """Counts of one run: ``keys`` one per row (paths or pairs), ``computed`` the keys it wrote."""
+    distinct = len(set(keys))
+    summary = BatchSummary(len(rows), len(computed), distinct - len(computed), code=code, copies=len(keys) - distinct)
+    for r in rows:
+        summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
+        summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1
+    summary.seconds = time.perf_counter() - t0
+    summary.report_dir = report_dir
+    summary.rows = rows
+    return summary
 
 
 def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0) -> BatchSummary:
@@ -138,9 +182,7 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
         key = result_key(sha, settings, code)
         path_keys.append((str(f), key))
         hashes[key] = sha
-        status = store.status(key)
-        stale = status is None or run.force or (run.retry and status in ENVIRONMENT_FAILURES)
-        if stale and key not in queued:  # identical copies run once; every path gets its row
+        if wanted(store, key, run) and key not in queued:  # identical copies run once; every path gets its row
             queued.add(key)
             tasks.append({"id": key, "path": str(f), "settings": settings})
     bar = Progress(len(tasks), "files", enabled=run.progress, always=True)
@@ -152,16 +194,7 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
         computed.add(task["id"])
         bar.update(result.get("status") == "ok")
 
-    if tasks:
-        from .pool import run_dask, run_local
-
-        gate = _Gate(store, run.retry)
-        if run.scheduler:
-            run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
-                     gate=gate)
-        else:
-            run_local(tasks, on_result, workers=run.workers or os.cpu_count() or 1, timeout=run.timeout,
-                      max_memory_mb=run.max_memory_mb, log=report_dir / "workers.log", gate=gate)
+    dispatch(tasks, on_result, store, run, report_dir)
     stored = {r["key"]: r for r in store.rows(list(dict.fromkeys(k for _, k in path_keys)))}
     rows = []
     for path, key in path_keys:  # one row per path, pointing at the (possibly shared) result
@@ -169,14 +202,7 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
             r = dict(stored[key], path=path)
             r["result"] = dict(r["result"], path=path)
             rows.append(r)
-    first = len({k for _, k in path_keys})
-    summary = BatchSummary(len(rows), len(computed), first - len(computed), code=code, copies=len(path_keys) - first)
-    for r in rows:
-        summary.statuses[r["status"]] = summary.statuses.get(r["status"], 0) + 1
-        summary.verdicts[r["verdict"]] = summary.verdicts.get(r["verdict"], 0) + 1
-    summary.seconds = time.perf_counter() - t0
-    summary.report_dir = report_dir
-    summary.rows = rows
+    summary = summarise(rows, [k for _, k in path_keys], computed, code, t0, report_dir)
     if reports:
         from .report import write_reports
 
