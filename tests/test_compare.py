@@ -117,9 +117,10 @@ def test_cli_text_json_report_and_exit_codes(parts, tmp_path, capsys):
         assert (tmp_path / "r" / name).stat().st_size > 0
     page = (tmp_path / "r" / "compare.html").read_text()
     assert page.count("data:image/png;base64,") >= 2  # both parts side by side
-    assert main(["compare", str(parts["a"]), str(parts["moved"])]) == 1
+    assert main(["compare", str(parts["a"]), str(parts["moved"]), "--report", str(tmp_path / "m")]) == 1
     out = capsys.readouterr().out
     assert "deviation: max 0.001 mm" in out and "differs" in out
+    assert "alt='deviation'" in (tmp_path / "m" / "compare.html").read_text()  # A coloured by its deviation
 
 
 @pytest.mark.parametrize("args, names", [

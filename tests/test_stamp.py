@@ -89,6 +89,7 @@ def test_stamped_files_read_back_by_us_and_by_occt(tmp_path, kind):
         assert kinds == ["assembly", "part", "part"]
         cube = next(s for s in rep.stamped if s.product == "cube")
         assert cube.centroid == pytest.approx((0, 0, 0), abs=1e-12)  # a part in its own frame
+        assert cube.volume == pytest.approx(125, rel=1e-14) and cube.area == pytest.approx(150, rel=1e-14)
         assy = next(s for s in rep.stamped if s.kind == "assembly")
         assert assy.volume == pytest.approx(sum(s.volume for s in rep.stamped if s.kind == "part"), rel=1e-13)
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -33,6 +33,7 @@ MAX_FACE_SAMPLES = 1024
 CURVE_SAMPLES = 48  # per trimming curve span
 NEWTON_STEPS = 8
 K_NEAREST = 4
+CLOUD_POINTS = 20000
 
 
 def _trim_space(face: TrimmedFace, u: np.ndarray, v: np.ndarray):
@@ -131,19 +132,14 @@ def body_samples(solid: Solid) -> tuple[Samples, list]:
         polys_all.append(polys)
         p, uv, _ = face_rule(face, polys)
         pts.append(p), faces.append(np.full(len(p), i)), uvs.append(uv), bnd.append(np.zeros(len(p), bool))
-        curves = [c for loop in face.loops for c in loop]
-        if not curves:  # an untrimmed face: its domain's four sides
+        if not face.loops:  # an untrimmed face: its domain's four sides
             (u0, u1), (v0, v1) = face.trim_domain()
             t = np.linspace(0, 1, CURVE_SAMPLES)
             side = np.concatenate([np.c_[u0 + (u1 - u0) * t, np.full_like(t, v0)], np.c_[np.full_like(t, u1), v0 + (v1 - v0) * t],
                                    np.c_[u0 + (u1 - u0) * t, np.full_like(t, v1)], np.c_[np.full_like(t, u0), v0 + (v1 - v0) * t]])
             p = _trim_space(face, side[:, 0], side[:, 1])[0]
             pts.append(p), faces.append(np.full(len(p), i)), uvs.append(side), bnd.append(np.zeros(len(p), bool))
-        for k, c in enumerate(curves):
-            bp = c.breakpoints()
-            t = np.concatenate([np.linspace(a, b, CURVE_SAMPLES // 2 + 1) for a, b in zip(bp[:-1], bp[1:])])
-            q = c.points(t)
-            p = _trim_space(face, q[:, 0], q[:, 1])[0]
+        for k, t, p in _curve_samples(face):
             pts.append(p), faces.append(np.full(len(p), i)), uvs.append(np.c_[np.full_like(t, k), t])
             bnd.append(np.ones(len(p), bool))
     return Samples(np.concatenate(pts), np.concatenate(faces), np.concatenate(uvs), np.concatenate(bnd)), polys_all
@@ -278,6 +274,8 @@ class Deviation:
     points: int
     seconds: float
     complete: bool  # False when the time budget stopped it (the faces done are reported)
+    # A's sampled points and their distances to B (at most CLOUD_POINTS), for pictures
+    cloud: tuple[np.ndarray, np.ndarray] | None = field(default=None, compare=False, repr=False)
 
     def worst(self, n: int = 5) -> tuple[FaceDeviation, ...]:
         return tuple(sorted(self.faces, key=lambda f: -f.max)[:n])
@@ -288,21 +286,22 @@ def deviation(a: Solid, b: Solid | DistanceField, *, budget: float = math.inf, t
     ``budget``: seconds; faces not reached by then are left out and ``complete`` is False.
     ``tol``: each face records the share of its area farther than this from B."""
     t0 = time.perf_counter()
-    field = b if isinstance(b, DistanceField) else DistanceField(b)
+    to_b = b if isinstance(b, DistanceField) else DistanceField(b)
     faces, sq, area, n = [], 0.0, 0.0, 0
+    cloud_p, cloud_d = [], []
     complete = True
     for i, face in enumerate(a.faces):
         if time.perf_counter() - t0 > budget:
             complete = False
             break
-        polys = _polylines(face)
-        p, _, w = face_rule(face, polys)
-        edge = _edge_points(face)
-        d, nearest, _ = field(np.concatenate([p, edge]))
+        p, _, w = face_rule(face, _polylines(face))
+        pts = np.concatenate([p, _edge_points(face)])
+        d, nearest, _ = to_b(pts)
+        cloud_p.append(pts), cloud_d.append(d)
         dq = d[:len(p)]
         fa, fsq = float(w.sum()), float(w @ (dq * dq))
         j = int(np.argmax(d)) if len(d) else 0
-        where = tuple(float(x) for x in np.concatenate([p, edge])[j]) if len(d) else (math.nan,) * 3
+        where = tuple(float(x) for x in pts[j]) if len(d) else (math.nan,) * 3
         ids, counts = np.unique(nearest[:len(p)] if len(p) else nearest, return_counts=True)
         order = np.argsort(-counts)
         near = tuple((int(ids[k]), float(counts[k] / counts.sum())) for k in order[:3])
@@ -311,17 +310,28 @@ def deviation(a: Solid, b: Solid | DistanceField, *, budget: float = math.inf, t
                                    float(d[j]) if len(d) else 0.0, where, near, share))
         sq, area, n = sq + fsq, area + fa, n + len(d)
     worst = max(faces, key=lambda f: f.max) if faces else None
+    cloud = None
+    if cloud_p:
+        cp, cd = np.concatenate(cloud_p), np.concatenate(cloud_d)
+        step = max(1, len(cp) // CLOUD_POINTS)
+        cloud = (cp[::step], cd[::step])
     return Deviation(math.sqrt(sq / area) if area > 0 else 0.0, worst.max if worst else 0.0,
-                     worst.where if worst else (math.nan,) * 3, tuple(faces), n, time.perf_counter() - t0, complete)
+                     worst.where if worst else (math.nan,) * 3, tuple(faces), n, time.perf_counter() - t0, complete,
+                     cloud)
+
+
+def _curve_samples(face: TrimmedFace) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(curve index, parameters, 3D points) along each trimming curve of the face."""
+    out = []
+    for k, c in enumerate(c for loop in face.loops for c in loop):
+        bp = c.breakpoints()
+        t = np.concatenate([np.linspace(x, y, CURVE_SAMPLES // 2 + 1) for x, y in zip(bp[:-1], bp[1:])])
+        q = c.points(t)
+        out.append((k, t, _trim_space(face, q[:, 0], q[:, 1])[0]))
+    return out
 
 
 def _edge_points(face: TrimmedFace) -> np.ndarray:
     """Points along the face's trimming curves (where a removed fillet or a moved edge shows)."""
-    out = []
-    for loop in face.loops:
-        for c in loop:
-            bp = c.breakpoints()
-            t = np.concatenate([np.linspace(x, y, CURVE_SAMPLES // 2 + 1) for x, y in zip(bp[:-1], bp[1:])])
-            q = c.points(t)
-            out.append(_trim_space(face, q[:, 0], q[:, 1])[0])
-    return np.concatenate(out) if out else np.empty((0, 3))
+    pts = [p for _, _, p in _curve_samples(face)]
+    return np.concatenate(pts) if pts else np.empty((0, 3))

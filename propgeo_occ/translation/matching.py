@@ -53,7 +53,7 @@ def _invariants(p: MassProperties, s: float = 1.0) -> np.ndarray:
     """Invariants of a body scaled by ``s``, each a length: volume^(1/3), area^(1/2),
     principal moments^(1/5), then the centroid."""
     pm = np.sort(np.abs(np.asarray(p.principal_moments))) ** 0.2
-    return np.r_[abs(p.volume) ** (1 / 3) * s, math.sqrt(abs(p.area)) * s, pm * s ** 1.0, np.asarray(p.centroid) * s]
+    return np.r_[abs(p.volume) ** (1 / 3) * s, math.sqrt(abs(p.area)) * s, pm * s, np.asarray(p.centroid) * s]
 
 
 def _costs(ia: np.ndarray, ib: np.ndarray, size: float) -> np.ndarray:

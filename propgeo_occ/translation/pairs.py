@@ -272,9 +272,6 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
         ))
     unmatched = (skip_a + skip_b + [Unmatched("A", bodies_a[i].name, "no body of B matches it") for i in m.unmatched_a]
                  + [Unmatched("B", bodies_b[j].name, "no body of A matches it") for j in m.unmatched_b])
-    shapes = {"A": [x.shape for x in bodies_a], "B": [x.shape for x in bodies_b],
-              "solids_a": [x.solid for x in bodies_a],
-              "solids_b": [x.solid if m.scale == 1.0 and not m.moved else x.solid.transformed(m.rotation / m.scale, m.shift)
-                           for x in bodies_b]}
+    shapes = {"A": [x.shape for x in bodies_a], "B": [x.shape for x in bodies_b]}
     return Comparison(str(ma.path), str(mb.path), unit, tuple(pairs), tuple(unmatched), m.by, m.scale, settings,
                       time.perf_counter() - t0, tuple(notes), shapes)

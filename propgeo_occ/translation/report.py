@@ -109,20 +109,12 @@ def _deviation_picture(c: Comparison) -> str:
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from .deviation import DistanceField, body_samples
-
     if not c.pairs:
         return ""
     p = max(c.pairs, key=lambda q: q.hausdorff)
-    if p.hausdorff <= 0:
+    if p.hausdorff <= 0 or p.deviation_ab.cloud is None:
         return ""
-    a = next(x for x in c.shapes.get("solids_a", []) if x.name == p.a) if c.shapes.get("solids_a") else None
-    b = next(x for x in c.shapes.get("solids_b", []) if x.name == p.b) if c.shapes.get("solids_b") else None
-    if a is None or b is None:
-        return ""
-    pts = body_samples(a)[0].points
-    pts = pts[:: max(1, len(pts) // 20000)]
-    d = DistanceField(b)(pts)[0]
+    pts, d = p.deviation_ab.cloud
     fig = plt.figure(figsize=(5, 4), dpi=80)
     try:
         ax = fig.add_subplot(projection="3d")
