@@ -109,20 +109,16 @@ class Store:
         with self._lock:
             self._db.close()
 
-    def status(self, key: str) -> str | None:
-        """The stored status of ``key``, or None when it has no row."""
-        with self._lock:
-            row = self._db.execute("SELECT status FROM results WHERE key = ?", (key,)).fetchone()
-        return row[0] if row else None
-
     def state(self, key: str) -> tuple[str, float] | None:
         """(status, created) of ``key``'s row, or None when it has none."""
         with self._lock:
             row = self._db.execute("SELECT status, created FROM results WHERE key = ?", (key,)).fetchone()
         return (row[0], row[1]) if row else None
 
-    def has(self, key: str) -> bool:
-        return self.status(key) is not None
+    def status(self, key: str) -> str | None:
+        """The stored status of ``key``, or None when it has no row."""
+        state = self.state(key)
+        return state[0] if state else None
 
     def put(self, key: str, *, sha256: str, settings: dict, version: str, path: str, result: dict, run_id: str) -> None:
         row = (key, sha256, json.dumps(settings, sort_keys=True, allow_nan=False), version, path, result["status"],
