@@ -197,15 +197,20 @@ class Deferred:
         result meanwhile (dropped) or holds it (it waits here)."""
         if self.gate is None:
             return True
+        mine = self._try(task)
+        if mine is None:
+            with self.lock:
+                self.waiting.append(task)
+        return bool(mine)
+
+    def _try(self, task: dict) -> bool | None:
+        """True: ours to compute; False: its result is stored (by another run); None: another
+        run holds it."""
         if self.gate.settled(task):
             return False
-        if self.gate.claim(task):
-            if not self.gate.settled(task):  # finished by the other run just before our claim
-                return True
-            return False
-        with self.lock:
-            self.waiting.append(task)
-        return False
+        if not self.gate.claim(task):
+            return None
+        return not self.gate.settled(task)  # finished by its holder just before our claim
 
     def next(self) -> dict | None:
         """A waiting task that became ours, or None when none waits any more (blocks while
@@ -215,12 +220,11 @@ class Deferred:
                 if not self.waiting:
                     return None
                 for task in list(self.waiting):
-                    if self.gate.settled(task):
+                    mine = self._try(task)
+                    if mine is not None:
                         self.waiting.remove(task)
-                    elif self.gate.claim(task):
-                        self.waiting.remove(task)
-                        if not self.gate.settled(task):  # not finished by its holder just before our claim
-                            return task
+                    if mine:
+                        return task
                 if not self.waiting:
                     return None
             time.sleep(self.poll)
