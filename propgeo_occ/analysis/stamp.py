@@ -15,6 +15,7 @@ assembly's frame. Values are in the file's length unit.
 from __future__ import annotations
 
 import re
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -128,12 +129,12 @@ def _statement_spans(text: str, start: int, end: int, ids: set[int]) -> list[tup
     return spans
 
 
-def _local(solid, placement: np.ndarray | None, f: float):
-    """The solid in its part's own frame (the assembly placement undone), in the file's unit."""
+def _local(point: np.ndarray, placement: np.ndarray | None, f: float) -> np.ndarray:
+    """A point of the assembly frame in its part's own frame (the placement, in mm, undone),
+    in the file's unit ``f`` per mm. Volume and area do not change under a placement."""
     if placement is None:
-        return solid
-    inv = np.linalg.inv(placement)
-    return solid.transformed(inv[:3, :3], inv[:3, 3] * f)
+        return point
+    return np.linalg.solve(placement[:3, :3], point - placement[:3, 3] * f)
 
 
 def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> StampReport:
@@ -162,42 +163,40 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     products = _products(p21)
     child, parent = _children(p21)
     roots = [pds for pds, (pd, _, _) in products.items() if pd not in child]
-    by_part: dict[str, list] = {}
-    solids = []
+    by_part: dict[str, list[tuple[int, np.ndarray | None]]] = {}
+    props: list[MassProperties] = []  # one quadrature per solid, used by its part and the assembly
     skipped = []
     for b in model.bodies:
         if not (b.has_volume and b.faces and not b.diagnostics):
             skipped.append(f"{b.name}: not stamped ({'no volume' if not b.has_volume else 'not converted'})")
             continue
-        s = Solid(b.faces, b.name).transformed(f * np.eye(3))
-        solids.append(s)
-        by_part.setdefault(b.product.split("/")[-1], []).append((s, b.placement))
-    if not solids:
+        by_part.setdefault(b.product.split("/")[-1], []).append((len(props), b.placement))
+        props.append(mass_properties(Solid(b.faces, b.name).transformed(f * np.eye(3))))
+    if not props:
         raise PropgeoError(f"{src}: no solid whose properties could be computed")
-    values: list[tuple[int, str, str, MassProperties]] = []
-    seen_names: dict[str, int] = {}
-    for pds, (pd, pid, pname) in products.items():
-        seen_names[pname] = seen_names.get(pname, 0) + 1
+    values: list[tuple[int, str, str, float, float, np.ndarray]] = []
+    names = Counter(pname for _, _, pname in products.values())
     for pds, (pd, pid, pname) in sorted(products.items()):
         if pd in parent:  # an assembly: only the root one, in its frame
             if pds in roots:
-                values.append((pds, pname or pid, "assembly", combined([mass_properties(s) for s in solids])))
+                total = combined(props)
+                values.append((pds, pname or pid, "assembly", total.volume, total.area, total.centroid))
             continue
         parts = by_part.get(pname) or by_part.get(pid)
         if not parts:
             if pds in roots and len(roots) == 1:
-                parts = [(s, None) for s in solids]  # a single part whose XCAF name differs
+                parts = [(i, None) for i in range(len(props))]  # a single part whose XCAF name differs
             else:
                 skipped.append(f"product {pname or pid!r}: no solid found for it")
                 continue
-        if seen_names.get(pname, 0) > 1:
+        if names[pname] > 1:
             skipped.append(f"product {pname!r}: its name is not unique in the file")
             continue
-        first_placement = parts[0][1]
-        instance = [s for s, pl in parts if (pl is None and first_placement is None) or
-                    (pl is not None and first_placement is not None and np.array_equal(pl, first_placement))]
-        props = combined([mass_properties(_local(s, first_placement, f)) for s in instance])
-        values.append((pds, pname or pid, "part", props))
+        first = parts[0][1]  # one instance of the part: the solids placed as the first one
+        same = [i for i, pl in parts if (pl is None and first is None) or
+                (pl is not None and first is not None and np.array_equal(pl, first))]
+        part = combined([props[i] for i in same])
+        values.append((pds, pname or pid, "part", part.volume, part.area, _local(part.centroid, first, f)))
     if not values:
         raise PropgeoError(f"{src}: no product to stamp ({'; '.join(skipped)})")
     m_data = re.search(r"\bDATA\s*(\([^;]*\))?\s*;", text)
@@ -227,7 +226,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         end = text.index("ENDSEC", data_start)
     next_id = max(p21.raw) + 1
     lines, stamped = [], []
-    for pds, name, kind, props in values:
+    for pds, name, kind, volume, area, centroid in values:
         ctx = _context(p21, pds)
         unit = _length_unit(p21, ctx) if ctx is not None else None
         if ctx is None or unit is None:
@@ -243,8 +242,8 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
             ids.append(i)
             return i
 
-        for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, props.volume),
-                                             ("surface area", "AREA_MEASURE", 2, props.area)):
+        for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, volume),
+                                             ("surface area", "AREA_MEASURE", 2, area)):
             pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{_string(label)},#{pds})")
             du = add(f"DERIVED_UNIT((#{next_id + 1}))")
             add(f"DERIVED_UNIT_ELEMENT(#{unit},{_real(power)})")
@@ -252,11 +251,11 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
             rep_id = add(f"REPRESENTATION({_string(label)},(#{item}),#{ctx})")
             add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
         pd_ = add(f"PROPERTY_DEFINITION('geometric validation property','centroid',#{pds})")
-        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(_real(c) for c in props.centroid) + "))")
+        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(_real(c) for c in centroid) + "))")
         rep_id = add(f"REPRESENTATION('centroid',(#{pt}),#{ctx})")
         add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
-        cx, cy, cz = (float(c) for c in props.centroid)
-        stamped.append(Stamped(name, kind, props.volume, props.area, (cx, cy, cz), tuple(ids)))
+        cx, cy, cz = (float(c) for c in centroid)
+        stamped.append(Stamped(name, kind, volume, area, (cx, cy, cz), tuple(ids)))
     block = line_end.join(["/* geometric validation properties computed by propgeo (RIM) */"] + lines) + line_end
     out = text[:end] + block + text[end:]
     with atomic_path(dst, suffix=dst.suffix or ".step") as tmp:  # bytes: the file's own encoding kept
