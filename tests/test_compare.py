@@ -61,6 +61,7 @@ def test_a_file_against_itself_is_an_exact_match(parts):
 def test_moved_by_1e_3(parts):
     (p,) = compare(parts["a"], parts["moved"], FAST).pairs
     assert p.hausdorff == pytest.approx(1e-3, rel=1e-9)  # the faces across x moved by exactly that
+    assert p.hausdorff <= 1e-3 + 1e-13  # and never more (but by the round-off of coordinates ~30)
     assert _diff(p, "volume").relative < 1e-13 and _diff(p, "area").relative < 1e-13
     size = math.dist((0, 0, 0), (10, 20, 30))
     assert _diff(p, "centroid").relative * size == pytest.approx(1e-3, rel=1e-3)
@@ -85,7 +86,8 @@ def test_one_fillet_removed(parts):
     r, length = 2.0, 10 - 2 * 2.0  # the removed fillet's radius and straight length (plus its corners)
     dv = _diff(p, "volume").relative * p.props_a.volume
     assert dv > (1 - math.pi / 4) * r * r * length  # at least the straight part of the fillet
-    assert p.hausdorff == pytest.approx(r * (math.sqrt(2) - 1), rel=1e-3)  # the sharp edge's distance to the round
+    true = r * (math.sqrt(2) - 1)  # the sharp edge's distance to the round
+    assert true - (1e-9 + 1e-6 * true) <= p.hausdorff <= true + 1e-13
     assert len(p.faces.missing_in_b) >= 1  # the fillet face has no counterpart
     assert p.faces.types_a["cylinder"] == p.faces.types_b["cylinder"] + 1
     assert p.verdict is PairVerdict.DIFFERS
@@ -116,11 +118,19 @@ def test_cli_text_json_report_and_exit_codes(parts, tmp_path, capsys):
     for name in ("compare.html", "compare.json", "compare.txt"):
         assert (tmp_path / "r" / name).stat().st_size > 0
     page = (tmp_path / "r" / "compare.html").read_text()
-    assert page.count("data:image/png;base64,") >= 2  # both parts side by side
+    assert page.count("class='where'") == 1  # where: both parts, three views
     assert main(["compare", str(parts["a"]), str(parts["moved"]), "--report", str(tmp_path / "m")]) == 1
     out = capsys.readouterr().out
     assert "deviation: max 0.001 mm" in out and "differs" in out
-    assert "alt='deviation'" in (tmp_path / "m" / "compare.html").read_text()  # A coloured by its deviation
+    # the reasons: the same words in the text, the JSON and the page
+    data = json.loads((tmp_path / "m" / "compare.json").read_text())
+    reasons = data["pairs"][0]["reasons"]
+    assert reasons and {r["what"] for r in reasons} >= {"deviation"} and all(r["verdict"] == "differs" for r in reasons)
+    text, page = (tmp_path / "m" / "compare.txt").read_text(), (tmp_path / "m" / "compare.html").read_text()
+    import html as _html
+
+    for r in reasons:
+        assert f"why: {r['text']}" in text and _html.escape(r["text"]) in page and r["value"] > r["limit"]
 
 
 @pytest.mark.parametrize("args, names", [
@@ -212,3 +222,107 @@ def test_split_and_merged_faces(tmp_path):
     assert len(p.faces.split) == 4 and all(len(js) == 2 for _, js in p.faces.split) and not p.faces.merged
     (q,) = compare(halves, whole, FAST).pairs
     assert len(q.faces.merged) == 4 and not q.faces.split
+
+
+# --- constructed pairs whose true deviation is known; every worst point checked by OCCT --------
+
+
+@pytest.fixture(scope="module")
+def constructed(tmp_path_factory):
+    """A box; the box with its top face moved up by δ; the box with its four sides split in two
+    (two boxes fused, nothing unified); a box with a hole and its B-spline conversion."""
+    from build123d import Box, Cylinder, Pos, Shape, export_step
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+
+    d = tmp_path_factory.mktemp("constructed")
+    box = Box(10, 20, 30)
+    lower, upper = Pos(0, 0, -7.5) * Box(10, 20, 15), Pos(0, 0, 7.5) * Box(10, 20, 15)
+    fuse = BRepAlgoAPI_Fuse(lower.wrapped, upper.wrapped)
+    holed = Box(10, 20, 30) - Cylinder(3, 30)
+    shapes = {"box": box, "moved_top": Pos(0, 0, DELTA / 2) * Box(10, 20, 30 + DELTA),
+              "split": Shape(fuse.Shape()), "holed": holed,
+              "holed_nurbs": Shape(BRepBuilderAPI_NurbsConvert(holed.wrapped, True).Shape())}
+    out = {}
+    for name, shape in shapes.items():
+        out[name] = d / f"{name}.step"
+        export_step(shape, str(out[name]))
+    return out
+
+
+DELTA = 1e-3
+
+
+def _check_worst_points_with_occt(path_a, path_b, pair):
+    """Every reported worst point (five per direction) against OCCT's BRepExtrema: ours is a
+    distance actually reached (never above OCCT's beyond its own precision) and close to it."""
+    from propgeo_occ.occ.distance import ExactDistance
+    from propgeo_occ.occ.load import load_step
+
+    shape = {s: next(b.shape for b in load_step(p).bodies if b.has_volume) for s, p in (("A", path_a), ("B", path_b))}
+    for dv, other in ((pair.deviation_ab, "B"), (pair.deviation_ba, "A")):
+        worst = [w for w in dv.worst(5) if np.all(np.isfinite(w.where))]
+        occt = ExactDistance(shape[other], np.eye(3), np.zeros(3), 1.0)(np.array([w.where for w in worst]))
+        for w, o in zip(worst, occt):
+            assert w.max <= o + 1e-9 + 1e-6 * o, (w, o)  # never overstated
+            assert w.max >= o - 1e-7, (w, o)  # BRepExtrema's own precision
+
+
+def test_a_face_moved_by_delta(constructed):
+    (p,) = compare(constructed["box"], constructed["moved_top"], FAST).pairs
+    assert DELTA - (1e-9 + 1e-6 * DELTA) <= p.hausdorff <= DELTA + 1e-13
+    assert p.verdict is PairVerdict.DIFFERS and p.reasons[0].what in ("deviation", "volume", "area", "centroid", "inertia")
+    _check_worst_points_with_occt(constructed["box"], constructed["moved_top"], p)
+
+
+def test_split_and_merged_faces(constructed):
+    (p,) = compare(constructed["box"], constructed["split"], FAST).pairs
+    assert p.hausdorff <= 1e-12 and p.verdict is PairVerdict.EQUAL
+    assert len(p.faces.split) == 4 and all(len(js) == 2 for _, js in p.faces.split)
+    (q,) = compare(constructed["split"], constructed["box"], FAST).pairs
+    assert q.hausdorff <= 1e-12 and len(q.faces.merged) == 4
+    _check_worst_points_with_occt(constructed["box"], constructed["split"], p)
+
+
+def test_nurbs_convert_of_a_holed_box(constructed):
+    (p,) = compare(constructed["holed"], constructed["holed_nurbs"], FAST).pairs
+    assert p.hausdorff <= 1e-9 and p.verdict is not PairVerdict.DIFFERS
+    _check_worst_points_with_occt(constructed["holed"], constructed["holed_nurbs"], p)
+
+
+def test_fillet_removed_worst_points_checked_by_occt(parts):
+    (p,) = compare(parts["a"], parts["less"], FAST).pairs
+    _check_worst_points_with_occt(parts["a"], parts["less"], p)
+
+
+def test_an_incomplete_deviation_never_supports_equal(constructed, capsys):
+    c = compare(constructed["box"], constructed["split"], CompareSettings(budget=0.0))
+    (p,) = c.pairs
+    assert not p.complete and p.verdict is PairVerdict.UNDECIDED and c.verdict.is_failure
+    assert [r.what for r in p.reasons] == ["sampling"] and "cannot support equal" in p.reasons[0].text
+    assert main(["compare", str(constructed["box"]), str(constructed["split"]), "--budget", "1e-9"]) == 1
+    assert "not decided" in capsys.readouterr().out
+
+
+def test_within_the_files_precision_is_never_differs(parts):
+    import dataclasses
+
+    (p,) = compare(parts["a"], parts["moved"], FAST).pairs
+    # a tolerance tighter than the files' own precision: the deviation within that precision
+    q = dataclasses.replace(p, deviation_tolerance=1e-9, deviation_allowed=2 * p.hausdorff)
+    assert q.deviation_verdict is PairVerdict.EQUAL
+    r = dataclasses.replace(p, deviation_tolerance=1e-9, deviation_allowed=0.5 * p.hausdorff)
+    assert r.deviation_verdict is PairVerdict.DIFFERS
+
+
+def test_text_never_cuts_a_list_silently(parts):
+    import dataclasses
+
+    from propgeo_occ.translation.report import comparison_text
+
+    c = compare(parts["a"], parts["a"], FAST)
+    (p,) = c.pairs
+    faces = dataclasses.replace(p.faces, missing_in_b=tuple(range(34)), split=tuple((i, (i, i + 1)) for i in range(12)))
+    text = comparison_text(dataclasses.replace(c, pairs=(dataclasses.replace(p, faces=faces),)))
+    assert "34 faces of A with no counterpart" in text and "and 14 more" in text
+    assert text.count("is split in B") == 12  # twelve: none cut

@@ -28,13 +28,29 @@ ROUND_OFF = 64 * np.finfo(float).eps
 
 
 class PairVerdict(StrEnum):
+    """From best to worst; a pair's verdict is the worst of its quantities' and deviation's."""
+
     EQUAL = "equal within the files' own precision"
     WITHIN = "within tolerance"
+    UNDECIDED = "not decided (deviation incomplete)"
     DIFFERS = "differs"
 
     @property
     def is_failure(self) -> bool:
-        return self is PairVerdict.DIFFERS
+        return self in (PairVerdict.DIFFERS, PairVerdict.UNDECIDED)
+
+
+@dataclass(frozen=True, slots=True)
+class Reason:
+    """Why a pair got its verdict: which quantity (or the deviation, or the scale), its value,
+    the limit it was judged against and the verdict it gives on its own. ``text`` says the same
+    in words (text, JSON and HTML print it as it is)."""
+
+    what: str  # "volume", "area", "centroid", "inertia", "deviation", "sampling", "scale"
+    verdict: PairVerdict
+    value: float
+    limit: float
+    text: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,23 +98,76 @@ class PairReport:
     deviation_allowed: float  # the files' own precision (edge tolerances), model unit
     faces: FaceFindings
     match_cost: float
-    reasons: tuple[str, ...] = ()
+    scale: float = 1.0  # B is A scaled by this (a wrongly declared unit): always "differs"
 
     @property
     def hausdorff(self) -> float:
         return max(self.deviation_ab.max, self.deviation_ba.max)
 
     @property
+    def complete(self) -> bool:
+        return self.deviation_ab.complete and self.deviation_ba.complete
+
+    @property
     def deviation_verdict(self) -> PairVerdict:
-        if self.hausdorff <= self.deviation_allowed:
-            return PairVerdict.EQUAL
-        return PairVerdict.WITHIN if self.hausdorff <= self.deviation_tolerance else PairVerdict.DIFFERS
+        if self.hausdorff > max(self.deviation_tolerance, self.deviation_allowed):
+            return PairVerdict.DIFFERS  # a deviation found is one reached: incomplete or not
+        if not self.complete:
+            return PairVerdict.UNDECIDED  # faces not sampled can never support "equal"
+        # within the files' own precision is never "differs", whatever the tolerance
+        return PairVerdict.EQUAL if self.hausdorff <= self.deviation_allowed else PairVerdict.WITHIN
 
     @property
     def verdict(self) -> PairVerdict:
         order = list(PairVerdict)
-        worst = max([d.verdict for d in self.differences] + [self.deviation_verdict], key=order.index)
-        return PairVerdict.DIFFERS if self.reasons else worst
+        return max((r.verdict for r in self.all_reasons()), key=order.index)
+
+    @property
+    def reasons(self) -> tuple[Reason, ...]:
+        """The reasons that decide the verdict (those that give it on their own)."""
+        v = self.verdict
+        return tuple(r for r in self.all_reasons() if r.verdict is v)
+
+    def all_reasons(self) -> tuple[Reason, ...]:
+        """One reason per quantity, one for the deviation (and the scale, if any)."""
+        out = []
+        for d in self.differences:
+            v = d.verdict
+            limit = d.allowed if v is PairVerdict.EQUAL else d.tolerance
+            rel = {"volume": "relative", "area": "relative", "centroid": "relative to the size",
+                   "inertia": "relative to the largest component"}[d.quantity]
+            how = {PairVerdict.EQUAL: f"within the two results' own estimates {_f(d.allowed)}",
+                   PairVerdict.WITHIN: f"beyond the estimates {_f(d.allowed)}, within the tolerance {_f(d.tolerance)}",
+                   PairVerdict.DIFFERS: f"beyond the tolerance {_f(d.tolerance)} (estimates {_f(d.allowed)})"}[v]
+            out.append(Reason(d.quantity, v, d.relative, limit, f"{d.quantity} differs by {_f(d.relative)} {rel}: {how}"))
+        v = self.deviation_verdict
+        ab, ba = self.deviation_ab, self.deviation_ba
+        side, dv = ("A→B", ab) if ab.max >= ba.max else ("B→A", ba)
+        where = ""
+        if dv.max > 0 and dv.faces:
+            w = dv.worst(1)[0]
+            where = f" {side} at ({', '.join(f'{x:.6g}' for x in w.where)}) on face {w.index + 1} of {side[0]}"
+        if v is PairVerdict.UNDECIDED:
+            n_a = len(ab.faces) + len(ba.faces)
+            text = (f"deviation incomplete: the time budget stopped sampling after {ab.points + ba.points} points on "
+                    f"{n_a} faces ({self.faces.not_sampled} faces not sampled); its max so far {_f(self.hausdorff)} "
+                    f"cannot support equal (tolerance {_f(self.deviation_tolerance)})")
+            out.append(Reason("sampling", v, self.hausdorff, self.deviation_tolerance, text))
+        else:
+            limit = self.deviation_allowed if v is PairVerdict.EQUAL else self.deviation_tolerance
+            how = {PairVerdict.EQUAL: f"within the files' own precision {_f(self.deviation_allowed)}",
+                   PairVerdict.WITHIN: f"beyond the files' precision {_f(self.deviation_allowed)}, within the tolerance "
+                                       f"{_f(self.deviation_tolerance)}",
+                   PairVerdict.DIFFERS: f"beyond the tolerance {_f(self.deviation_tolerance)}"}[v]
+            out.append(Reason("deviation", v, self.hausdorff, limit, f"max deviation {_f(self.hausdorff)}{where}: {how}"))
+        if self.scale != 1.0:
+            out.append(Reason("scale", PairVerdict.DIFFERS, self.scale, 1.0,
+                              f"B is A scaled by {self.scale:.6g} (a length unit declared wrongly?)"))
+        return tuple(out)
+
+
+def _f(x: float) -> str:
+    return f"{x:.3g}" if math.isfinite(x) else "—"
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,13 +299,16 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     StepReadError : a file that cannot be read
     PropgeoError : an argument that is neither a path nor a model
     """
+    from ..occ.distance import ExactDistance
+
     t0 = time.perf_counter()
     ma = _model(a, settings.units)
     mb = _model(b, settings.units or ma.unit[0])
     unit = settings.units or ma.unit[0]
     mm = LENGTH_UNITS[unit]
-    bodies_a, skip_a = _bodies(ma, 1.0 / mm, "A")
-    bodies_b, skip_b = _bodies(mb, 1.0 / mm, "B")
+    f = 1.0 / mm  # model units per mm
+    bodies_a, skip_a = _bodies(ma, f, "A")
+    bodies_b, skip_b = _bodies(mb, f, "B")
     boxes = np.array([bd.solid.control_box() for bd in bodies_a or bodies_b]).reshape(-1, 2, 3)  # A's size (B may be scaled)
     size = float(np.linalg.norm(boxes[:, 1].max(0) - boxes[:, 0].min(0))) if len(boxes) else 1.0
     m = match_bodies([Item(x.name, x.props) for x in bodies_a], [Item(x.name, x.props) for x in bodies_b],
@@ -252,6 +324,7 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
                      f"({Path(str(ma.path)).name}: {ma.file_unit[0]}, {Path(str(mb.path)).name}: {mb.file_unit[0]}); "
                      "bodies matched and compared after removing the scale")
     pairs = []
+    placed = []  # per pair: A's and B's shapes with the maps from their coordinates (mm) to A's frame
     fields: dict[int, DistanceField] = {}
     for i, j, cost in m.pairs:
         ba_, bb_ = bodies_a[i], bodies_b[j]
@@ -262,16 +335,20 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
         fa = DistanceField(ba_.solid)
         fb = fields.setdefault(j, DistanceField(solid_b))
         dev_tol = settings.deviation * body_size
-        ab = deviation(ba_.solid, fb, budget=settings.budget, tol=dev_tol)
-        ba = deviation(solid_b, fa, budget=settings.budget, tol=dev_tol)
+        # OCCT's BRepExtrema for the few distances our projections leave unsettled: A's points
+        # into B's shape (mm, in its own placement) and back
+        to_b = ExactDistance(bb_.shape, m.scale * m.rotation.T / f, -m.scale * m.rotation.T @ m.shift / f, f / m.scale)
+        to_a = ExactDistance(ba_.shape, np.eye(3) / f, np.zeros(3), f)
+        ab = deviation(fa, fb, budget=settings.budget, tol=dev_tol, exact=to_b)
+        ba = deviation(fb, fa, budget=settings.budget, tol=dev_tol, exact=to_a)
         pairs.append(PairReport(
             ba_.name, bb_.name, ba_.props, props_b, _differences(ba_.props, props_b, body_size, settings.properties),
             ab, ba, dev_tol, ba_.precision + bb_.precision / m.scale + ROUND_OFF * body_size,
-            _findings(ba_, bb_, ab, ba, dev_tol), cost,
-            (f"scaled by {m.scale:.6g}",) if m.scale != 1.0 else (),
+            _findings(ba_, bb_, ab, ba, dev_tol), cost, m.scale,
         ))
+        placed.append((ba_.shape, (f * np.eye(3), np.zeros(3)), bb_.shape, (f * m.rotation / m.scale, m.shift)))
     unmatched = (skip_a + skip_b + [Unmatched("A", bodies_a[i].name, "no body of B matches it") for i in m.unmatched_a]
                  + [Unmatched("B", bodies_b[j].name, "no body of A matches it") for j in m.unmatched_b])
-    shapes = {"A": [x.shape for x in bodies_a], "B": [x.shape for x in bodies_b]}
+    shapes = {"A": [x.shape for x in bodies_a], "B": [x.shape for x in bodies_b], "pairs": placed}
     return Comparison(str(ma.path), str(mb.path), unit, tuple(pairs), tuple(unmatched), m.by, m.scale, settings,
                       time.perf_counter() - t0, tuple(notes), shapes)

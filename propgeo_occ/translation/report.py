@@ -4,43 +4,60 @@ coloured by its deviation from B)."""
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 import math
 from pathlib import Path
 
 from ..io import dumps, write_atomic
-from .pairs import Comparison, PairReport
+from .pairs import Comparison, PairReport, PairVerdict
 
 
 def _g(x: float) -> str:
     return f"{x:.3g}" if math.isfinite(x) else "—"
 
 
+SHOWN = 20  # items of a list printed before "and N more" (compare.json has them all)
+
+
+def _listed(items, show=str) -> str:
+    """The items, the first SHOWN of them if there are more, then how many are left out."""
+    items = list(items)
+    text = ", ".join(show(x) for x in items[:SHOWN])
+    return text + (f" and {len(items) - SHOWN} more (all in compare.json)" if len(items) > SHOWN else "")
+
+
+def _face_lines(p: PairReport) -> list[str]:
+    """The face findings, one line each (every list ends in "and N more" when it is cut)."""
+    f = p.faces
+    tol = _g(p.deviation_tolerance)
+    out = []
+
+    def block(rows, line):
+        out.extend(line(r) for r in rows[:SHOWN])
+        if len(rows) > SHOWN:
+            out.append(f"and {len(rows) - SHOWN} more (all in compare.json)")
+
+    block(f.changed, lambda r: f"face {r[0] + 1} of A ({r[1]}) is face {r[2] + 1} of B ({r[3]}): its surface type changed")
+    block(f.split, lambda r: f"face {r[0] + 1} of A is split in B into faces {', '.join(str(j + 1) for j in r[1])}")
+    block(f.merged, lambda r: f"face {r[0] + 1} of B merges faces {', '.join(str(i + 1) for i in r[1])} of A")
+    num = lambda i: str(i + 1)  # noqa: E731
+    if f.missing_in_b:
+        out.append(f"{len(f.missing_in_b)} faces of A with no counterpart in B within {tol}: {_listed(f.missing_in_b, num)}")
+    if f.missing_in_a:
+        out.append(f"{len(f.missing_in_a)} faces of B with no counterpart in A within {tol}: {_listed(f.missing_in_a, num)}")
+    if f.partly_b:
+        out.append(f"{len(f.partly_b)} faces of A that differ from B in part (beyond {tol} on at most half their area): "
+                   + _listed(f.partly_b, num))
+    if f.partly_a:
+        out.append(f"{len(f.partly_a)} faces of B that differ from A in part: " + _listed(f.partly_a, num))
+    if f.not_sampled:
+        out.append(f"{f.not_sampled} faces not sampled (time budget)")
+    return out
+
+
 def _face_text(p: PairReport) -> list[str]:
     f = p.faces
-    out = [f"    faces by type: A {f.types_a}, B {f.types_b}"]
-    for i, ta, j, tb in f.changed[:10]:
-        out.append(f"    face {i + 1} of A ({ta}) is face {j + 1} of B ({tb}): its surface type changed")
-    for i, js in f.split[:10]:
-        out.append(f"    face {i + 1} of A is split in B into faces {', '.join(str(j + 1) for j in js)}")
-    for j, is_ in f.merged[:10]:
-        out.append(f"    face {j + 1} of B merges faces {', '.join(str(i + 1) for i in is_)} of A")
-    if f.missing_in_b:
-        out.append(f"    faces of A with no counterpart in B within {p.deviation_tolerance:.2g}: "
-                   + ", ".join(str(i + 1) for i in f.missing_in_b[:20]))
-    if f.missing_in_a:
-        out.append(f"    faces of B with no counterpart in A within {p.deviation_tolerance:.2g}: "
-                   + ", ".join(str(i + 1) for i in f.missing_in_a[:20]))
-    if f.partly_b:
-        out.append(f"    faces of A that differ from B in part (beyond {p.deviation_tolerance:.2g} on at most half their area): "
-                   + ", ".join(str(i + 1) for i in f.partly_b[:20]))
-    if f.partly_a:
-        out.append("    faces of B that differ from A in part: " + ", ".join(str(i + 1) for i in f.partly_a[:20]))
-    if f.not_sampled:
-        out.append(f"    {f.not_sampled} faces not sampled (time budget)")
-    return out
+    return [f"    faces by type: A {f.types_a}, B {f.types_b}"] + [f"    {x}" for x in _face_lines(p)]
 
 
 def comparison_text(c: Comparison) -> str:
@@ -61,7 +78,7 @@ def comparison_text(c: Comparison) -> str:
         lines.append(f"    deviation: max {_g(p.hausdorff)} {u} (A→B {_g(p.deviation_ab.max)}{where}, B→A "
                      f"{_g(p.deviation_ba.max)}), RMS A→B {_g(p.deviation_ab.rms)} {u}, B→A {_g(p.deviation_ba.rms)} {u}; "
                      f"tolerance {_g(p.deviation_tolerance)}, files' precision {_g(p.deviation_allowed)}")
-        lines += [f"    note: {r}" for r in p.reasons]
+        lines += [f"    why: {r.text}" for r in p.reasons]
         lines += _face_text(p)
     for x in c.unmatched:
         lines.append(f"  only in {x.side}: {x.name}: {x.why}")
@@ -70,9 +87,13 @@ def comparison_text(c: Comparison) -> str:
 
 def _deviation_dict(d) -> dict:
     return {"max": d.max, "rms": d.rms, "where": list(d.where), "points": d.points, "seconds": d.seconds,
-            "complete": d.complete,
+            "complete": d.complete, "bound": d.bound, "verified": d.verified, "uncertain": d.uncertain,
             "worst_faces": [{"face": f.index + 1, "name": f.name, "max": f.max, "rms": f.rms, "where": list(f.where),
                              "area": f.area} for f in d.worst(5)]}
+
+
+def _reason_dict(r) -> dict:
+    return {"what": r.what, "verdict": str(r.verdict), "value": r.value, "limit": r.limit, "text": r.text}
 
 
 def comparison_dict(c: Comparison) -> dict:
@@ -80,7 +101,8 @@ def comparison_dict(c: Comparison) -> dict:
     for p in c.pairs:
         f = p.faces
         pairs.append({
-            "a": p.a, "b": p.b, "verdict": str(p.verdict), "match_cost": p.match_cost, "reasons": list(p.reasons),
+            "a": p.a, "b": p.b, "verdict": str(p.verdict), "match_cost": p.match_cost, "reasons": [_reason_dict(r) for r in p.reasons],
+            "all_reasons": [_reason_dict(r) for r in p.all_reasons()],
             "a_properties": p.props_a.to_dict(), "b_properties": p.props_b.to_dict(),
             "differences": {d.quantity: {"relative": d.relative, "allowed": d.allowed, "tolerance": d.tolerance,
                                          "verdict": str(d.verdict)} for d in p.differences},
@@ -102,71 +124,64 @@ def comparison_dict(c: Comparison) -> dict:
             "pairs": pairs, "unmatched": [{"side": x.side, "name": x.name, "why": x.why} for x in c.unmatched]}
 
 
-def _deviation_picture(c: Comparison) -> str:
-    """A's sample points coloured by their distance to B (the pair with the largest deviation)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    if not c.pairs:
-        return ""
-    p = max(c.pairs, key=lambda q: q.hausdorff)
-    if p.hausdorff <= 0 or p.deviation_ab.cloud is None:
-        return ""
-    pts, d = p.deviation_ab.cloud
-    fig = plt.figure(figsize=(5, 4), dpi=80)
-    try:
-        ax = fig.add_subplot(projection="3d")
-        sc = ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c=d, s=2, cmap="viridis")
-        fig.colorbar(sc, ax=ax, shrink=0.7, label=f"distance to B ({c.unit})")
-        ax.set_title(f"{p.a}: deviation from B", fontsize=8)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png")
-    finally:
-        plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
+PICTURES = 6  # pairs drawn: those that do not pass first, then the largest deviations
 
 
 def comparison_html(c: Comparison, pictures: bool = True) -> str:
-    from ..occ.pictures import thumbnail
+    """A page a CAD engineer reads at 1280 px: the verdict and why, a table of the pairs, and for
+    the pairs that matter a picture of where (A coloured by deviation, B by face findings, the
+    worst point marked, three views to scale), with the face findings listed under it."""
+    from .picture import deviation_picture
 
     e = html.escape
-    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>propgeo compare</title><style>"
-         "body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:12px}"
-         "td,th{border:1px solid #ccc;padding:3px 6px}th{background:#f0f0f0}.differs{background:#fddbc7}"
-         ".pics{display:flex;gap:12px}</style></head><body><h1>propgeo compare</h1>",
-         f"<p>A: {e(c.path_a)}<br>B: {e(c.path_b)}<br>verdict: <b>{e(str(c.verdict))}</b>; {len(c.pairs)} pairs matched "
-         f"by {e(c.matched_by)}; lengths in {e(c.unit)}</p>"]
+    h = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>propgeo compare</title>"
+         "<meta name='viewport' content='width=device-width, initial-scale=1'><style>"
+         "body{font-family:system-ui,sans-serif;margin:1.2em auto;max-width:1220px;padding:0 12px;color:#222}"
+         "h1{font-size:1.5em;margin:.2em 0}h2{font-size:1.15em;margin:1.2em 0 .3em}"
+         "table{border-collapse:collapse;font-size:13px;width:100%;table-layout:fixed}"
+         "td,th{border:1px solid #ccc;padding:3px 6px;overflow-wrap:anywhere;vertical-align:top}"
+         "th{background:#f0f0f0;text-align:left}.differs{background:#fddbc7}.undecided{background:#fff3bf}"
+         ".verdict{font-size:1.1em}.why li{margin:.15em 0}img.where{width:100%;max-width:1180px;height:auto;"
+         "border:1px solid #ddd}.small{font-size:12px;color:#555}</style></head><body><h1>propgeo compare</h1>",
+         f"<p>A: {e(c.path_a)}<br>B: {e(c.path_b)}</p>",
+         f"<p class='verdict'>verdict: <b id='verdict'>{e(str(c.verdict))}</b> — {len(c.pairs)} bodies matched by "
+         f"{e(c.matched_by)}, {sum(x.side == 'A' for x in c.unmatched)} only in A, "
+         f"{sum(x.side == 'B' for x in c.unmatched)} only in B; lengths in {e(c.unit)}; {c.seconds:.1f} s</p>"]
     h += [f"<p>note: {e(n)}</p>" for n in c.notes]
-    if pictures:
-        size = max((p.props_a.area ** 0.5 for p in c.pairs), default=1.0) * 2
-        h.append("<div class='pics'>")
-        for side in ("A", "B"):
-            shapes = c.shapes.get(side, [])
-            if shapes:
-                h.append(f"<div><img alt='{side}' src='data:image/png;base64,{thumbnail(shapes, size)}'><br>{side}</div>")
-        dev = _deviation_picture(c)
-        if dev:
-            h.append(f"<div><img alt='deviation' src='data:image/png;base64,{dev}'><br>A coloured by deviation</div>")
-        h.append("</div>")
-    h.append("<table id='pairs'><tr><th>A</th><th>B</th><th>verdict</th><th>Δ volume</th><th>Δ area</th><th>Δ centroid</th>"
-             "<th>Δ inertia</th><th>max deviation</th><th>RMS A→B</th><th>face findings</th></tr>")
+    if c.unmatched:
+        h.append("<h2>Bodies without a partner</h2><ul class='why'>" + "".join(
+            f"<li>only in {e(x.side)}: {e(x.name)}: {e(x.why)}</li>" for x in c.unmatched) + "</ul>")
+    h.append("<h2>Pairs</h2><table id='pairs'><colgroup><col style='width:18%'><col style='width:18%'>"
+             "<col style='width:12%'><col style='width:8%'><col style='width:8%'><col style='width:8%'>"
+             "<col style='width:8%'><col style='width:10%'><col style='width:10%'></colgroup>"
+             f"<tr><th>A</th><th>B</th><th>verdict</th><th>Δ volume</th><th>Δ area</th><th>Δ centroid</th>"
+             f"<th>Δ inertia</th><th>max deviation ({e(c.unit)})</th><th>RMS A→B ({e(c.unit)})</th></tr>")
     for p in c.pairs:
         d = {x.quantity: x for x in p.differences}
-        f = p.faces
-        finds = "; ".join(filter(None, [f"{len(f.changed)} type changes" if f.changed else "",
-                                        f"{len(f.split)} split" if f.split else "", f"{len(f.merged)} merged" if f.merged else "",
-                                        f"{len(f.missing_in_b)} missing in B" if f.missing_in_b else "",
-                                        f"{len(f.missing_in_a)} missing in A" if f.missing_in_a else ""]))
-        cls = "differs" if p.verdict.is_failure else ""
+        cls = {PairVerdict.DIFFERS: "differs", PairVerdict.UNDECIDED: "undecided"}.get(p.verdict, "")
         h.append(f"<tr class='{cls}'><td>{e(p.a)}</td><td>{e(p.b)}</td><td>{e(str(p.verdict))}</td>"
                  + "".join(f"<td>{_g(d[q].relative)}</td>" for q in ("volume", "area", "centroid", "inertia"))
-                 + f"<td>{_g(p.hausdorff)}</td><td>{_g(p.deviation_ab.rms)}</td><td>{e(finds)}</td></tr>")
+                 + f"<td>{_g(p.hausdorff)}</td><td>{_g(p.deviation_ab.rms)}</td></tr>")
     h.append("</table>")
-    if c.unmatched:
-        h.append("<h2>Unmatched</h2><ul>" + "".join(f"<li>only in {e(x.side)}: {e(x.name)}: {e(x.why)}</li>"
-                                                    for x in c.unmatched) + "</ul>")
+    order = sorted(range(len(c.pairs)), key=lambda k: (not c.pairs[k].verdict.is_failure, -c.pairs[k].hausdorff))
+    shown = order[:PICTURES]
+    for k in order:
+        p = c.pairs[k]
+        h.append(f"<h2>{e(p.a)} ↔ {e(p.b)}: {e(str(p.verdict))}</h2><ul class='why'>"
+                 + "".join(f"<li>{e(r.text)}</li>" for r in p.reasons) + "</ul>")
+        placed = c.shapes.get("pairs", [])
+        if pictures and k in shown and k < len(placed):
+            sa, pa, sb, pb = placed[k]
+            png = deviation_picture(p, sa, sb, c.unit, pa, pb)
+            if png:
+                h.append(f"<img class='where' alt='where {e(p.a)} and {e(p.b)} differ' "
+                         f"src='data:image/png;base64,{png}'>")
+        lines = _face_lines(p)
+        if lines:
+            h.append("<ul class='small'>" + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>")
+    if pictures and len(order) > PICTURES:
+        h.append(f"<p class='small'>pictures of {PICTURES} of {len(order)} pairs (those that do not pass, then the "
+                 "largest deviations); every pair's findings are above and in compare.json</p>")
     h.append("</body></html>")
     return "\n".join(h)
 
