@@ -143,8 +143,14 @@ def _section_command(args) -> int:
 
     if args.list_faces:
         return _list_faces(args)
-    figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
-    props = section_properties(figure)
+    from .errors import SectionError
+
+    try:
+        figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
+        props = section_properties(figure)
+    except SectionError as exc:  # named with the file it is about
+        text = str(exc)
+        raise SectionError(text if str(args.file) in text else f"{args.file}: {text}") from None
     plot = None
     if args.plot:
         from .sections.plot import plot_section
@@ -190,7 +196,7 @@ def _batch_command(args) -> int:
         if r["status"] != "ok":
             msg = r["result"].get("error", "")
             where = "" if msg.startswith(r["path"]) else f"{r['path']}: "
-            print(f"propgeo: error: {where}{r['status']}: {msg}", file=sys.stderr)
+            print(_safe(f"propgeo: error: {where}{r['status']}: {msg}"), file=sys.stderr)
     if args.json:
         print(dumps({"files": summary.files, "computed": summary.computed, "reused": summary.reused,
                           "copies": summary.copies, "code": summary.code,
@@ -256,7 +262,7 @@ def _props_command(args) -> int:
         for rep in reports:
             print(_props_report_text(rep))
     for _, msg in failures:
-        print(f"propgeo: error: {msg}", file=sys.stderr)
+        print(f"propgeo: error: {_safe(msg)}", file=sys.stderr)
     return EXIT_BAD_INPUT if failures else EXIT_OK
 
 
@@ -513,7 +519,8 @@ def _compare_collection(args) -> int:
     summary = run_compare_batch(pairs, unpaired, run, _compare_settings(args), report_dir=report, db=args.db)
     for row in summary.rows:
         if row["status"] != "ok":
-            print(f"propgeo: error: {row['path']}: {row['status']}: {row['result'].get('error', '')}", file=sys.stderr)
+            print(_safe(f"propgeo: error: {row['path']}: {row['status']}: {row['result'].get('error', '')}"),
+                  file=sys.stderr)
     if args.json:
         print(dumps({"pairs": summary.files, "computed": summary.computed, "reused": summary.reused,
                      "verdicts": summary.verdicts, "unpaired": [str(u) for u in unpaired], "report": str(report)}))
@@ -526,9 +533,78 @@ def _compare_collection(args) -> int:
     return EXIT_FAIL if unpaired or any(r["verdict"] != "pass" for r in summary.rows) else EXIT_OK
 
 
+IN_PROCESS = ("props", "section", "compare", "stamp", "extrude", "revolve")  # commands that run OCCT here
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line. Run as a program (``argv`` None), a command that runs OCCT in this
+    process runs in a forked child, so that a crash inside OCCT (a segfault on a file our checks
+    let through) becomes one line naming the file and exit 2, never a dead process without a
+    word. Called with ``argv`` (tests, scripts), it runs in the caller's process."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if argv is None and args.command in IN_PROCESS and hasattr(os, "fork") and not os.environ.get("PROPGEO_NO_FORK"):
+        return _in_child(args)
+    return _run(args)
+
+
+def _inputs(args) -> list[str]:
+    names = []
+    for key in ("files", "file", "a", "b"):
+        v = getattr(args, key, None)
+        names += [str(x) for x in (v if isinstance(v, list) else [v]) if x is not None]
+    return names
+
+
+def _in_child(args) -> int:
+    """Run the command in a forked child and report how it ended (see :func:`main`)."""
+    import signal
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child: the command itself; its output goes where ours would
+        code = EXIT_INTERNAL
+        try:
+            code = _run(args)
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else EXIT_BAD_INPUT)
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(code)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the child; we wait for it
+    try:
+        while True:
+            try:
+                _, status = os.waitpid(pid, 0)
+                break
+            except InterruptedError:  # pragma: no cover - retried by Python itself since 3.5
+                continue
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        if sig == signal.SIGINT:
+            print("propgeo: interrupted", file=sys.stderr)
+            return 130
+        name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+        files = ", ".join(_safe(x) for x in _inputs(args)) or "its input"
+        print(f"propgeo: error: {files}: OCCT crashed while processing it ({name}); the file is malformed in a way "
+              "our checks did not catch", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return os.WEXITSTATUS(status)
+
+
+def _safe(text: str) -> str:
+    """Text as it can be printed on one line: control characters (a newline in a file name
+    could forge a line of ours) shown escaped, everything else as it is."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _run(args) -> int:
     from .errors import PropgeoError
 
     try:
@@ -550,10 +626,10 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at interpreter exit
         return EXIT_OK
     except PropgeoError as exc:
-        print(f"propgeo: error: {exc}", file=sys.stderr)
+        print(f"propgeo: error: {_safe(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:
-        print(f"propgeo: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"propgeo: error: {_safe(str(exc.filename or ''))}: {_safe(str(exc.strerror or exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("propgeo: interrupted", file=sys.stderr)
@@ -561,7 +637,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the promise is one line, never a traceback
         if args.debug:
             raise
-        print(f"propgeo: internal error: {type(exc).__name__}: {exc} (rerun with --debug for a traceback)", file=sys.stderr)
+        print(f"propgeo: internal error: {type(exc).__name__}: {_safe(str(exc))} (rerun with --debug for a traceback)",
+              file=sys.stderr)
         return EXIT_INTERNAL
 
 

@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "propgeo_occ"
 
 # lowest first; a module may import from its own layer and any layer listed before it
 LAYERS = [
-    {"errors", "settings", "io", "version", "progress"},
+    {"errors", "settings", "io", "version", "progress", "faults"},
     {"nurbs"},
     {"brep"},
     {"quadrature"},

@@ -81,5 +81,5 @@ def test_shapes_straight_in():
     assert mp.centroid[0] == pytest.approx(10 / (1 + 4 / 3 * math.pi), rel=1e-13)
     assert pg.mass_properties(Box(1, 2, 3).wrapped).volume == pytest.approx(6, rel=1e-15)  # an OCP TopoDS_Shape
     assert pg.integrate(Box(10, 20, 30), lambda x, y, z: x * x).value == pytest.approx(50000, rel=1e-13)
-    with pytest.raises(pg.PropgeoError, match="cannot read a builtins.str"):
+    with pytest.raises(pg.PropgeoError, match="is a path, not a shape .*pg.load_step"):
         pg.mass_properties("box.step")

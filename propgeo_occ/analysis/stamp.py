@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import PropgeoError
 from ..io import atomic_path
 from ..properties import MassProperties, combined, mass_properties
-from ..stepfile.part21 import Part21, Ref, read_part21
+from ..stepfile.part21 import MAX_ID, Part21, Ref, _blank, check_references, read_part21
 from ..stepfile.validation import validation_properties
 
 
@@ -107,26 +107,59 @@ def _length_unit(p21: Part21, ctx: int) -> int | None:
     return None
 
 
-def _statement_spans(text: str, start: int, end: int, ids: set[int]) -> list[tuple[int, int]]:
-    """Spans of the statements ``#id = ...;`` (with their line end) of ``ids`` in the DATA section."""
+def _statement_spans(blank: str, start: int, end: int, ids: set[int]) -> list[tuple[int, int]]:
+    """Spans of the statements ``#id = ...;`` (with their line end) of ``ids`` in the DATA
+    section, found on the text with strings and comments blanked (:func:`_blank`: same
+    offsets), so that neither a ';' nor a '#12=' inside a string or a comment is taken for one."""
     spans = []
-    for m in re.finditer(r"(?m)^[ \t]*#(\d+)\s*=", text[start:end]):
+    for m in re.finditer(r"#(\d+)\s*=", blank[start:end]):
         if int(m.group(1)) not in ids:
             continue
-        i, quote = start + m.start(), False
-        j = start + m.end()
-        while j < end:
-            c = text[j]
-            if c == "'":
-                quote = not quote
-            elif c == ";" and not quote:
-                break
-            j += 1
-        j += 1
-        while j < end and text[j] in "\r\n":
+        i = start + m.start()
+        j = blank.find(";", start + m.end(), end)
+        j = end if j < 0 else j + 1
+        while j < end and blank[j] in "\r\n":
             j += 1
         spans.append((i, j))
     return spans
+
+
+def _fresh_ids(used, n: int):
+    """n instance ids not in ``used``, above the largest if there is room below 2^31-1, else
+    the smallest free ones (ids need not be ordered; readers keep them in 32-bit integers)."""
+    top = max(used)
+    if top + n <= MAX_ID:
+        return iter(range(top + 1, top + n + 1))
+    free = (i for i in range(1, MAX_ID + 1) if i not in used)
+    return iter([next(free) for _ in range(n)])
+
+
+def _endsec(blank: str, start: int, src) -> int:
+    """Where the DATA section's ENDSEC statement starts (never a word inside a string)."""
+    m = re.compile(r"\bENDSEC\s*;").search(blank, start)
+    if m is None:
+        raise PropgeoError(f"{src}: the DATA section has no ENDSEC")
+    return m.start()
+
+
+def _check_output(tmp, dst: Path, stamped) -> None:
+    """Read what we wrote back, with our reader and OCCT's, before it is renamed into place:
+    every reference defined, no cycle, and each stamped value read back as written."""
+    from ..occ.step_io import occt_reads
+
+    try:
+        back = read_part21(tmp)
+        check_references(back)
+        values = [e for e in validation_properties(back) if e.family == "geometric"]
+    except PropgeoError as exc:
+        raise PropgeoError(f"{dst}: the stamped file does not read back ({exc}); nothing written") from None
+    ours = {i for st in stamped for i in st.entities}
+    found = {e.entity for e in values if e.entity in ours}
+    if len(found) != 3 * len(stamped):
+        raise PropgeoError(f"{dst}: the stamped file reads back {len(found)} of our {3 * len(stamped)} property "
+                           "definitions; nothing written")
+    if not occt_reads(tmp):
+        raise PropgeoError(f"{dst}: OCCT's reader refuses the stamped file; nothing written")
 
 
 def _local(point: np.ndarray, placement: np.ndarray | None, f: float) -> np.ndarray:
@@ -204,7 +237,8 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     if m_data is None:  # read_part21 found it: cannot happen on a file that was read
         raise PropgeoError(f"{src}: no DATA section")
     data_start = m_data.end()
-    end = text.index("ENDSEC", data_start)
+    blank = _blank(text)  # strings and comments blanked: ENDSEC and ';' found only where they are
+    end = _endsec(blank, data_start, src)
     line_end = "\r\n" if "\r\n" in text[:4000] else "\n"
     removed = 0
     if existing and replace:
@@ -220,12 +254,13 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
                     if isinstance(item, Ref):
                         drop.add(item.id)
         drop |= {e.entity for e in existing}
-        spans = _statement_spans(text, data_start, end, drop)
+        spans = _statement_spans(blank, data_start, end, drop)
         removed = len(spans)
         for a, b_ in sorted(spans, reverse=True):
-            text = text[:a] + text[b_:]
-        end = text.index("ENDSEC", data_start)
-    next_id = max(p21.raw) + 1
+            text, blank = text[:a] + text[b_:], blank[:a] + blank[b_:]
+        end = _endsec(blank, data_start, src)
+    fresh = _fresh_ids(p21.raw, 16 * len(values))  # 16 instances per product at most
+    next_id = next(fresh)
     lines, stamped = [], []
     for pds, name, kind, volume, area, centroid in values:
         ctx = _context(p21, pds)
@@ -238,7 +273,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         def add(body: str) -> int:
             nonlocal next_id
             i = next_id
-            next_id += 1
+            next_id = next(fresh, None)
             lines.append(f"#{i}={body};")
             ids.append(i)
             return i
@@ -246,8 +281,8 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, volume),
                                              ("surface area", "AREA_MEASURE", 2, area)):
             pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{_string(label)},#{pds})")
-            du = add(f"DERIVED_UNIT((#{next_id + 1}))")
-            add(f"DERIVED_UNIT_ELEMENT(#{unit},{_real(power)})")
+            element = add(f"DERIVED_UNIT_ELEMENT(#{unit},{_real(power)})")
+            du = add(f"DERIVED_UNIT((#{element}))")
             item = add(f"MEASURE_REPRESENTATION_ITEM({_string(label + ' measure')},{measure}({_real(value)}),#{du})")
             rep_id = add(f"REPRESENTATION({_string(label)},(#{item}),#{ctx})")
             add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
@@ -261,4 +296,5 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     out = text[:end] + block + text[end:]
     with atomic_path(dst, suffix=dst.suffix or ".step") as tmp:  # bytes: the file's own encoding kept
         Path(tmp).write_bytes(out.encode("latin-1"))
+        _check_output(tmp, dst, stamped)
     return StampReport(str(src), str(dst), model.unit[0], tuple(stamped), removed, tuple(skipped))

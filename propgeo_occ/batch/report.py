@@ -20,56 +20,71 @@ QUANTITIES = ("volume", "area", "centroid", "inertia")
 
 
 def solid_rows(rows: list[dict]) -> list[dict]:
-    """One flat record per solid (or per file, when the file produced none)."""
+    """One flat record per solid (or per file, when the file produced none). A stored result
+    that cannot be reported becomes one row saying so: one file never stops the report."""
     out = []
     for r in rows:
-        res = r["result"]
-        path = res.get("path", r["path"])
-        base = {"file": Path(path).name, "path": path, "file_status": r["status"], "file_verdict": r["verdict"],
-                "file_seconds": res.get("seconds"), "file_faces": res.get("faces")}
-        report = res.get("report")
-        if not report or not report.get("solids"):
-            out.append({**base, "solid": "", "verdict": r["verdict"], "reason": res.get("error", "")})
-            continue
-        vps = report.get("validation_properties", [])
-        for s in report["solids"]:
-            row = {**base, "solid": s.get("name", ""), "kind": s.get("kind", ""), "faces": s.get("faces"),
-                   "status": s.get("status", ""), "verdict": s.get("verdict", ""), "reason": s.get("reason", "")}
-            rim = s.get("rim") or s.get("rim_surface")
-            if rim:
-                row["rim_volume"] = rim.get("volume")
-                row["rim_area"] = rim.get("area")
-                row["rim_centroid"] = rim.get("centroid")
-            for k in ("occt_default", "occt_adaptive"):
-                occ = (s.get("occt") or {}).get(k)
-                if occ:
-                    row[f"{k}_volume"] = occ["volume"]
-                    row[f"{k}_area"] = occ["area"]
-            for k, cmp in (s.get("comparison") or {}).items():
-                for q in QUANTITIES:
-                    row[f"rim_vs_{k}_{q}"] = cmp.get(q)
-            name = s.get("name")
-            mine = [v for v in vps if "rim_rel_diff" in v
-                    and (v.get("matched") == name or str(v.get("matched")).endswith(f"faces of {name}"))]
-            if mine:
-                row["file_values"] = "; ".join(f"{v['kind']} {format_value(v['file_value'], 6)} ({v.get('verdict', '')})"
-                                               for v in mine)
-                judged = [v["rim_rel_diff"] for v in mine if v.get("verdict") in (ValueVerdict.AGREES, ValueVerdict.DIFFERS)]
-                if judged:
-                    row["rim_vs_file"] = max(judged)
-                if row["verdict"] == Verdict.PASS and any(v.get("verdict") == ValueVerdict.DIFFERS for v in mine):
-                    row["verdict"] = str(Verdict.FILE_DIFFERS)
-                    row["reason"] = "the file's own validation value disagrees with RIM and OCCT"
-            for m in s.get("mesh", []) or []:
-                if "deflection" in m:
-                    tag = f"mesh_{m['deflection']:g}"
-                    row[f"{tag}_volume_diff"] = m.get("volume_rel_diff")
-                    row[f"{tag}_watertight"] = m.get("watertight")
-            row["rim_seconds"] = s.get("rim_seconds")
-            row["diagnostics"] = " | ".join(s.get("diagnostics", []) + [
-                f"face {c['index']}: RIM vs OCCT {c['difference']:.2g} ({'within' if c['covered'] else 'beyond'} "
-                f"the estimate): {c['cause']}" for c in s.get("face_checks", [])[:5]])
-            out.append(row)
+        try:
+            out.extend(_file_rows(r))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            path = str(r.get("path", ""))
+            out.append({"file": Path(path).name, "path": path, "file_status": r.get("status", ""),
+                        "file_verdict": r.get("verdict", ""), "solid": "", "verdict": str(Verdict.ERROR),
+                        "reason": f"its stored result is malformed ({type(exc).__name__} in the report); rerun with --force"})
+    return out
+
+
+def _file_rows(r: dict) -> list[dict]:
+    out = []
+    res = r["result"]
+    path = res.get("path", r["path"])
+    base = {"file": Path(path).name, "path": path, "file_status": r["status"], "file_verdict": r["verdict"],
+            "file_seconds": res.get("seconds"), "file_faces": res.get("faces")}
+    report = res.get("report")
+    if not report or not report.get("solids"):
+        out.append({**base, "solid": "", "verdict": r["verdict"], "reason": res.get("error", "")})
+        return out
+    vps = report.get("validation_properties", [])
+    for s in report["solids"]:
+        row = {**base, "solid": s.get("name", ""), "kind": s.get("kind", ""), "faces": s.get("faces"),
+               "status": s.get("status", ""), "verdict": s.get("verdict", ""), "reason": s.get("reason", "")}
+        rim = s.get("rim") or s.get("rim_surface")
+        if rim:
+            row["rim_volume"] = rim.get("volume")
+            row["rim_area"] = rim.get("area")
+            row["rim_centroid"] = rim.get("centroid")
+        for k in ("occt_default", "occt_adaptive"):
+            occ = (s.get("occt") or {}).get(k)
+            if occ:
+                row[f"{k}_volume"] = occ["volume"]
+                row[f"{k}_area"] = occ["area"]
+        for k, cmp in (s.get("comparison") or {}).items():
+            for q in QUANTITIES:
+                row[f"rim_vs_{k}_{q}"] = cmp.get(q)
+        name = s.get("name")
+        mine = [v for v in vps if "rim_rel_diff" in v
+                and (v.get("matched") == name or str(v.get("matched")).endswith(f"faces of {name}"))]
+        if mine:
+            row["file_values"] = "; ".join(f"{v['kind']} {format_value(v['file_value'], 6)} ({v.get('verdict', '')})"
+                                           for v in mine)
+            # a difference that is no finite number (a file value of 0: infinitely far) is stored as null
+            judged = [math.inf if v["rim_rel_diff"] is None else v["rim_rel_diff"] for v in mine
+                      if v.get("verdict") in (ValueVerdict.AGREES, ValueVerdict.DIFFERS)]
+            if judged:
+                row["rim_vs_file"] = max(judged)
+            if row["verdict"] == Verdict.PASS and any(v.get("verdict") == ValueVerdict.DIFFERS for v in mine):
+                row["verdict"] = str(Verdict.FILE_DIFFERS)
+                row["reason"] = "the file's own validation value disagrees with RIM and OCCT"
+        for m in s.get("mesh", []) or []:
+            if "deflection" in m:
+                tag = f"mesh_{m['deflection']:g}"
+                row[f"{tag}_volume_diff"] = m.get("volume_rel_diff")
+                row[f"{tag}_watertight"] = m.get("watertight")
+        row["rim_seconds"] = s.get("rim_seconds")
+        row["diagnostics"] = " | ".join(s.get("diagnostics", []) + [
+            f"face {c['index']}: RIM vs OCCT {c['difference']:.2g} ({'within' if c['covered'] else 'beyond'} "
+            f"the estimate): {c['cause']}" for c in s.get("face_checks", [])[:5]])
+        out.append(row)
     return out
 
 

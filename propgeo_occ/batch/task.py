@@ -13,7 +13,7 @@ import traceback
 from ..analysis.reports import BodyReport, BodyStatus, ValueVerdict, Verdict
 from ..settings import TOL
 from ..occ.pictures import thumbnail
-from .faults import FAULT_ENV
+from ..faults import FAULT_ENV
 
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
 
@@ -109,7 +109,7 @@ def _guarded(path: str, work) -> dict:
     t0 = time.perf_counter()
     try:
         if os.environ.get(FAULT_ENV):  # the test hook, fenced: inert unless the variable is set
-            from .faults import inject
+            from ..faults import inject
 
             inject(path, os.environ[FAULT_ENV])
         out = work()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -10,7 +11,8 @@ import numpy as np
 
 from ..brep import Solid
 from ..stepfile import FileProperty, Part21, Part21Error, length_unit, read_part21, validation_properties
-from ..stepfile.part21 import check_references
+from ..faults import FAULT_ENV, inject
+from ..stepfile.part21 import MALFORMED, check_assembly, check_references
 from .step_io import StepReadError, unit_factor
 from .step_read import Body, read_bodies
 
@@ -50,16 +52,26 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     and its geometric validation properties. ``units`` (mm, cm, m, in) is the unit of the
     numbers we compute; default the file's own. Raises :class:`StepReadError` for a file that
     is missing, not STEP, truncated or without geometry."""
+    if not isinstance(path, (str, PathLike)):
+        raise StepReadError(f"load_step takes the path of a STEP file, got {type(path).__name__}")
     path = Path(path)
+    if os.environ.get(FAULT_ENV):  # the tests' fault injection (a crash inside the reader)
+        inject(str(path), os.environ[FAULT_ENV])
+    p21 = None
     try:
         p21 = read_part21(path)
         check_references(p21)
+        check_assembly(p21)
+        file_unit = length_unit(p21)
+        props = tuple(validation_properties(p21))
     except Part21Error as exc:
         raise StepReadError(str(exc)) from None
-    file_unit = length_unit(p21)
+    except MALFORMED as exc:  # our own reading of an entity that is not as the schema has it
+        what = p21.described(exc) if p21 is not None else "its DATA section is not readable as ISO 10303-21"
+        raise StepReadError(f"{path}: {what}") from None
     unit = file_unit if units is None else (units, unit_factor(units))
     children: dict = {}
     bodies = read_bodies(path, list(p21.raw), children)
     if not bodies:
         raise StepReadError(f"{path}: the file holds no geometry")
-    return StepModel(str(path), file_unit, unit, tuple(bodies), tuple(validation_properties(p21)), p21, children)
+    return StepModel(str(path), file_unit, unit, tuple(bodies), props, p21, children)

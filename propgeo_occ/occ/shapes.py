@@ -5,6 +5,8 @@ assembly placements are honoured (they are on the shapes)."""
 
 from __future__ import annotations
 
+from os import PathLike
+
 from ..brep import Solid
 from ..errors import PropgeoError
 from ..sections.figure import PlaneFigure
@@ -32,7 +34,16 @@ def occ_shape_of(x):
         for s in shapes:
             b.Add(comp, s)
         return comp, "workplane"
-    wrapped = getattr(x, "wrapped", None)
+    if isinstance(x, (str, PathLike)):
+        from pathlib import Path
+
+        hint = "" if Path(x).is_file() else " (and there is no such file)"
+        raise PropgeoError(f"{str(x)!r} is a path, not a shape{hint}: read a STEP file with "
+                           "pg.load_step(path), then pass the model or its solids")
+    try:
+        wrapped = getattr(x, "wrapped", None)
+    except AssertionError:  # build123d asserts on an empty shape's wrapped
+        raise PropgeoError(f"the {type(x).__name__} is empty") from None
     if isinstance(wrapped, TopoDS_Shape):  # build123d or cadquery Shape
         if wrapped.IsNull():
             raise PropgeoError(f"the {type(x).__name__} is empty")

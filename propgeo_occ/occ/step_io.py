@@ -196,6 +196,15 @@ class StepContents:
     properties: tuple[ValidationProperties | None, ...]
 
 
+def occt_reads(path: str | Path) -> bool:
+    """Whether OCCT's STEP reader parses ``path`` (the file's syntax and entities, no transfer)."""
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPControl import STEPControl_Reader
+
+    with quiet_occt():
+        return STEPControl_Reader().ReadFile(str(path)) == IFSelect_RetDone
+
+
 def read_step(path: str | Path) -> StepContents:
     """Read a STEP file with OCCT's XCAF reader (validation properties on)."""
     from OCP.gp import gp_Pnt

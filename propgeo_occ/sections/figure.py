@@ -63,10 +63,14 @@ class PlaneFigure:
         nest them. Used for faces whose wires are chained by the modeller."""
         labels = labels or [[f"loop {i + 1} curve {j + 1}" for j in range(len(l))] for i, l in enumerate(loops)]
         polys = [_polyline(l) for l in loops]
+        if polys:  # in a local frame: a figure far from the origin keeps its digits
+            allp = np.concatenate(polys)
+            centre = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
+            polys = [p - centre for p in polys]
+        depths = _depths(polys)
         out = []
         for i, (curves, names) in enumerate(zip(loops, labels)):
-            q = polys[i][1]  # a sample point of the loop, not a vertex
-            depth = sum(1 for j in range(len(loops)) if j != i and _winding(polys[j], q) != 0)
+            depth = int(depths[i])
             area = _polygon_area(polys[i])
             if (area > 0) != (depth % 2 == 0):
                 curves = [c.reversed() for c in reversed(curves)]
@@ -106,6 +110,33 @@ def _polyline(curves, per_piece: int = SAMPLES_PER_PIECE) -> np.ndarray:
 def _polygon_area(p: np.ndarray) -> float:
     q = np.roll(p, -1, axis=0)
     return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
+
+
+def _depths(polys: list[np.ndarray], chunk: int = 512) -> np.ndarray:
+    """How many other loops contain each loop (its nesting depth), from one sample point of
+    each (not a vertex): only the loops whose box holds the point are tested (vectorised over
+    chunks of points), so disjoint loops cost about n log n, not n² × segments."""
+    n = len(polys)
+    depth = np.zeros(n, int)
+    if n < 2:
+        return depth
+    q = np.array([p[1 % len(p)] for p in polys])
+    lo = np.array([p.min(axis=0) for p in polys])
+    hi = np.array([p.max(axis=0) for p in polys])
+    order = np.argsort(lo[:, 0])
+    xs = lo[order, 0]
+    for a in range(0, n, chunk):  # candidates: boxes starting left of the point (sorted), then the rest of the box test
+        qa = q[a:a + chunk]
+        upto = np.searchsorted(xs, qa[:, 0], side="right")
+        m = int(upto.max(initial=0))
+        cand = order[:m]
+        inside = ((lo[cand][None, :, 0] <= qa[:, None, 0]) & (hi[cand][None, :, 0] >= qa[:, None, 0])
+                  & (lo[cand][None, :, 1] <= qa[:, None, 1]) & (hi[cand][None, :, 1] >= qa[:, None, 1]))
+        for r, c in zip(*np.nonzero(inside)):  # over (point, box holding it) pairs only
+            i, j = a + int(r), int(cand[c])
+            if i != j and _winding(polys[j], q[i]) != 0:
+                depth[i] += 1
+    return depth
 
 
 def _winding(poly: np.ndarray, q: np.ndarray) -> int:

@@ -365,14 +365,32 @@ def _winding(chain: list[Segment], q: np.ndarray) -> int:
 
 
 def _nest_and_orient(chains: list[list[Segment]]) -> tuple[Loop, ...]:
+    """Each chain's nesting depth and orientation (material on the left). Only the chains whose
+    box holds a chain's sample point are tested for containing it (sorted by the boxes' left
+    sides, then the box test vectorised), so disjoint loops cost about n log n; the signed areas
+    are taken about the figure's own centre, so a figure far from the origin keeps its digits."""
+    boxes = np.array([[min(b[k] for b in bb) if k < 2 else max(b[k] for b in bb) for k in range(4)]
+                      for bb in ([_bbox(s) for s in chain] for chain in chains)]).reshape(-1, 4)
+    centre = 0.5 * (boxes[:, :2].min(axis=0) + boxes[:, 2:].max(axis=0)) if len(boxes) else np.zeros(2)
+    # a generic point of each loop (not a vertex: symmetric input puts vertices on chords)
+    q = np.array([chain[0].point_at(1.0 / math.pi) for chain in chains]).reshape(-1, 2)
+    order = np.argsort(boxes[:, 0])
+    depth = np.zeros(len(chains), int)
+    for a in range(0, len(chains), 512):  # chunks of points against the boxes starting left of them
+        qa = q[a:a + 512]
+        cand = order[:int(np.searchsorted(boxes[order, 0], qa[:, 0], side="right").max(initial=0))]
+        b = boxes[cand]
+        inside = ((b[None, :, 0] <= qa[:, None, 0]) & (b[None, :, 2] >= qa[:, None, 0])
+                  & (b[None, :, 1] <= qa[:, None, 1]) & (b[None, :, 3] >= qa[:, None, 1]))
+        for r, c in zip(*np.nonzero(inside)):
+            i, j = a + int(r), int(cand[c])
+            if i != j and _winding(chains[j], q[i]) != 0:
+                depth[i] += 1
     loops = []
     for i, chain in enumerate(chains):
-        # A generic point of the loop (not a vertex: symmetric input puts vertices on chords).
-        q = chain[0].point_at(1.0 / math.pi)
-        depth = sum(1 for j, other in enumerate(chains) if j != i and _winding(other, q) != 0)
-        area = math.fsum(s.area_term() for s in chain)
-        want_ccw = depth % 2 == 0
+        area = math.fsum(s.area_term(centre) for s in chain)
+        want_ccw = depth[i] % 2 == 0
         if (area > 0) != want_ccw:
             chain = [s.reversed() for s in reversed(chain)]
-        loops.append(Loop(tuple(chain), depth))
+        loops.append(Loop(tuple(chain), int(depth[i])))
     return tuple(loops)

@@ -76,9 +76,11 @@ class Segment:
     def length(self) -> float:
         return abs(self.radius) * abs(self.sweep) if self.is_arc else self.chord
 
-    def area_term(self) -> float:
-        """This segment's share of the loop's signed area, ``½∮(x dy − y dx)`` (exact)."""
-        a, b = self.start, self.end
+    def area_term(self, origin: np.ndarray | None = None) -> float:
+        """This segment's share of the loop's signed area, ``½∮(x dy − y dx)`` (exact), with x
+        and y taken from ``origin`` (a closed loop's sum does not depend on it; a point near the
+        loop keeps the digits of a figure far from the origin)."""
+        a, b = (self.start, self.end) if origin is None else (self.start - origin, self.end - origin)
         term = 0.5 * _cross(a, b)
         if self.is_arc:
             t = abs(self.sweep)

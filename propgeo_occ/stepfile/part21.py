@@ -9,12 +9,20 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import PropgeoError
 from ..io import regular_file
 
 
 class Part21Error(PropgeoError):
     """The text is not a readable ISO 10303-21 exchange structure."""
+
+
+# what our reading of a malformed instance can raise (a parameter missing, of the wrong type, a
+# zero where a divisor is, references nested without end): turned into a typed refusal
+MALFORMED = (TypeError, IndexError, ValueError, ZeroDivisionError, RecursionError, AttributeError, KeyError,
+             OverflowError, StopIteration)
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,9 +130,12 @@ class Part21:
     raw: dict[int, str]
     _cache: dict = field(default_factory=dict, repr=False)
 
+    last: int | None = None  # the instance read last: where a malformed one is named
+
     def get(self, ref) -> dict[str, tuple]:
         """{type name: parameters} of instance ``ref`` (a Ref or an int); {} if missing."""
         i = ref.id if isinstance(ref, Ref) else int(ref)
+        self.last = i
         if i not in self._cache:
             body = self.raw.get(i)
             try:
@@ -132,6 +143,14 @@ class Part21:
             except (Part21Error, StopIteration):
                 self._cache[i] = {}
         return self._cache[i]
+
+    def described(self, exc: BaseException) -> str:
+        """A malformed-entity failure in words, naming the instance read last (no raw text)."""
+        where = f"entity #{self.last}" if self.last is not None else "an entity"
+        body = self.raw.get(self.last, "") if self.last is not None else ""
+        kind = body.lstrip().split("(", 1)[0].strip()[:40] if body else ""
+        what = {RecursionError: "nests its references too deep"}.get(type(exc), "does not have the parameters its type needs")
+        return f"{where}{f' ({kind})' if kind else ''} {what}"
 
     def of_type(self, name: str):
         """Ids of instances whose (first) type name is ``name`` (fast text scan)."""
@@ -161,7 +180,9 @@ def read_part21(path: str | Path) -> Part21:
         raise Part21Error(f"{path}: truncated (no END-ISO-10303-21;)")
     header = text[: m_data.start()]
     body = text[m_data.end():]
-    _check_numbers(path, body)
+    blank = _blank(body)
+    _check_numbers(path, blank)
+    _check_nesting(path, blank)
     raw: dict[int, str] = {}
     buf: list[str] = []
     for m in _CHUNK.finditer(body):
@@ -174,6 +195,9 @@ def read_part21(path: str | Path) -> Part21:
             h = _HEAD.match(stmt)
             if h:
                 ident = int(h.group(1))
+                if ident > MAX_ID:
+                    raise Part21Error(f"{path}: entity #{h.group(1)[:24]} has an id beyond 2^31-1 (readers keep ids in "
+                                      "32-bit integers)")
                 if ident in raw:
                     raise Part21Error(f"{path}: entity #{ident} is defined twice (instance ids must be unique)")
                 raw[ident] = h.group(2)
@@ -194,10 +218,44 @@ _BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d
 _INSTANCE = re.compile(r"#(\d+)\s*=")
 
 
-def _check_numbers(path, body: str) -> None:
+MAX_ID = 2**31 - 1  # OCCT (and most readers) keep instance ids in 32-bit integers
+MAX_DEPTH = 64  # parameter lists nested deeper than this are refused (real files stay below 8)
+_TEXT = re.compile(r"'(?:[^']|'')*'|/\*.*?\*/", re.S)
+
+
+def _blank(body: str) -> str:
+    """The DATA section with the insides of strings and comments blanked (lengths kept), so a
+    scan for numbers, parentheses or references sees only the structure."""
+    return _TEXT.sub(lambda m: m.group(0)[0] + " " * (len(m.group(0)) - 2) + m.group(0)[-1], body)
+
+
+def _where(blank: str, pos: int) -> str:
+    start = blank.rfind("#", 0, pos)
+    while start >= 0:
+        head = _INSTANCE.match(blank, start)
+        if head:
+            return f"entity #{head.group(1)}"
+        start = blank.rfind("#", 0, start)
+    return "the DATA section"
+
+
+def _check_nesting(path, blank: str) -> None:
+    """Refuse parameter lists nested deeper than MAX_DEPTH (OCCT's reader recurses on them and
+    overflows its stack: a segfault), naming the instance; one vectorised pass, in chunks."""
+    data = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
+    depth, chunk = 0, 1 << 24
+    for a in range(0, len(data), chunk):
+        d = data[a:a + chunk]
+        run = depth + np.cumsum((d == 40).astype(np.int64) - (d == 41))
+        if len(run) and run.max() > MAX_DEPTH:
+            pos = a + int(np.argmax(run > MAX_DEPTH))
+            raise Part21Error(f"{path}: {_where(blank, pos)} nests its parameters more than {MAX_DEPTH} deep")
+        depth = int(run[-1]) if len(run) else depth
+
+
+def _check_numbers(path, blank: str) -> None:
     """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
     the instance that holds it (one scan of the DATA section, strings blanked)."""
-    blank = _STRING.sub(lambda m: "'" + " " * (len(m.group(0)) - 2) + "'", body)
     for m in _BAD_NUMBER.finditer(blank):
         tok = m.group(0)
         if re.fullmatch(r"[-+]?\d[\d.]*[eE][-+]?\d{3,}", tok):
@@ -207,18 +265,78 @@ def _check_numbers(path, body: str) -> None:
                 value = math.inf
             if math.isfinite(value):
                 continue  # an exponent of three digits within range (1e-120, 1e200)
-        start = blank.rfind("#", 0, m.start())
-        head = _INSTANCE.match(blank, start) if start >= 0 else None
-        where = f"entity #{head.group(1)}" if head else "the DATA section"
+        where = _where(blank, m.start())
         shown = tok if len(tok) <= 24 else f"{tok[:12]}... ({len(tok)} characters)"
         raise Part21Error(f"{path}: {where} holds the number {shown}, which is not a finite float64 value")
 
 
 def check_references(p21: "Part21") -> None:
-    """Every ``#id`` used must be defined. A dangling reference can crash OCCT's reader (a
-    segfault, measured on mutated files), so it is reported before OCCT sees the file, naming
-    the instance that uses it."""
+    """Every ``#id`` used must be defined, and no instance may reach itself through its
+    references. A dangling reference or a cycle (an assembly that contains itself) crashes
+    OCCT's reader or its transfer (segfaults, measured on mutated files), so both are reported
+    before OCCT sees the file, naming the instances."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    src, dst = [], []
     for ident, body in p21.raw.items():  # over instances; one regex scan each
-        for ref in _REF.findall(_STRING.sub("''", body)):
-            if int(ref) not in p21.raw:
+        refs = [int(r) for r in _REF.findall(_STRING.sub("''", body))]
+        for ref in refs:
+            if ref not in p21.raw:
                 raise Part21Error(f"{p21.path}: entity #{ident} refers to #{ref}, which the file does not define")
+        src.append(np.full(len(refs), ident, np.int64))
+        dst.append(np.asarray(refs, np.int64))
+    src_a, dst_a = np.concatenate(src), np.concatenate(dst)
+    loop = np.flatnonzero(src_a == dst_a)
+    if len(loop):
+        raise Part21Error(f"{p21.path}: entity #{src_a[loop[0]]} refers to itself")
+    ids = np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
+    order = np.sort(ids)
+    a, b = np.searchsorted(order, src_a), np.searchsorted(order, dst_a)
+    graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(len(order), len(order))).tocsr()
+    n, label = connected_components(graph, directed=True, connection="strong")
+    if n < len(order):  # a strongly connected component of more than one instance: a cycle
+        big = np.flatnonzero(np.bincount(label) > 1)[0]
+        members = order[label == big]
+        shown = ", ".join(f"#{x}" for x in members[:6]) + (f" and {len(members) - 6} more" if len(members) > 6 else "")
+        raise Part21Error(f"{p21.path}: entities {shown} refer to each other in a cycle (an instance that "
+                          "contains itself)")
+
+
+_USAGES = ("NEXT_ASSEMBLY_USAGE_OCCURRENCE", "ASSEMBLY_COMPONENT_USAGE", "PROMISSORY_USAGE_OCCURRENCE",
+           "SPECIFIED_HIGHER_USAGE_OCCURRENCE", "QUANTIFIED_ASSEMBLY_COMPONENT_USAGE")
+
+
+def check_assembly(p21: "Part21") -> None:
+    """No product definition may contain itself through assembly usages (relating → related):
+    OCCT's transfer recurses into such an assembly until it crashes. Reported with the usage
+    that closes the cycle."""
+    edges: dict[int, list[tuple[int, int]]] = {}
+    for name in _USAGES:
+        for i in p21.of_type(name):
+            rec = p21.get(i)
+            args = next((v for k, v in rec.items() if k in _USAGES), ())
+            if len(args) >= 5 and isinstance(args[3], Ref) and isinstance(args[4], Ref):
+                edges.setdefault(args[3].id, []).append((args[4].id, i))
+    if not edges:
+        return
+    state: dict[int, int] = {}  # 1 on the path, 2 done
+    for root in edges:
+        if state.get(root):
+            continue
+        stack = [(root, iter(edges.get(root, ())))]
+        state[root] = 1
+        while stack:  # iterative depth-first search (a deep assembly must not overflow Python's stack)
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                state[node] = 2
+                stack.pop()
+                continue
+            child, usage = nxt
+            if state.get(child) == 1:
+                raise Part21Error(f"{p21.path}: the assembly contains itself: usage #{usage} puts product definition "
+                                  f"#{child} inside #{node}, which is already part of #{child}")
+            if not state.get(child):
+                state[child] = 1
+                stack.append((child, iter(edges.get(child, ()))))

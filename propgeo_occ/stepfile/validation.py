@@ -30,18 +30,29 @@ Chain: ``PROPERTY_DEFINITION('<family> validation property', description, #defin
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .aspects import AspectFaces, face_ref
-from .part21 import Enum, Part21, Ref, Typed
+from .part21 import Enum, Part21, Part21Error, Ref, Typed
 from .structure import Items, Structure
 
-SI_PREFIX = {
+SI_PREFIX = {  # ISO 10303-41 si_prefix, all of it
     None: 1.0, "EXA": 1e18, "PETA": 1e15, "TERA": 1e12, "GIGA": 1e9, "MEGA": 1e6, "KILO": 1e3,
     "HECTO": 1e2, "DECA": 1e1, "DECI": 1e-1, "CENTI": 1e-2, "MILLI": 1e-3, "MICRO": 1e-6,
-    "NANO": 1e-9, "PICO": 1e-12,
+    "NANO": 1e-9, "PICO": 1e-12, "FEMTO": 1e-15, "ATTO": 1e-18,
 }
 SI_LENGTH_POWER = {"METRE": 1, "SQUARE_METRE": 2, "CUBIC_METRE": 3}
+SI_NAMES = frozenset({  # ISO 10303-41 si_unit_name
+    "METRE", "GRAM", "SECOND", "AMPERE", "KELVIN", "MOLE", "CANDELA", "RADIAN", "STERADIAN", "HERTZ",
+    "NEWTON", "PASCAL", "JOULE", "WATT", "COULOMB", "VOLT", "FARAD", "OHM", "SIEMENS", "WEBER", "TESLA",
+    "HENRY", "DEGREE_CELSIUS", "LUMEN", "LUX", "BECQUEREL", "GRAY", "SIEVERT", "SQUARE_METRE", "CUBIC_METRE"})
+LENGTH_RANGE_MM = (1e-6, 1e9)  # a length unit outside this (a nanometre to a thousand kilometres) is refused
+
+
+class UnitError(Part21Error):
+    """A unit the file declares is not a valid one (unknown name or prefix, a conversion factor
+    that is not positive and finite, a length unit outside LENGTH_RANGE_MM)."""
 
 
 def _norm(s) -> str:
@@ -53,21 +64,34 @@ def unit_factor(p21: Part21, ref, depth: int = 0) -> tuple[float, int]:
     if depth > 20 or ref is None:
         return 1.0, 0
     rec = p21.get(ref)
+    ident = ref.id if isinstance(ref, Ref) else ref
     if "SI_UNIT" in rec:
-        prefix, name = rec["SI_UNIT"][-2:] if len(rec["SI_UNIT"]) >= 2 else (None, rec["SI_UNIT"][-1])
+        args = rec["SI_UNIT"]
+        if not args:
+            raise UnitError(f"{p21.path}: entity #{ident}: SI_UNIT without a name")
+        prefix, name = args[-2:] if len(args) >= 2 else (None, args[-1])
         pname = prefix.value if isinstance(prefix, Enum) else None
         uname = name.value if isinstance(name, Enum) else str(name)
+        if pname not in SI_PREFIX:
+            raise UnitError(f"{p21.path}: entity #{ident}: .{pname}. is not an SI prefix")
+        if uname not in SI_NAMES:
+            raise UnitError(f"{p21.path}: entity #{ident}: .{uname}. is not an SI unit name")
         power = SI_LENGTH_POWER.get(uname)
         if power is None:
             return 1.0, 0
-        return (SI_PREFIX.get(pname, 1.0) * 1000.0) ** power, power
+        return (SI_PREFIX[pname] * 1000.0) ** power, power
     if "CONVERSION_BASED_UNIT" in rec:
         args = rec["CONVERSION_BASED_UNIT"]
         measure = p21.get(args[1]) if len(args) > 1 else {}
         for key in measure:
             if key.endswith("MEASURE_WITH_UNIT"):
+                if len(measure[key]) < 2:
+                    raise UnitError(f"{p21.path}: entity #{args[1].id}: {key} needs a value and a unit")
                 value, unit = measure[key][0], measure[key][1]
-                v = value.args[0] if isinstance(value, Typed) else float(value)
+                v = value.args[0] if isinstance(value, Typed) and value.args else value
+                if not isinstance(v, float) or not math.isfinite(v) or v <= 0:
+                    raise UnitError(f"{p21.path}: entity #{args[1].id}: the conversion factor {v!r} of unit "
+                                    f"{args[0]!r} must be a positive finite number")
                 f, power = unit_factor(p21, unit, depth + 1)
                 return v * f, power
         return 1.0, 0
@@ -94,6 +118,10 @@ def context_length_factor(p21: Part21, ctx) -> float | None:
     for u in units[0]:
         f, power = unit_factor(p21, u)
         if power == 1:
+            lo, hi = LENGTH_RANGE_MM
+            if not lo <= f <= hi:
+                raise UnitError(f"{p21.path}: entity #{u.id if isinstance(u, Ref) else u}: a length unit of {f:g} mm "
+                                f"is outside [{lo:g}, {hi:g}] mm")
             return f
     return None
 

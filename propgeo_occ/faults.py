@@ -1,7 +1,7 @@
-"""Fault injection for the batch's own tests (never active in a normal run): with
-``PROPGEO_FAULT="crash:NAME,hang:NAME,oom:NAME,oomsegv:NAME"`` in its environment, a worker misbehaves on
-files whose name contains NAME, to prove that the batch survives it. The task calls
-:func:`inject` only when the variable is set."""
+"""Fault injection for the tests (never active in a normal run): with
+``PROPGEO_FAULT="crash:NAME,hang:NAME,oom:NAME,oomsegv:NAME"`` in its environment, a batch worker, or
+``load_step`` in any command, misbehaves on files whose name contains NAME, to prove that the
+batch and the CLI survive it. Callers call :func:`inject` only when the variable is set."""
 
 from __future__ import annotations
 
