@@ -43,6 +43,13 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")  # a zombie has stopped running
 
 
+def _parent(pid: int) -> int | None:
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def _descendants(pid: int) -> list[int]:
     kids = {}
     for p in Path("/proc").iterdir():
@@ -69,7 +76,10 @@ def test_workers_die_within_2_s_of_a_killed_run(tmp_path):
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline, workers = time.time() + 60, []
     while time.time() < deadline and not workers:
-        workers = [p for p in _descendants(run.pid) if "propgeo_occ.batch.worker" in Path(f"/proc/{p}/cmdline").read_text()]
+        # the run's own workers: its direct children (a worker's short-lived helpers, forked
+        # while it imports its libraries, carry its command line until they exec)
+        workers = [p for p in _descendants(run.pid) if _parent(p) == run.pid
+                   and "propgeo_occ.batch.worker" in Path(f"/proc/{p}/cmdline").read_text()]
         time.sleep(0.2)
     assert workers, "the run started a worker"
     time.sleep(3)  # the worker is inside the file (hanging)

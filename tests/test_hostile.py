@@ -218,6 +218,29 @@ def test_a_negative_or_tiny_conversion_factor_is_refused(tmp_path):
         _one_line(_cli("props", bad), "factor.step", "entity #", words)
 
 
+# --- 9, 10, 13. limits count only the work; a limit that cannot work is refused up front --------
+
+def test_a_slow_worker_start_is_not_counted_in_the_timeout(tmp_path):
+    """Workers that take 6 s to get ready (injected) and a 4 s limit: the small file (well under
+    a second of work) passes; before, start-up counted and every file timed out."""
+    res = _cli("validate", BOX, "--timeout", "4", "--report", tmp_path / "r", "--quiet", "--no-mesh",
+               "--no-thumbnails", "--json", env={"PROPGEO_FAULT": "slowstart:6"})
+    data = json.loads(res.stdout)
+    assert data["statuses"] == {"ok": 1}, res.stdout
+
+
+def test_a_memory_limit_too_small_to_start_is_refused_with_the_measured_minimum(tmp_path):
+    res = _cli("validate", BOX, "--max-memory", "300", "--report", tmp_path / "r", "--quiet")
+    _one_line(res, "--max-memory 300 MB is below what a worker needs", "measured")
+
+
+def test_a_report_file_that_is_a_folder_is_refused_before_any_work(tmp_path):
+    (tmp_path / "r" / "report.html").mkdir(parents=True)
+    res = _cli("validate", BOX, "--report", tmp_path / "r", "--quiet")
+    _one_line(res, "report.html there is a folder")
+    assert not (tmp_path / "r" / "results.sqlite").exists()
+
+
 # --- 12, 14. the API's errors are typed; printed names are one line ----------------------------
 
 def test_the_api_raises_typed_errors(tmp_path):

@@ -23,9 +23,11 @@ from pathlib import Path
 from ..analysis.reports import Verdict
 from ..errors import PropgeoError
 from ..io import dumps
-from .worker import EXIT_OVERTIME
+from .worker import EXIT_OVERTIME, READY
 
 MEMORY_SAMPLE_S = 0.25  # how often a working worker's peak memory is read
+START_MARGIN = 1.2  # a memory limit must leave a worker this times its start-up memory
+STARTUP_S = 300.0  # a worker that is not ready (its imports done) within this has failed to start
 NEAR_LIMIT = 0.9  # a worker killed by a signal at this share of its memory limit ran out of memory
 
 
@@ -53,9 +55,44 @@ def _limits(max_memory_mb: int | None):
     return apply
 
 
+def _read_line(proc: subprocess.Popen, limit: float) -> str | None:
+    """The process's next stdout line within ``limit`` seconds: the text, "" on time-out, None
+    if it exited first."""
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    buf, t0 = b"", time.perf_counter()
+    try:
+        while not buf.endswith(b"\n"):
+            left = limit - (time.perf_counter() - t0)
+            if left <= 0:
+                return ""
+            if not sel.select(left):
+                continue
+            chunk = os.read(proc.stdout.fileno(), 1 << 16)
+            if not chunk:
+                return None
+            buf += chunk
+    finally:
+        sel.close()
+    return buf.decode(errors="replace").strip()
+
+
+def worker_start_mb() -> float:
+    """The virtual memory (VmPeak, MB) a worker needs to get ready, measured on a worker
+    started here without a limit."""
+    w = WorkerProcess(None, None)
+    try:
+        if w._start() is not None:
+            return 0.0
+        return _vm_peak_mb(w.pid)
+    finally:
+        w.stop()
+
+
 def check_memory_limit(max_memory_mb: int | None) -> None:
-    """A worker limit above the hard limit of this shell cannot be set: say so before starting
-    (otherwise every worker fails in its preexec_fn)."""
+    """A worker limit above the hard limit of this shell cannot be set: say so before starting.
+    (A limit below what a worker needs for its imports is found when the first worker cannot
+    start, and refused then with the measured minimum: :meth:`WorkerProcess.run`.)"""
     if not max_memory_mb:
         return
     hard = resource.getrlimit(resource.RLIMIT_AS)[1]
@@ -85,7 +122,9 @@ class WorkerProcess:
         self.proc: subprocess.Popen | None = None
         self.peak_mb = 0.0
 
-    def _start(self) -> None:
+    def _start(self) -> str | None:
+        """Start the worker and wait until it is ready (its imports done: start-up is not
+        counted in any task's time limit). None, or why it did not start."""
         err = open(self.log, "ab") if self.log else subprocess.DEVNULL
         try:
             self.proc = subprocess.Popen(
@@ -95,6 +134,13 @@ class WorkerProcess:
         finally:
             if err is not subprocess.DEVNULL:
                 err.close()
+        line = _read_line(self.proc, STARTUP_S)
+        if line == READY:
+            return None
+        self.kill()
+        limit = f" under --max-memory {self.max_memory_mb} MB" if self.max_memory_mb else ""
+        return (f"the worker did not start{limit} (it exited during its imports)" if line is None
+                else f"the worker did not start{limit} within {STARTUP_S:g} s")
 
     @property
     def pid(self) -> int | None:
@@ -120,8 +166,16 @@ class WorkerProcess:
 
     def run(self, task: dict, timeout: float) -> dict:
         if self.proc is None or self.proc.poll() is not None:
-            self._start()
-        t0 = time.perf_counter()
+            why = self._start()
+            if why is not None and self.max_memory_mb:
+                need = worker_start_mb()  # measured on a worker started without the limit
+                if need and self.max_memory_mb < START_MARGIN * need:
+                    raise PropgeoError(f"--max-memory {self.max_memory_mb} MB is below what a worker needs to start "
+                                       f"here (measured: {need:.0f} MB of virtual memory for its imports alone); give "
+                                       f"at least {int(START_MARGIN * need) + 1}, more for large files")
+            if why is not None:
+                return {"status": "failed", "verdict": str(Verdict.FAILED), "seconds": 0.0, "error": why}
+        t0 = time.perf_counter()  # the worker is ready: from here on it is the task's time
         self.peak_mb = 0.0
         try:  # the worker enforces the limit itself too (see worker.py), in case we die
             self.proc.stdin.write((dumps(task | {"timeout": timeout}, indent=None) + "\n").encode())

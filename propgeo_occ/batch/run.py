@@ -55,6 +55,12 @@ def _check_run(run: BatchSettings, report_dir: Path) -> None:
         probe.unlink()
     except OSError as exc:
         raise PropgeoError(f"--report {report_dir}: cannot write there ({exc.strerror or exc})") from None
+    for name in REPORT_FILES:  # a report that could not be written at the end: said before any work
+        if (report_dir / name).is_dir():
+            raise PropgeoError(f"--report {report_dir}: {name} there is a folder; the report cannot be written")
+
+
+REPORT_FILES = ("report.html", "report.md", "report.json", "report.csv", "compare.html", "compare.json", "compare.csv")
 
 
 class _Gate:

@@ -21,6 +21,7 @@ import time
 
 from ..io import dumps
 
+READY = "ready"  # the first line a worker writes, once its imports are done
 MARGIN = 1.25  # the worker's own limits: this times the task's timeout, plus GRACE seconds
 GRACE = 5.0
 EXIT_ORPHANED, EXIT_OVERTIME = 70, 71
@@ -55,12 +56,31 @@ def _cpu_limit(timeout: float | None) -> None:
     resource.setrlimit(resource.RLIMIT_CPU, (soft, hard))
 
 
+def _slow_start(spec: str) -> float:
+    """Seconds of ``slowstart:S`` in a PROPGEO_FAULT spec (0: none)."""
+    for item in filter(None, spec.split(",")):
+        kind, _, value = item.partition(":")
+        if kind == "slowstart":
+            try:
+                return float(value)
+            except ValueError:
+                return 0.0
+    return 0.0
+
+
 def main() -> int:
     out = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)  # anything printed to stdout (OCCT messages) lands in the log
     dog = Watchdog(os.getppid())
     dog.start()
-    from .task import process_task
+    from .task import process_task, warm_up
+
+    warm_up()  # every heavy import before "ready": a task's time limit counts only its work
+    slow = _slow_start(os.environ.get("PROPGEO_FAULT", ""))
+    if slow:  # the tests' fault injection: a start-up as slow as a loaded machine's
+        time.sleep(slow)
+    out.write(READY + "\n")
+    out.flush()
 
     for line in sys.stdin:
         if not line.strip():
