@@ -337,3 +337,19 @@ def test_fuzz_the_cli_never_dies(tmp_path, seed):
     else:
         json.loads(res.stdout)
     assert "Traceback" not in res.stderr and "internal error" not in res.stderr
+
+
+def test_part21_strings_are_decoded_per_iso_10303_21():
+    from propgeo_occ.stepfile.part21 import decode_string, parse_record
+
+    assert decode_string(r"Bo\X2\00EE\X0\te") == "Boîte"
+    assert decode_string(r"caf\S\i") == "café" and decode_string(r"\X\E9t\X\E9") == "été"
+    assert decode_string(r"a\\b") == "a\\b" and decode_string(r"\X4\0001F600\X0\!") == "😀!"
+    assert decode_string(r"\PA\x") == "x" and decode_string("plain") == "plain"
+    assert parse_record(r"PRODUCT('Ger\X2\00E4\X0\t','it''s','',(#1))")["PRODUCT"][:2] == ("Gerät", "it's")
+
+
+def test_a_malformed_property_entity_is_a_typed_refusal_naming_it(tmp_path):
+    bad = _mutate(BEAM, tmp_path / "mal.step", r"PROPERTY_DEFINITION_REPRESENTATION\(#(\d+),#(\d+)\)",
+                  r"PROPERTY_DEFINITION_REPRESENTATION(#\1)")
+    _one_line(_cli("props", bad), "mal.step", "PROPERTY_DEFINITION_REPRESENTATION", "entity #")

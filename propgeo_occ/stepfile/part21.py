@@ -78,9 +78,35 @@ def _parse_list(toks, closing=")"):
         out.append(_parse_value(kind, val, toks))
 
 
+_ESCAPE = re.compile(r"\\X2\\((?:[0-9A-Fa-f]{4})*)\\X0\\|\\X4\\((?:[0-9A-Fa-f]{8})*)\\X0\\|\\X\\([0-9A-Fa-f]{2})"
+                     r"|\\S\\(.)|\\P[A-I]\\|\\\\", re.S)
+
+
+def decode_string(text: str) -> str:
+    """An ISO 10303-21 string's text: \\X2\\…\\X0\\ (UCS-2) and \\X4\\…\\X0\\ (UCS-4) runs,
+    \\X\\hh (ISO 8859-1), \\S\\c (the upper half of the code page), page switches \\Pc\\
+    dropped, and \\\\ for a backslash."""
+    if "\\" not in text:
+        return text
+
+    def one(m):
+        ucs2, ucs4, latin, upper = m.group(1), m.group(2), m.group(3), m.group(4)
+        if ucs2 is not None:
+            return "".join(chr(int(ucs2[k:k + 4], 16)) for k in range(0, len(ucs2), 4))
+        if ucs4 is not None:
+            return "".join(chr(min(int(ucs4[k:k + 8], 16), 0x10FFFF)) for k in range(0, len(ucs4), 8))
+        if latin is not None:
+            return chr(int(latin, 16))
+        if upper is not None:
+            return chr(ord(upper) + 128) if ord(upper) < 128 else upper
+        return "\\" if m.group(0) == "\\\\" else ""
+
+    return _ESCAPE.sub(one, text)
+
+
 def _parse_value(kind, val, toks):
     if kind == "str":
-        return val[1:-1].replace("''", "'")
+        return decode_string(val[1:-1].replace("''", "'"))
     if kind == "ref":
         return Ref(int(val[1:]))
     if kind == "enum":
@@ -131,6 +157,7 @@ class Part21:
     _cache: dict = field(default_factory=dict, repr=False)
 
     last: int | None = None  # the instance read last: where a malformed one is named
+    _types: dict | None = field(default=None, repr=False)  # type name → ids (of_type's index)
 
     def get(self, ref) -> dict[str, tuple]:
         """{type name: parameters} of instance ``ref`` (a Ref or an int); {} if missing."""
@@ -153,9 +180,18 @@ class Part21:
         return f"{where}{f' ({kind})' if kind else ''} {what}"
 
     def of_type(self, name: str):
-        """Ids of instances whose (first) type name is ``name`` (fast text scan)."""
-        pat = re.compile(r"\s*\(?\s*" + name + r"\s*\(", re.I)
-        return [i for i, body in self.raw.items() if pat.match(body) or (body.lstrip().startswith("(") and name in body.upper())]
+        """Ids of instances of type ``name``: simple instances by their type name (an index
+        built once), complex ones ``(A(...) B(...))`` when they name it."""
+        if self._types is None:
+            index: dict[str, list[int]] = {}
+            for i, body in self.raw.items():
+                head = body.lstrip()
+                key = "(" if head.startswith("(") else head.split("(", 1)[0].strip().upper()
+                index.setdefault(key, []).append(i)
+            self._types = index
+        name = name.upper()
+        complex_ = [i for i in self._types.get("(", []) if name in self.raw[i].upper()]
+        return sorted(self._types.get(name, []) + complex_)
 
 
 def read_part21(path: str | Path) -> Part21:
@@ -216,6 +252,7 @@ _REF = re.compile(r"#(\d+)")
 # exponents beyond float64, mantissas of absurd length
 _BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE][-+]?\d{3,}|\d{40,}", re.I)
 _INSTANCE = re.compile(r"#(\d+)\s*=")
+_MAYBE_BAD = (re.compile(r"[eE][-+]?\d{3}"), re.compile(r"\d{40}"), re.compile(r"NAN|INF", re.I))
 
 
 MAX_ID = 2**31 - 1  # OCCT (and most readers) keep instance ids in 32-bit integers
@@ -256,6 +293,8 @@ def _check_nesting(path, blank: str) -> None:
 def _check_numbers(path, blank: str) -> None:
     """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
     the instance that holds it (one scan of the DATA section, strings blanked)."""
+    if not any(p.search(blank) for p in _MAYBE_BAD):  # the common case: one cheap scan each
+        return
     for m in _BAD_NUMBER.finditer(blank):
         tok = m.group(0)
         if re.fullmatch(r"[-+]?\d[\d.]*[eE][-+]?\d{3,}", tok):
