@@ -365,3 +365,16 @@ def test_hard_memory_ulimit_below_max_memory_is_named(tmp_path):
                         "--max-memory", "8000", "--quiet"], capture_output=True, text=True, timeout=120, preexec_fn=limit)
     err = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(err) == 1 and "--max-memory" in err[0] and "6144" in err[0], r.stderr[-2000:]
+
+
+def test_report_cells_show_the_digits_where_engines_differ():
+    """Volumes of 1.46e7 by three engines: the report prints them to the digits that tell
+    them apart (plus two), not as 1.464e+07 three times."""
+    from propgeo_occ.batch.report import _cell, shared_digits
+
+    row = {"rim_volume": 14640000.123456, "occt_default_volume": 14640003.9, "occt_adaptive_volume": 14640000.1234}
+    cells = [_cell(row, k) for k in ("rim_volume", "occt_default_volume", "occt_adaptive_volume")]
+    assert len(set(cells)) == 3 and all("e+" not in c for c in cells), cells
+    assert shared_digits([1.0, 1.0]) == 17 and shared_digits([1.0, 1.1]) == 6
+    assert shared_digits([1.0, 1.0 + 1e-12]) in (14, 15)  # they first differ at the 13th digit (or the 12th, by rounding)
+    assert _cell({"rim_vs_occt_adaptive_volume": 3.2e-14}, "rim_vs_occt_adaptive_volume") == "3.20e-14"

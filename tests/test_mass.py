@@ -266,3 +266,50 @@ def test_the_same_solid_asked_again_reuses_its_integrals():
     b = mass_properties(solid, density=7.85)
     assert next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments") is sums
     assert b.mass == pytest.approx(7.85 * a.volume, rel=1e-15) and b.volume == a.volume
+
+
+def _box(x0, y0, z0, a, b, c):
+    return extrude(filleted_polygons([rectangle(a, b, center=(x0 + a / 2, y0 + b / 2))]), c).transformed(np.eye(3), (0.0, 0.0, z0))
+
+
+def _box_inertia(a, b, c, m):
+    return m / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+def test_combined_inertia_is_the_textbook_parallel_axis_sum():
+    """Two boxes off each other's axes in all three directions: the combined inertia about the
+    common centroid against the textbook sum (a sign slip in the parallel-axis term fails)."""
+    from propgeo_occ.properties.mass import combined
+
+    dims = [(0.0, 0.0, 0.0, 1.0, 2.0, 3.0), (3.0, -1.0, 2.0, 2.0, 1.0, 0.5)]
+    parts = [mass_properties(_box(*d)) for d in dims]
+    got = combined(parts)
+    masses = [a * b * c for *_, a, b, c in dims]
+    centres = [np.array([x + a / 2, y + b / 2, z + c / 2]) for x, y, z, a, b, c in dims]
+    M = sum(masses)
+    C = sum(m * c for m, c in zip(masses, centres)) / M
+    want = sum(_box_inertia(a, b, c, m) + m * ((k - C) @ (k - C) * np.eye(3) - np.outer(k - C, k - C))
+               for (*_, a, b, c), m, k in zip(dims, masses, centres))
+    assert got.volume == pytest.approx(M, rel=1e-14)
+    np.testing.assert_allclose(got.centroid, C, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(got.inertia, want, rtol=1e-13, atol=1e-13 * np.abs(want).max())
+    assert abs(want[0, 1]) > 1.0  # the off-diagonal parallel-axis terms matter here
+    # and the same as one integral over both bodies' faces
+    both = mass_properties(Solid(_box(*dims[0]).faces + _box(*dims[1]).faces, "both"))
+    np.testing.assert_allclose(got.inertia, both.inertia, rtol=1e-13, atol=1e-13 * np.abs(want).max())
+    np.testing.assert_allclose(got.inertia_origin, both.inertia_origin, rtol=1e-13, atol=1e-13 * np.abs(want).max())
+
+
+def test_every_length_field_scales_with_its_dimension():
+    """scaled (a change of unit) and the exact power-of-two rescaling move each field by its own
+    dimension: volume 3, area 2, centroid 1, inertia and inertia about the origin 5."""
+    from propgeo_occ.properties.mass import _ldexp_lengths, scaled
+
+    p = mass_properties(_box(1.0, 2.0, 3.0, 1.0, 2.0, 3.0))
+    for q, e in ((scaled(p, 2.0), 1), (_ldexp_lengths(p, 3), 3)):
+        f = 2.0 ** e
+        assert q.volume == p.volume * f**3 and q.area == p.area * f**2
+        np.testing.assert_array_equal(q.centroid, p.centroid * f)
+        np.testing.assert_array_equal(q.inertia, p.inertia * f**5)
+        np.testing.assert_array_equal(q.inertia_origin, p.inertia_origin * f**5)
+        assert q.error.volume == p.error.volume * f**3

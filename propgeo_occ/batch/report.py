@@ -15,8 +15,8 @@ from pathlib import Path
 from ..analysis.reports import ValueVerdict, Verdict
 from ..io import dumps, write_atomic
 from ..stepfile.validation import format_value
+from ..properties.compare import QUANTITIES
 
-QUANTITIES = ("volume", "area", "centroid", "inertia")
 
 
 def solid_rows(rows: list[dict]) -> list[dict]:
@@ -88,13 +88,42 @@ def _file_rows(r: dict) -> list[dict]:
     return out
 
 
-def _fmt(v) -> str:
+ENGINES = ("rim", "occt_default", "occt_adaptive")  # columns of one quantity by several engines
+
+
+def shared_digits(values) -> int:
+    """Significant digits enough to tell the values apart: those the closest two share, plus
+    two (6 to 17). Values equal to the last bit get 17."""
+    vals = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)]
+    if len(vals) < 2 or any(v == 0 for v in vals):
+        return 10
+    ref = max(abs(v) for v in vals)
+    gaps = [abs(a - b) for i, a in enumerate(vals) for b in vals[i + 1:] if a != b]
+    if not gaps:
+        return 17
+    first = max(1, int(math.floor(-math.log10(min(gaps) / ref))) + 1)  # where the closest two first differ
+    return max(6, min(17, first + 2))
+
+
+def _cell(r: dict, k: str):
+    """A row's value for column k, with the engines' values of one quantity shown to the digits
+    that tell them apart (where RIM and the OCCT rules differ, and two more)."""
+    v = r.get(k)
+    for q in ("volume", "area"):
+        if k in (f"{e}_{q}" for e in ENGINES) and isinstance(v, float):
+            return f"{v:.{shared_digits([r.get(f'{e}_{q}') for e in ENGINES])}g}"
+    return _fmt(v, relative="_vs_" in k or "diff" in k)
+
+
+def _fmt(v, relative: bool = False) -> str:
     if v is None or v == "":
         return ""
     if isinstance(v, bool):
         return "yes" if v else "NO"
     if isinstance(v, float):
-        return f"{v:.3e}" if (v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e7)) else f"{v:.10g}"
+        if relative:
+            return f"{v:.2e}"
+        return f"{v:.3e}" if (v != 0 and abs(v) < 1e-3) else f"{v:.10g}"
     if isinstance(v, list):
         return "(" + ", ".join(_fmt(x) for x in v) + ")"
     return str(v)
@@ -198,10 +227,10 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
         cls = html.escape(str(r.get("verdict", "")).replace(" ", "-"))
         cells = []
         for k, _ in COLUMNS:
-            v = r.get(k)
+            text = _cell(r, k)
             if k == "reason":
-                v = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
-            cells.append(f"<td class='{'v' if k == 'verdict' else ''}'>{html.escape(_fmt(v))}</td>")
+                text = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
+            cells.append(f"<td class='{'v' if k == 'verdict' else ''}'>{html.escape(text)}</td>")
         h.append(f"<tr class='{cls}'>" + "".join(cells) + "</tr>")
     h.append("</table><h2>Parts</h2><div class='thumbs'>")
     for r in rows:
@@ -221,10 +250,10 @@ def markdown_report(srows, summary) -> str:
     for r in srows:
         vals = []
         for k, _ in COLUMNS:
-            v = r.get(k)
+            text = _cell(r, k)
             if k == "reason":
-                v = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
-            vals.append(md_escape(_fmt(v)[:200]))
+                text = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
+            vals.append(md_escape(text[:200]))
         lines.append("| " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"
 

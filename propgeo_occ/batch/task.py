@@ -4,7 +4,6 @@ never raises: a bad file is a result with status "bad input", an unexpected erro
 
 from __future__ import annotations
 
-import math
 import os
 import time
 import traceback
@@ -14,6 +13,7 @@ from ..analysis.reports import BodyReport, BodyStatus, ValueVerdict, Verdict
 from ..settings import TOL
 from ..occ.pictures import thumbnail
 from ..faults import FAULT_ENV
+from ..properties.compare import relative
 
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
 
@@ -33,10 +33,6 @@ def _mesh_check(body, rim: dict | None, size: float, f: float) -> list[dict]:
 
 
 FACE_CHECK_FROM = 1e-10  # a body whose RIM and OCCT areas differ by more gets the per-face cross-check
-
-
-def _rel(a: float, b: float) -> float:
-    return abs(a - b) / abs(b) if b else math.inf
 
 
 def solid_verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict | None]:
@@ -62,14 +58,14 @@ def solid_verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict |
     tight = occ_mass_properties(body.shape, eps=TOL.occt_eps_tight)
     vol, area = abs(tight.volume) * f**3, tight.area * f**2
     ours = rim.volume if rep.occt_open_volume is None else rep.occt_open_volume  # OCCT integrates the open faces
-    again = {"volume": _rel(ours, vol), "area": _rel(rim.area, area)}
+    again = {"volume": relative(ours, vol), "area": relative(rim.area, area)}
     if all(again[q] <= tol[q] for q in tol):
         return Verdict.PASS, (f"OCCT adaptive at eps {TOL.occt_eps:g} was {max(cmp['volume'], cmp['area']):.1e} off; "
                               f"at {TOL.occt_eps_tight:g} it agrees ({max(again.values()):.1e}, within RIM's estimate)"), again
     # OCCT still moving: if its own value changed between the two eps by at least what still
     # separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
     occ9 = rep.occt_adaptive
-    moved = {"volume": _rel(occ9.volume, vol), "area": _rel(occ9.area, area)}
+    moved = {"volume": relative(occ9.volume, vol), "area": relative(occ9.area, area)}
     failing = [q for q in tol if again[q] > tol[q]]
     if all(moved[q] >= again[q] for q in failing):
         return Verdict.PASS_UNCONVERGED, (

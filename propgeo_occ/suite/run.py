@@ -24,7 +24,7 @@ from .engines import ENGINES, run_engines
 from .report import markdown_report
 
 
-QUANTITIES = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
+COMPONENTS = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
 _INERTIA_INDEX = {"Ixx": (0, 0), "Iyy": (1, 1), "Izz": (2, 2), "Ixy": (0, 1), "Iyz": (1, 2), "Ixz": (0, 2)}
 
 
@@ -41,7 +41,7 @@ def quantity_errors(values: dict, ref: dict, size: float, inertia_scale: float) 
     """Relative error per quantity: volume and area against themselves, centroid components
     against the solid's size, inertia entries against the tensor's largest entry."""
     out = {}
-    for q in QUANTITIES:
+    for q in COMPONENTS:
         if q in ("volume", "area"):
             scale = abs(ref[q])
         elif q.startswith("centroid"):

@@ -12,8 +12,8 @@ import numpy as np
 
 from ..analysis.inputs import mass_properties
 from ..properties import MassProperties
+from ..properties.compare import QUANTITIES
 
-QUANTITIES = ("volume", "area", "centroid", "inertia")
 
 
 class PropertiesMismatch(AssertionError):

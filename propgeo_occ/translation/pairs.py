@@ -22,8 +22,8 @@ from ..properties import MassProperties, mass_properties
 from ..settings import LENGTH_UNITS, CompareSettings
 from .deviation import Deviation, DistanceField, deviation
 from .matching import Item, match_bodies
+from ..properties.compare import QUANTITIES, relative_differences
 
-QUANTITIES = ("volume", "area", "centroid", "inertia")
 ROUND_OFF = 64 * np.finfo(float).eps
 
 
@@ -240,16 +240,15 @@ def _model(x, units: str | None):
 
 
 def _differences(pa: MassProperties, pb: MassProperties, size: float, tol: float) -> tuple[Difference, ...]:
+    """B's differences from A (the reference) as :mod:`propgeo_occ.properties.compare` defines
+    them, each with what the two results' own estimates allow, in the same measure."""
     ea, eb = pa.error, pb.error
+    rel = relative_differences(pb, pa, size)
     i_scale = float(np.abs(pa.inertia).max()) or 1.0
-    return (
-        Difference("volume", abs(pa.volume - pb.volume) / abs(pa.volume), (ea.volume + eb.volume) / abs(pa.volume), tol),
-        Difference("area", abs(pa.area - pb.area) / pa.area, (ea.area + eb.area) / pa.area, tol),
-        Difference("centroid", float(np.linalg.norm(pa.centroid - pb.centroid)) / size,
-                   float(np.linalg.norm(ea.centroid) + np.linalg.norm(eb.centroid)) / size, tol),
-        Difference("inertia", float(np.abs(pa.inertia - pb.inertia).max()) / i_scale,
-                   float(np.abs(ea.inertia).max() + np.abs(eb.inertia).max()) / i_scale, tol),
-    )
+    allowed = {"volume": (ea.volume + eb.volume) / abs(pa.volume), "area": (ea.area + eb.area) / pa.area,
+               "centroid": float(np.abs(ea.centroid).max() + np.abs(eb.centroid).max()) / size,
+               "inertia": float(np.abs(ea.inertia).max() + np.abs(eb.inertia).max()) / i_scale}
+    return tuple(Difference(q, rel[q], allowed[q], tol) for q in QUANTITIES)
 
 
 def _findings(a: _Body, b: _Body, ab: Deviation, ba: Deviation, tol: float) -> FaceFindings:
