@@ -8,7 +8,6 @@ import os
 import time
 import traceback
 
-
 from ..analysis.reports import BodyReport, BodyStatus, ValueVerdict, Verdict
 from ..settings import TOL
 from ..occ.pictures import thumbnail

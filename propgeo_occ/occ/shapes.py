@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from os import PathLike
 
+import numpy as np
+
 from ..brep import Solid
 from ..errors import PropgeoError
 from ..sections.figure import PlaneFigure
@@ -93,3 +95,22 @@ def figure_of(x) -> PlaneFigure:
     if len(faces) != 1:
         raise PropgeoError(f"a plane figure is one planar face; the {type(x).__name__} has {len(faces)}")
     return figure_from_occ_face(faces[0], name=name)
+
+
+def location_matrix(shape) -> np.ndarray:
+    """The 4×4 matrix of a shape's own location (mm): where its shared definition (TShape) is
+    placed. Two shapes that are partners (one TShape) differ only by this."""
+    trsf = shape.Location().Transformation()
+    m = np.eye(4)
+    for r in range(3):
+        for c in range(4):
+            m[r, c] = trsf.Value(r + 1, c + 1)
+    return m
+
+
+def same_definition(a, b) -> bool:
+    """Whether two OCCT shapes share their definition (instances of one part)."""
+    try:
+        return bool(a.IsPartner(b))
+    except AttributeError:  # not OCCT shapes
+        return False

@@ -26,8 +26,9 @@ import numpy as np
 
 from ..errors import PropgeoError, StepReadError, StepWriteError
 from ..io import atomic_path
+from ..settings import LENGTH_UNITS
 
-UNIT_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
+UNIT_MM = LENGTH_UNITS  # the one units table (settings.py)
 _OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH"}
 
 

@@ -37,6 +37,7 @@ VERIFY_ROUNDS = 12  # rounds of checking each face's largest distance with the e
 VERIFY_BEYOND = 512  # uncertain distances beyond the tolerance checked by the exact method, at most
 REFINE_FACES = 6  # faces whose worst points are refined
 REFINE_ROUNDS = 8
+REFINE_RTOL = 1e-8  # a refinement round that raises the max by less than this (relative) counts as flat
 ROUND_OFF = 1e-12  # distances below this, relative to the coordinates, are round-off
 
 Exact = Callable[[np.ndarray], np.ndarray]  # points (n, 3) -> their exact distances to B (n,)
@@ -216,7 +217,11 @@ def _refine_surface(face, trim: Trim, uv0, step, d0, to_b, exact):
     (u0, u1), (v0, v1) = face.trim_domain()
     best_uv, best = np.array(uv0, float), float(d0)
     h = 0.5 * np.array(step, float)
+    flat = 0
     for _ in range(REFINE_ROUNDS):
+        if flat >= 2:  # two rounds that raised the max by less than REFINE_RTOL: it is found
+            break
+        before = best
         uv = best_uv + _STENCIL * h
         uv[:, 0] = np.clip(uv[:, 0], u0, u1)
         uv[:, 1] = np.clip(uv[:, 1], v0, v1)
@@ -247,6 +252,7 @@ def _refine_surface(face, trim: Trim, uv0, step, d0, to_b, exact):
             best, best_uv, moved = float(d[k]), uv[k], True
         if not moved:
             h *= 0.5
+        flat = flat + 1 if best - before <= REFINE_RTOL * best else 0
     if best <= d0:
         return None
     return best, trim.space(best_uv[:1], best_uv[1:])[0][0]
@@ -262,7 +268,11 @@ def _refine_curve(trim: Trim, i: int, t0, d0, to_b, exact):
     def pts_at(t):
         return trim.boundary(i, np.asarray(t, float))[0]
 
+    flat = 0
     for _ in range(REFINE_ROUNDS):
+        if flat >= 2:
+            break
+        before = best
         t = np.clip(best_t + np.array([-h, 0.0, h]), a, b)
         d = _distance(pts_at(t), to_b, exact)
         d[1] = best
@@ -279,6 +289,7 @@ def _refine_curve(trim: Trim, i: int, t0, d0, to_b, exact):
             best, best_t, moved = float(d[k]), float(t[k]), True
         if not moved:
             h *= 0.5
+        flat = flat + 1 if best - before <= REFINE_RTOL * best else 0
     if best <= d0:
         return None
     return best, pts_at([best_t])[0]

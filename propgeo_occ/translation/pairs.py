@@ -8,6 +8,7 @@ face-level findings → :class:`Comparison` (typed; serialised only by the repor
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -207,6 +208,38 @@ class _Body:
     types: list[str]
     shape: object
     precision: float
+    placement: np.ndarray | None = None  # (4, 4) in the model unit: where the shape's definition is placed
+
+
+def _placed(shape, f: float) -> np.ndarray:
+    """Where a body's shape definition is placed, as a 4×4 map in the model unit."""
+    from ..occ.shapes import location_matrix
+
+    m = location_matrix(shape)
+    m[:3, 3] *= f
+    return m
+
+
+def _moved(dv: Deviation, m: np.ndarray) -> Deviation:
+    """A deviation computed for one instance, carried to another by the rigid map ``m`` (4×4):
+    distances are the same, the points move."""
+    def pt(w):
+        w = np.asarray(w, float)
+        return tuple(float(x) for x in (m[:3, :3] @ w + m[:3, 3])) if np.all(np.isfinite(w)) else tuple(w)
+
+    faces = tuple(dataclasses.replace(fd, where=pt(fd.where)) for fd in dv.faces)
+    cloud = None if dv.cloud is None else (dv.cloud[0] @ m[:3, :3].T + m[:3, 3], dv.cloud[1])
+    return dataclasses.replace(dv, where=pt(dv.where), faces=faces, cloud=cloud, seconds=0.0)
+
+
+def _definitions(bodies: list[_Body]) -> list[int]:
+    """Each body's first body with the same shape definition (instances of one part share it)."""
+    from ..occ.shapes import same_definition
+
+    out: list[int] = []
+    for i, b in enumerate(bodies):
+        out.append(next((k for k in range(i) if out[k] == k and same_definition(bodies[k].shape, b.shape)), i))
+    return out
 
 
 def _bodies(model, f: float, side: str) -> tuple[list[_Body], list[Unmatched]]:
@@ -225,7 +258,7 @@ def _bodies(model, f: float, side: str) -> tuple[list[_Body], list[Unmatched]]:
         except PropgeoError as exc:
             skipped.append(Unmatched(side, b.name, f"not compared: {exc}"))
             continue
-        out.append(_Body(b.name, solid, props, surface_types(b.shape), b.shape, solid.precision))
+        out.append(_Body(b.name, solid, props, surface_types(b.shape), b.shape, solid.precision, _placed(b.shape, f)))
     return out, skipped
 
 
@@ -325,21 +358,37 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     pairs = []
     placed = []  # per pair: A's and B's shapes with the maps from their coordinates (mm) to A's frame
     fields: dict[int, DistanceField] = {}
+    def_a, def_b = _definitions(bodies_a), _definitions(bodies_b)
+    global_b = np.eye(4)  # B's bodies into A's frame
+    global_b[:3, :3], global_b[:3, 3] = m.rotation / m.scale, m.shift
+    done: dict[tuple, tuple] = {}  # (definition of A, of B, relative placement) → (A's placement, ab, ba)
     for i, j, cost in m.pairs:
         ba_, bb_ = bodies_a[i], bodies_b[j]
+        pa, pb = ba_.placement, global_b @ bb_.placement
+        rel = np.linalg.solve(pa, pb)  # B's definition placed in A's definition frame
+        key = (def_a[i], def_b[j], tuple(np.round(rel, 9).ravel()))
         same = m.scale == 1.0 and not m.moved
         solid_b = bb_.solid if same else bb_.solid.transformed(m.rotation / m.scale, m.shift)
         props_b = bb_.props if same else mass_properties(solid_b)
         body_size = ba_.solid.size
-        fa = DistanceField(ba_.solid)
-        fb = fields.setdefault(j, DistanceField(solid_b))
         dev_tol = settings.deviation * body_size
         # OCCT's BRepExtrema for the few distances our projections leave unsettled: A's points
         # into B's shape (mm, in its own placement) and back
         to_b = ExactDistance(bb_.shape, m.scale * m.rotation.T / f, -m.scale * m.rotation.T @ m.shift / f, f / m.scale)
         to_a = ExactDistance(ba_.shape, np.eye(3) / f, np.zeros(3), f)
-        ab = deviation(fa, fb, budget=settings.budget, tol=dev_tol, exact=to_b)
-        ba = deviation(fb, fa, budget=settings.budget, tol=dev_tol, exact=to_a)
+        if key in done:  # another instance of the same pair of definitions, placed alike: moved, not recomputed
+            p0, ab0, ba0 = done[key]
+            move = pa @ np.linalg.inv(p0)
+            ab, ba = _moved(ab0, move), _moved(ba0, move)
+        else:
+            fa = DistanceField(ba_.solid)
+            if j not in fields:
+                fields[j] = DistanceField(solid_b)
+            fb = fields[j]
+            ab = deviation(fa, fb, budget=settings.budget, tol=dev_tol, exact=to_b)
+            ba = deviation(fb, fa, budget=settings.budget, tol=dev_tol, exact=to_a)
+            if ab.complete and ba.complete:
+                done[key] = (pa, ab, ba)
         pairs.append(PairReport(
             ba_.name, bb_.name, ba_.props, props_b, _differences(ba_.props, props_b, body_size, settings.properties),
             ab, ba, dev_tol, ba_.precision + bb_.precision / m.scale + ROUND_OFF * body_size,
