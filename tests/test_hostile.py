@@ -353,3 +353,25 @@ def test_a_malformed_property_entity_is_a_typed_refusal_naming_it(tmp_path):
     bad = _mutate(BEAM, tmp_path / "mal.step", r"PROPERTY_DEFINITION_REPRESENTATION\(#(\d+),#(\d+)\)",
                   r"PROPERTY_DEFINITION_REPRESENTATION(#\1)")
     _one_line(_cli("props", bad), "mal.step", "PROPERTY_DEFINITION_REPRESENTATION", "entity #")
+
+
+def test_the_area_estimate_holds_on_a_polygon_of_fifty_thousand_segments():
+    """The exact area of the points (rational shoelace) against ours and our estimate: the sum
+    over many pieces is taken exactly, so only each piece's own rounding is left (the estimate
+    understated 3× at 100,000 segments with plain summation)."""
+    from fractions import Fraction
+
+    import numpy as np
+
+    from propgeo_occ.sections.properties import section_properties
+
+    n = 50000
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.01 * np.random.default_rng(1).random(n)
+    pts = np.c_[37.3 * r * np.cos(t) + 5, 37.3 * r * np.sin(t) - 2]
+    sec = pg.Section.from_dict({"points": pts.tolist(), "segments": [[k + 1, (k + 1) % n + 1, 0.0] for k in range(n)]})
+    p = section_properties(pg.PlaneFigure.from_section(sec))
+    q = [(Fraction(x), Fraction(y)) for x, y in pts]
+    exact = float(sum(q[k][0] * q[(k + 1) % n][1] - q[(k + 1) % n][0] * q[k][1] for k in range(n)) / 2)
+    assert abs(p.area - exact) <= p.errors["area"]
+    assert p.errors["area"] <= 1e-13 * exact  # and not so wide that it hides anything

@@ -194,6 +194,11 @@ class _Integrals:
     pieces: list[_Pieces]
 
 
+def _fsum(rows: np.ndarray) -> np.ndarray:
+    """Column sums without summation error (math.fsum per column)."""
+    return np.array([math.fsum(col) for col in np.asarray(rows).T])
+
+
 def _boundary_integrals(groups: list[_Pieces], n_loops: int, outer: np.ndarray) -> _Integrals:
     hi_sum, lo_sum, absum = np.zeros(7), np.zeros(7), np.zeros(7)
     outer_len = np.zeros(3)
@@ -214,8 +219,8 @@ def _boundary_integrals(groups: list[_Pieces], n_loops: int, outer: np.ndarray) 
             pw = np.concatenate([pw[~bad], left, right])
             loop = np.concatenate([loop[~bad], loop[bad], loop[bad]])
         refined.append(_Pieces(pw, loop, g.rational))
-        hi_sum += hi.sum(0)
-        lo_sum += lo.sum(0)
+        hi_sum += _fsum(hi)  # exact sums of the pieces' rounded values: only their own rounding is left
+        lo_sum += _fsum(lo)
         absum += np.abs(hi).sum(0)
         is_outer = outer[loop]
         outer_len += [hi[is_outer, 6].sum(), lo[is_outer, 6].sum(), np.abs(hi[is_outer, 6]).sum()]
