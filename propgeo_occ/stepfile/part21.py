@@ -52,6 +52,8 @@ _TOKEN = re.compile(
     re.S,
 )
 _HEAD = re.compile(r"\s*#(\d+)\s*=\s*(.*)\Z", re.S)
+_COMMENT = re.compile(r"/\*.*?\*/", re.S)
+_USE = re.compile(r"#(\d+)(?!\d)(?!\s*=)")  # a reference (an instance's own "#id =" is not one)
 
 
 def _tokens(text: str):
@@ -158,6 +160,7 @@ class Part21:
 
     last: int | None = None  # the instance read last: where a malformed one is named
     _types: dict | None = field(default=None, repr=False)  # type name → ids (of_type's index)
+    refs: tuple | None = field(default=None, repr=False)  # (using instance, referenced id) arrays, from the read
 
     def get(self, ref) -> dict[str, tuple]:
         """{type name: parameters} of instance ``ref`` (a Ref or an int); {} if missing."""
@@ -220,30 +223,43 @@ def read_part21(path: str | Path) -> Part21:
     _check_numbers(path, blank)
     _check_nesting(path, blank)
     raw: dict[int, str] = {}
-    buf: list[str] = []
-    for m in _CHUNK.finditer(body):
-        tok = m.group(0)
-        if tok.startswith("/*"):
-            continue
-        if tok == ";":
-            stmt = "".join(buf)
-            buf = []
-            h = _HEAD.match(stmt)
-            if h:
-                ident = int(h.group(1))
-                if ident > MAX_ID:
-                    raise Part21Error(f"{path}: entity #{h.group(1)[:24]} has an id beyond 2^31-1 (readers keep ids in "
-                                      "32-bit integers)")
-                if ident in raw:
-                    raise Part21Error(f"{path}: entity #{ident} is defined twice (instance ids must be unique)")
-                raw[ident] = h.group(2)
-            elif stmt.strip().upper().startswith("ENDSEC"):
-                break
-            continue
-        buf.append(tok)
+    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
+    ends = np.flatnonzero(codes == 59)  # every ';' outside strings and comments ends a statement
+    owner: list[int] = []  # the instance of each statement (-1: not an instance)
+    start = 0
+    for end in ends.tolist():
+        stmt = body[start:end]
+        if "/*" in stmt:  # a comment inside a statement: dropped, as a tokenizer would
+            stmt = _COMMENT.sub("", stmt)
+        h = _HEAD.match(stmt)
+        start = end + 1
+        if h:
+            ident = int(h.group(1))
+            if ident > MAX_ID:
+                raise Part21Error(f"{path}: entity #{h.group(1)[:24]} has an id beyond 2^31-1 (readers keep ids in "
+                                  "32-bit integers)")
+            if ident in raw:
+                raise Part21Error(f"{path}: entity #{ident} is defined twice (instance ids must be unique)")
+            raw[ident] = h.group(2)
+            owner.append(ident)
+        elif stmt.strip().upper().startswith("ENDSEC"):
+            owner.append(-1)
+            ends = ends[:len(owner)]
+            break
+        else:
+            owner.append(-1)
+    # every reference used, with the instance using it: one scan of the blanked text
+    uses = [(m.start(), int(m.group(1))) for m in _USE.finditer(blank, 0, int(ends[-1]) + 1 if len(ends) else 0)]
+    if uses:
+        pos, dst = np.array(uses, np.int64).T
+        src = np.asarray(owner, np.int64)[np.searchsorted(ends, pos)]
+        keep = src >= 0
+        refs = (src[keep], dst[keep])
+    else:
+        refs = (np.zeros(0, np.int64), np.zeros(0, np.int64))
     if not raw:
         raise Part21Error(f"{path}: the DATA section holds no entity instances")
-    return Part21(str(path), header, raw)
+    return Part21(str(path), header, raw, refs=refs)
 
 
 _STRING = re.compile(r"'(?:[^']|'')*'")
@@ -252,7 +268,19 @@ _REF = re.compile(r"#(\d+)")
 # exponents beyond float64, mantissas of absurd length
 _BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE][-+]?\d{3,}|\d{40,}", re.I)
 _INSTANCE = re.compile(r"#(\d+)\s*=")
-_MAYBE_BAD = (re.compile(r"[eE][-+]?\d{3}"), re.compile(r"\d{40}"), re.compile(r"NAN|INF", re.I))
+_EXPONENT3 = re.compile(r"[eE][-+]?\d{3}")
+
+
+def _maybe_bad(blank: str) -> bool:
+    """Whether the text can hold a number _BAD_NUMBER refuses: a word NAN or INF, a
+    three-digit exponent, or a run of 40 digits (found on the bytes, vectorised)."""
+    upper = blank.upper()
+    if "NAN" in upper or "INF" in upper or _EXPONENT3.search(blank):
+        return True
+    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
+    digit = np.concatenate(([False], (codes >= 48) & (codes <= 57), [False]))
+    edges = np.flatnonzero(digit[1:] != digit[:-1])
+    return bool(len(edges)) and int((edges[1::2] - edges[::2]).max()) >= 40
 
 
 MAX_ID = 2**31 - 1  # OCCT (and most readers) keep instance ids in 32-bit integers
@@ -283,7 +311,7 @@ def _check_nesting(path, blank: str) -> None:
     depth, chunk = 0, 1 << 24
     for a in range(0, len(data), chunk):
         d = data[a:a + chunk]
-        run = depth + np.cumsum((d == 40).astype(np.int64) - (d == 41))
+        run = depth + np.cumsum((d == 40).astype(np.int32) - (d == 41), dtype=np.int32)
         if len(run) and run.max() > MAX_DEPTH:
             pos = a + int(np.argmax(run > MAX_DEPTH))
             raise Part21Error(f"{path}: {_where(blank, pos)} nests its parameters more than {MAX_DEPTH} deep")
@@ -293,7 +321,7 @@ def _check_nesting(path, blank: str) -> None:
 def _check_numbers(path, blank: str) -> None:
     """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
     the instance that holds it (one scan of the DATA section, strings blanked)."""
-    if not any(p.search(blank) for p in _MAYBE_BAD):  # the common case: one cheap scan each
+    if not _maybe_bad(blank):  # the common case: a few cheap scans
         return
     for m in _BAD_NUMBER.finditer(blank):
         tok = m.group(0)
@@ -317,20 +345,25 @@ def check_references(p21: "Part21") -> None:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    src, dst = [], []
-    for ident, body in p21.raw.items():  # over instances; one regex scan each
-        refs = [int(r) for r in _REF.findall(_STRING.sub("''", body))]
-        for ref in refs:
-            if ref not in p21.raw:
-                raise Part21Error(f"{p21.path}: entity #{ident} refers to #{ref}, which the file does not define")
-        src.append(np.full(len(refs), ident, np.int64))
-        dst.append(np.asarray(refs, np.int64))
-    src_a, dst_a = np.concatenate(src), np.concatenate(dst)
+    ids = np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
+    order = np.sort(ids)
+    if p21.refs is not None:
+        src_a, dst_a = p21.refs
+    else:  # a Part21 built otherwise: its references from the instances' text
+        src, dst = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for ident, body in p21.raw.items():
+            refs = [int(r) for r in _REF.findall(_STRING.sub("''", body))]
+            src.append(np.full(len(refs), ident, np.int64))
+            dst.append(np.asarray(refs, np.int64))
+        src_a, dst_a = np.concatenate(src), np.concatenate(dst)
+    at = np.clip(np.searchsorted(order, dst_a), 0, max(len(order) - 1, 0))
+    missing = np.flatnonzero(order[at] != dst_a) if len(order) else np.arange(len(dst_a))
+    if len(missing):
+        k = missing[0]
+        raise Part21Error(f"{p21.path}: entity #{src_a[k]} refers to #{dst_a[k]}, which the file does not define")
     loop = np.flatnonzero(src_a == dst_a)
     if len(loop):
         raise Part21Error(f"{p21.path}: entity #{src_a[loop[0]]} refers to itself")
-    ids = np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
-    order = np.sort(ids)
     a, b = np.searchsorted(order, src_a), np.searchsorted(order, dst_a)
     graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(len(order), len(order))).tocsr()
     n, label = connected_components(graph, directed=True, connection="strong")
