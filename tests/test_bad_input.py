@@ -147,11 +147,11 @@ def test_json_output_stays_clean_when_occt_complains(tmp_path):
     text = STEP.read_text(encoding="latin-1")
     i = text.rindex("ENDSEC;")
     p = tmp_path / "noendsec.step"
-    p.write_text(text[:i] + text[i + 7:], encoding="latin-1")  # OCCT's parser prints a syntax error
+    p.write_text(text[:i] + text[i + 7:], encoding="latin-1")  # OCCT's parser would print a syntax error
     res = _run("props", str(p), "--json")
     assert res.returncode == 2
     data = json.loads(res.stdout)  # nothing but the JSON on stdout
-    assert data["file"] == str(p) and "cannot read" in data["error"]
+    assert data["file"] == str(p) and "no ENDSEC" in data["error"]
 
 
 def test_props_with_the_occt_engine_reports_occt_values(tmp_path):

@@ -375,3 +375,13 @@ def test_the_area_estimate_holds_on_a_polygon_of_fifty_thousand_segments():
     exact = float(sum(q[k][0] * q[(k + 1) % n][1] - q[(k + 1) % n][0] * q[k][1] for k in range(n)) / 2)
     assert abs(p.area - exact) <= p.errors["area"]
     assert p.errors["area"] <= 1e-13 * exact  # and not so wide that it hides anything
+
+
+def test_a_syntax_error_in_the_data_section_is_refused(tmp_path):
+    """A ';' inside an instance cuts it: what follows is no instance. OCCT's parser recovers
+    and reads on; we refuse the file, naming where (a number printed is a number computed)."""
+    text = BOX.read_text(encoding="latin-1")
+    i = text.index("CARTESIAN_POINT(")
+    bad = tmp_path / "syntax.step"
+    bad.write_text(text[:i] + "CARTESIAN_POINT((( ,,;" + text[i + 16:], encoding="latin-1")
+    _one_line(_cli("props", bad), "syntax.step", "not an entity instance after entity #")

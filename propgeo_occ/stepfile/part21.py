@@ -246,6 +246,12 @@ def read_part21(path: str | Path) -> Part21:
             owner.append(-1)
             ends = ends[:len(owner)]
             break
+        elif stmt.strip().upper().startswith("END-ISO-10303-21"):
+            raise Part21Error(f"{path}: the DATA section has no ENDSEC (it runs into END-ISO-10303-21)")
+        elif stmt.strip():  # the DATA section holds instances only: this is a syntax error
+            after = f"after entity #{owner_last(owner)}" if any(o >= 0 for o in owner) else "before its first entity"
+            shown = " ".join(stmt.split())[:40]
+            raise Part21Error(f"{path}: the DATA section has text that is not an entity instance {after}: {shown!r}")
         else:
             owner.append(-1)
     # every reference used, with the instance using it: one scan of the blanked text
@@ -292,6 +298,10 @@ def _blank(body: str) -> str:
     """The DATA section with the insides of strings and comments blanked (lengths kept), so a
     scan for numbers, parentheses or references sees only the structure."""
     return _TEXT.sub(lambda m: m.group(0)[0] + " " * (len(m.group(0)) - 2) + m.group(0)[-1], body)
+
+
+def owner_last(owner: list[int]) -> int:
+    return next(o for o in reversed(owner) if o >= 0)
 
 
 def _where(blank: str, pos: int) -> str:
