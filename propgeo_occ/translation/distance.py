@@ -253,7 +253,7 @@ def sample_face(face: TrimmedFace, index: int, trim: Trim | None = None) -> tupl
     v, wv, _ = _nodes(v0, v1, kv, split, g, w)
     ue, ve = np.r_[u0, u, u1], np.r_[v0, v, v1]  # the grid with the box's sides: its cells cover the box
     uu, vv = np.meshgrid(ue, ve, indexing="ij")
-    p, su, sv = trim_space(face, uu.reshape(-1), vv.reshape(-1))
+    p, su, sv = trim.space(uu.reshape(-1), vv.reshape(-1))
     grid = p.reshape(len(ue), len(ve), 3)
     diag = max(float(np.linalg.norm(grid[1:, 1:] - grid[:-1, :-1], axis=2).max()),
                float(np.linalg.norm(grid[1:, :-1] - grid[:-1, 1:], axis=2).max()))
@@ -269,7 +269,7 @@ def sample_face(face: TrimmedFace, index: int, trim: Trim | None = None) -> tupl
     for i, c in enumerate(trim.curves):
         t = _params(c, CURVE_SAMPLES)
         q = c.points(t)
-        x = trim_space(face, q[:, 0], q[:, 1])[0]
+        x = trim.space(q[:, 0], q[:, 1])[0]
         if len(x) > 1:
             gap = max(gap, float(np.linalg.norm(np.diff(x, axis=0), axis=1).max()))
         pts.append(x), uvs.append(q), cid.append(np.full(len(t), i)), ts.append(t)
