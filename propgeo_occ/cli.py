@@ -188,6 +188,22 @@ def _batch_settings(args):
                          scheduler=args.scheduler, force=args.force, retry=not args.no_retry, progress=not args.quiet)
 
 
+NAMED = 10  # files named per verdict in the terminal summary before "and N more"
+
+
+def _name_failures(rows) -> None:
+    """The files behind each verdict that is not a pass, by name (the report has them all)."""
+    from .analysis.reports import Verdict
+
+    by: dict[str, list[str]] = {}
+    for r in rows:
+        if Verdict(r["verdict"]).is_failure or r["verdict"] == Verdict.BAD_INPUT:
+            by.setdefault(str(r["verdict"]), []).append(Path(str(r["path"])).name)
+    for verdict, names in sorted(by.items()):
+        more = f" and {len(names) - NAMED} more (all in the report)" if len(names) > NAMED else ""
+        print(_safe(f"  {verdict}: {', '.join(names[:NAMED])}{more}"))
+
+
 def _batch_command(args) -> int:
     from .batch.run import run_batch
 
@@ -208,6 +224,7 @@ def _batch_command(args) -> int:
         copies = f", {summary.copies} identical copies" if summary.copies else ""
         print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store{copies}) in "
               f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
+        _name_failures(summary.rows)
     from .analysis.reports import Verdict
 
     if any(r["verdict"] == Verdict.BAD_INPUT for r in summary.rows):

@@ -385,3 +385,12 @@ def test_a_syntax_error_in_the_data_section_is_refused(tmp_path):
     bad = tmp_path / "syntax.step"
     bad.write_text(text[:i] + "CARTESIAN_POINT((( ,,;" + text[i + 16:], encoding="latin-1")
     _one_line(_cli("props", bad), "syntax.step", "not an entity instance after entity #")
+
+
+def test_the_validate_summary_names_the_files_behind_each_failing_verdict(tmp_path, capsys):
+    bad = _mutate(BEAM, tmp_path / "vol0.step", r"VOLUME_MEASURE\(\s*[-+0-9.Ee]+\s*\)", "VOLUME_MEASURE(0.)")
+    junk = tmp_path / "junk.step"
+    junk.write_text("not a step file\n")
+    assert main(["validate", str(bad), str(BOX), str(junk), "--report", str(tmp_path / "r"), "--quiet"]) == 2
+    out = capsys.readouterr().out
+    assert "  file differs: vol0.step" in out and "  bad input: junk.step" in out and "box_twin" not in out.split("\n", 2)[2]
