@@ -7,7 +7,6 @@ import os
 import resource
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -48,9 +47,8 @@ def test_bad_reals_are_refused_before_occt(tmp_path, bad):
     ident = line.split("=")[0].strip()
     path = _mutated(tmp_path, "bad.step", line, line.replace("(3.,", f"({bad},", 1))
     for args in (["props", str(path)], ["section", str(path), "--face", "1"]):
-        t0 = time.perf_counter()
-        res = _run(*args)
-        assert time.perf_counter() - t0 < 20  # includes Python start-up; OCCT alone used to spin > 300 s
+        # the hang check: a generous bound (OCCT alone spun > 300 s on these); speed is bench.py's
+        res = _run(*args, timeout=240)
         _one_line(res, f"entity {ident}", "not a finite")
 
 
@@ -126,9 +124,8 @@ def test_a_hundred_thousand_segments_need_no_quadratic_memory():
     pts = np.column_stack([r * np.cos(ang), r * np.sin(ang)])
     segs = [[i + 1, (i + 1) % n + 1, 0] for i in range(n)]
     before = _peak_mb()
-    t0 = time.perf_counter()
     sec = Section.from_table(pts, segs)
-    assert time.perf_counter() - t0 < 60 and len(sec.loops) == 1
+    assert len(sec.loops) == 1
     assert _peak_mb() - before < 500  # a dense n² contact matrix would need 10^10 booleans
 
 

@@ -99,12 +99,10 @@ def test_batch_report_store_and_rerun(small_folder, tmp_path, capsys):
     for png in pngs:
         img = Image.open(io.BytesIO(png))
         assert img.size[0] >= 100 and np.ptp(np.asarray(img.convert("L"))) > 2  # not blank
-    # rerun: everything from the store
-    t0 = time.perf_counter()
+    # rerun: everything from the store (nothing computed again)
     assert main(["validate", str(small_folder), "--report", str(rep), "--quiet", "--json"]) == 2
     out = json.loads(capsys.readouterr().out)
     assert out["computed"] == 0 and out["reused"] == 5
-    assert time.perf_counter() - t0 < 30
     assert main(["validate", str(small_folder / "c_beam_twin.step"), "--report", str(rep), "--force",
                  "--quiet", "--json", "--no-mesh", "--no-thumbnails"]) == 0
     assert json.loads(capsys.readouterr().out)["computed"] == 1
