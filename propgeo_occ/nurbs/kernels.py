@@ -47,16 +47,21 @@ def _piece_points_numpy(pw, idx, t):
     return np.einsum("mi,mid->md", b, pieces), np.einsum("mi,mid->md", db, pieces)
 
 
+def _raise_degree(out, j, x):  # pragma: no cover - compiled
+    """out[0..j-1], the Bernstein basis of degree j-1 at x, becomes that of degree j in out[0..j]."""
+    saved = 0.0
+    for r in range(j):
+        tmp = out[r]
+        out[r] = saved + (1.0 - x) * tmp
+        saved = x * tmp
+    out[j] = saved
+
+
 def _bernstein_into(p, x, out, dout):  # pragma: no cover - compiled
     """Bernstein basis of degree p at x and its derivative, into out[0..p], dout[0..p]."""
     out[0] = 1.0
     for j in range(1, p):  # degree p-1 basis first (for the derivative)
-        saved = 0.0
-        for r in range(j):
-            tmp = out[r]
-            out[r] = saved + (1.0 - x) * tmp
-            saved = x * tmp
-        out[j] = saved
+        _raise_degree(out, j, x)
     if p == 0:
         dout[0] = 0.0
         return
@@ -65,12 +70,7 @@ def _bernstein_into(p, x, out, dout):  # pragma: no cover - compiled
     for r in range(p):
         dout[r] -= p * out[r]
         dout[r + 1] += p * out[r]
-    saved = 0.0
-    for r in range(p):
-        tmp = out[r]
-        out[r] = saved + (1.0 - x) * tmp
-        saved = x * tmp
-    out[p] = saved
+    _raise_degree(out, p, x)
 
 
 def _patch_points_loop(pw, idx, a, b):  # pragma: no cover - compiled
@@ -129,6 +129,7 @@ def _piece_points_loop(pw, idx, t):  # pragma: no cover - compiled
 
 
 if _jit is not None:
+    _raise_degree = _jit(_raise_degree)
     _bernstein_into = _jit(_bernstein_into)
     _patch_compiled = _jit(_patch_points_loop)
     _piece_compiled = _jit(_piece_points_loop)

@@ -45,7 +45,6 @@ class Enum:
     value: str
 
 
-_CHUNK = re.compile(r"'(?:[^']|'')*'|/\*.*?\*/|;|[^';/]+|/", re.S)
 _TOKEN = re.compile(
     r"\s*(?:(?P<str>'(?:[^']|'')*')|(?P<ref>#\d+)|(?P<enum>\.[A-Z_0-9]+\.)|"
     r"(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)|(?P<kw>[A-Za-z_][A-Za-z_0-9]*)|(?P<p>[(),$*=]))",
@@ -220,10 +219,10 @@ def read_part21(path: str | Path) -> Part21:
     header = text[: m_data.start()]
     body = text[m_data.end():]
     blank = _blank(body)
-    _check_numbers(path, blank)
-    _check_nesting(path, blank)
+    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)  # its bytes, for the vectorised scans
+    _check_numbers(path, blank, codes)
+    _check_nesting(path, blank, codes)
     raw: dict[int, str] = {}
-    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
     ends = np.flatnonzero(codes == 59)  # every ';' outside strings and comments ends a statement
     owner: list[int] = []  # the instance of each statement (-1: not an instance)
     start = 0
@@ -249,7 +248,8 @@ def read_part21(path: str | Path) -> Part21:
         elif stmt.strip().upper().startswith("END-ISO-10303-21"):
             raise Part21Error(f"{path}: the DATA section has no ENDSEC (it runs into END-ISO-10303-21)")
         elif stmt.strip():  # the DATA section holds instances only: this is a syntax error
-            after = f"after entity #{owner_last(owner)}" if any(o >= 0 for o in owner) else "before its first entity"
+            last = next((o for o in reversed(owner) if o >= 0), None)
+            after = f"after entity #{last}" if last is not None else "before its first entity"
             shown = " ".join(stmt.split())[:40]
             raise Part21Error(f"{path}: the DATA section has text that is not an entity instance {after}: {shown!r}")
         else:
@@ -277,13 +277,12 @@ _INSTANCE = re.compile(r"#(\d+)\s*=")
 _EXPONENT3 = re.compile(r"[eE][-+]?\d{3}")
 
 
-def _maybe_bad(blank: str) -> bool:
+def _maybe_bad(blank: str, codes: np.ndarray) -> bool:
     """Whether the text can hold a number _BAD_NUMBER refuses: a word NAN or INF, a
     three-digit exponent, or a run of 40 digits (found on the bytes, vectorised)."""
     upper = blank.upper()
     if "NAN" in upper or "INF" in upper or _EXPONENT3.search(blank):
         return True
-    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
     digit = np.concatenate(([False], (codes >= 48) & (codes <= 57), [False]))
     edges = np.flatnonzero(digit[1:] != digit[:-1])
     return bool(len(edges)) and int((edges[1::2] - edges[::2]).max()) >= 40
@@ -300,10 +299,6 @@ def _blank(body: str) -> str:
     return _TEXT.sub(lambda m: m.group(0)[0] + " " * (len(m.group(0)) - 2) + m.group(0)[-1], body)
 
 
-def owner_last(owner: list[int]) -> int:
-    return next(o for o in reversed(owner) if o >= 0)
-
-
 def _where(blank: str, pos: int) -> str:
     start = blank.rfind("#", 0, pos)
     while start >= 0:
@@ -314,10 +309,9 @@ def _where(blank: str, pos: int) -> str:
     return "the DATA section"
 
 
-def _check_nesting(path, blank: str) -> None:
+def _check_nesting(path, blank: str, data: np.ndarray) -> None:
     """Refuse parameter lists nested deeper than MAX_DEPTH (OCCT's reader recurses on them and
     overflows its stack: a segfault), naming the instance; one vectorised pass, in chunks."""
-    data = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)
     depth, chunk = 0, 1 << 24
     for a in range(0, len(data), chunk):
         d = data[a:a + chunk]
@@ -328,10 +322,10 @@ def _check_nesting(path, blank: str) -> None:
         depth = int(run[-1]) if len(run) else depth
 
 
-def _check_numbers(path, blank: str) -> None:
+def _check_numbers(path, blank: str, codes: np.ndarray) -> None:
     """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
     the instance that holds it (one scan of the DATA section, strings blanked)."""
-    if not _maybe_bad(blank):  # the common case: a few cheap scans
+    if not _maybe_bad(blank, codes):  # the common case: a few cheap scans
         return
     for m in _BAD_NUMBER.finditer(blank):
         tok = m.group(0)

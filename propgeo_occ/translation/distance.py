@@ -49,18 +49,6 @@ FLOOR = 1e-13  # tangential residual below this (relative to the coordinates) co
 COVER_SLACK = 1.1  # curvature inside a grid cell
 
 
-def trim_space(face: TrimmedFace, u: np.ndarray, v: np.ndarray):
-    """Points and first derivatives in the face's trim parameters (through its angle maps)."""
-    du = dv = 1.0
-    su_, sv_ = u, v
-    if face.param_map[0] is not None:
-        su_, du = face.param_map[0].forward(u)
-    if face.param_map[1] is not None:
-        sv_, dv = face.param_map[1].forward(v)
-    p, su, sv = face.surface.derivatives(np.asarray(su_, float), np.asarray(sv_, float))
-    return p, su * np.reshape(du, (-1, 1)), sv * np.reshape(dv, (-1, 1))
-
-
 def _line(a, b) -> NurbsCurve:
     return NurbsCurve(1, np.array([0.0, 0.0, 1.0, 1.0]), np.array([a, b], float), np.ones(2))
 
@@ -156,7 +144,8 @@ class Trim:
         self.scale = float(np.ptp(self.verts, axis=0).max()) or 1.0
 
     def space(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:func:`trim_space` through the surface's Bezier patches (for repeated calls)."""
+        """Points and first derivatives in the face's trim parameters (through its angle maps),
+        evaluated on the surface's Bezier patches (decomposed once: for repeated calls)."""
         u, v = np.asarray(u, float).ravel(), np.asarray(v, float).ravel()
         du = dv = 1.0
         su_, sv_ = u, v

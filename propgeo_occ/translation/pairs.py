@@ -120,14 +120,14 @@ class PairReport:
 
     @property
     def verdict(self) -> PairVerdict:
-        order = list(PairVerdict)
-        return max((r.verdict for r in self.all_reasons()), key=order.index)
+        return _worst(self.all_reasons())
 
     @property
     def reasons(self) -> tuple[Reason, ...]:
         """The reasons that decide the verdict (those that give it on their own)."""
-        v = self.verdict
-        return tuple(r for r in self.all_reasons() if r.verdict is v)
+        rs = self.all_reasons()
+        v = _worst(rs)
+        return tuple(r for r in rs if r.verdict is v)
 
     def all_reasons(self) -> tuple[Reason, ...]:
         """One reason per quantity, one for the deviation (and the scale, if any)."""
@@ -165,6 +165,11 @@ class PairReport:
             out.append(Reason("scale", PairVerdict.DIFFERS, self.scale, 1.0,
                               f"B is A scaled by {self.scale:.6g} (a length unit declared wrongly?)"))
         return tuple(out)
+
+
+def _worst(reasons) -> PairVerdict:
+    order = list(PairVerdict)
+    return max((r.verdict for r in reasons), key=order.index)
 
 
 def _f(x: float) -> str:

@@ -33,13 +33,19 @@ def _mesh(shape, size: float, place):
     from ..occ.mesh import tessellate_faces
 
     matrix, offset = place
-    scale = float(abs(np.linalg.det(matrix))) ** (1.0 / 3.0) or 1.0
-    v, t, face = tessellate_faces(shape, 4e-3 * size / scale, 0.35)
+    v, t, face = tessellate_faces(shape, _deflection(size, matrix), 0.35)
     v = v @ np.asarray(matrix).T + offset
     if len(t) > MAX_TRIANGLES:  # keep the largest triangles' share of each face
         keep = np.linspace(0, len(t) - 1, MAX_TRIANGLES).astype(int)
         t, face = t[keep], face[keep]
     return v[t], face
+
+
+def _deflection(size: float, matrix) -> float:
+    """OCCT's meshing deflection in the shape's own coordinates (mm) for 4e-3 of the part's size
+    in the comparison's unit (``matrix``: the map between them)."""
+    scale = float(abs(np.linalg.det(matrix))) ** (1.0 / 3.0) or 1.0
+    return 4e-3 * size / scale
 
 
 def _outlines(shape, kinds: dict[int, str], size: float, place) -> dict[str, list[np.ndarray]]:
@@ -51,8 +57,7 @@ def _outlines(shape, kinds: dict[int, str], size: float, place) -> dict[str, lis
     for kind in KINDS:
         faces = [i for i, k in kinds.items() if k == kind]
         if faces:
-            scale = float(abs(np.linalg.det(matrix))) ** (1.0 / 3.0) or 1.0
-            out[kind] = [x @ np.asarray(matrix).T + offset for x in face_outlines(shape, faces, 4e-3 * size / scale)]
+            out[kind] = [x @ np.asarray(matrix).T + offset for x in face_outlines(shape, faces, _deflection(size, matrix))]
     return out
 
 
