@@ -125,7 +125,7 @@ class CompareSettings:
 
 
 # length units by name: millimetres per unit (OCCT works in mm)
-LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4}
+LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "inch": 25.4, "ft": 304.8, "um": 1e-3}
 
 
 @dataclass(frozen=True, slots=True)

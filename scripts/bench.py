@@ -7,7 +7,8 @@ and on the NURBS solid handed to OCCT), the plane section of the paper's C-beam 
 section``, and sectionproperties when installed), every valid closed solid of the STEP corpus
 (each file in a fresh worker process, whose peak memory is recorded), and three scaling series
 (a section with N fillets; a plate with N holes; one B-spline surface of N × N spans trimmed by
-a loop of M arcs).
+a loop of M arcs), and our Part 21 pass against OCCT's reading (scripts/bench_reading.py: the
+corpus, and a big file made from it, with peak memory).
 
 Times are medians of repeated runs (``--repeat``; a run longer than a second is not repeated).
 RIM is always timed on its first call on a fresh solid object, as a user's first call would be
@@ -43,6 +44,7 @@ from propgeo_occ.properties import mass_properties  # noqa: E402
 from propgeo_occ.brep import Solid  # noqa: E402
 from propgeo_occ.properties.compare import relative_differences  # noqa: E402
 from propgeo_occ.io import dumps, write_atomic  # noqa: E402
+from bench_reading import bench_part21, part21_lines, part21_table  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
@@ -534,7 +536,8 @@ def markdown(rows, lines, seconds) -> str:
     out.append("|" + "---|" * (3 + len(engines)))
     for r in rows:
         if "engines" not in r:
-            out.append(f"| {r['group']} | {r['name']} | | skipped: {r.get('skipped', '')[:80]} |" + " |" * (len(engines) - 1))
+            if "skipped" in r:
+                out.append(f"| {r['group']} | {r['name']} | | skipped: {r['skipped'][:80]} |" + " |" * (len(engines) - 1))
             continue
         cells = []
         for k in engines:
@@ -549,7 +552,7 @@ def markdown(rows, lines, seconds) -> str:
                 c += " (not watertight)"
             cells.append(c)
         out.append(f"| {r['group']} | {r['name']} | {r['faces']} | " + " | ".join(cells) + " |")
-    return "\n".join(out) + "\n"
+    return "\n".join(out + part21_table(rows)) + "\n"
 
 
 def plots(rows, out: Path) -> None:
@@ -635,10 +638,12 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="smaller scaling series, no corpus")
-    ap.add_argument("--only", default=None, help="comma-separated groups: suite,section,corpus,scaling")
+    ap.add_argument("--only", default=None, help="comma-separated groups: suite,section,corpus,scaling,part21")
+    ap.add_argument("--big-mb", type=float, default=200.0,
+                    help="part21: size of the big file made from the corpus's largest (0: none)")
     ap.add_argument("--cases", default=None, help="suite: comma-separated case names only")
     args = ap.parse_args(argv)
-    groups = set((args.only or "suite,section,corpus,scaling").split(","))
+    groups = set((args.only or "suite,section,corpus,scaling,part21").split(","))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -653,12 +658,15 @@ def main(argv=None) -> int:
     if "corpus" in groups and not args.quick and corpus.is_dir():
         print(f"corpus ({corpus}):", flush=True)
         rows += bench_corpus(corpus, args.repeat, args.workers)
+    if "part21" in groups and not args.quick and corpus.is_dir():
+        print("part21:", flush=True)
+        rows += bench_part21(corpus, args.big_mb)
     if "scaling" in groups:
         print("scaling:", flush=True)
         rows += bench_scaling(args.repeat, args.quick)
         rows += bench_trim_scaling(args.repeat, args.quick)
     seconds = time.perf_counter() - t0
-    lines = summary(rows)
+    lines = summary(rows) + part21_lines(rows)
     print("\n".join(lines))
     write_atomic(out / "bench.json", dumps({"seconds": seconds, "summary": lines, "rows": rows}))
     write_atomic(out / "bench.md", markdown(rows, lines, seconds))

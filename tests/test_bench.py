@@ -23,3 +23,22 @@ def test_bench_runs_on_one_case(tmp_path):
     assert any("RIM / occt_default" in line for line in data["summary"])
     for name in ("bench.md", "time_vs_faces.png", "error_vs_time.png"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_bench_part21_group_on_two_files(tmp_path):
+    """Our Part 21 pass against OCCT's read, on a small corpus and a 1 MB file made from it."""
+    corpus = tmp_path / "corpus"
+    corpus.mkdir()
+    root = SCRIPT.parent.parent
+    for src in (root / "reference" / "box_twin.step", root / "examples" / "c_beam.step"):
+        (corpus / src.name).write_bytes(src.read_bytes())
+    r = subprocess.run([sys.executable, str(SCRIPT), "--only", "part21", "--corpus", str(corpus), "--big-mb", "1",
+                        "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    data = json.loads((tmp_path / "out" / "bench.json").read_text())
+    rows = {row["name"]: row for row in data["rows"] if row["group"] == "part21"}
+    assert set(rows) == {"box_twin.step", "c_beam.step"} and all(row["read"] for row in rows.values())
+    big = next(row for row in data["rows"] if row["group"] == "part21_big")
+    assert big["megabytes"] > 0.9 and big["read"] and big["ours_peak_mb"] >= 0 and big["occt_peak_mb"] >= 0
+    assert any(line.startswith("target part21: our Part 21 pass") for line in data["summary"])
+    assert any("MB file" in line for line in data["summary"])

@@ -349,6 +349,20 @@ def test_part21_strings_are_decoded_per_iso_10303_21():
     assert parse_record(r"PRODUCT('Ger\X2\00E4\X0\t','it''s','',(#1))")["PRODUCT"][:2] == ("Gerät", "it's")
 
 
+def test_product_names_read_as_the_file_encodes_them_not_as_occt_decodes_them(tmp_path):
+    """Raw Latin-1 bytes in a name (OCCT reads them as UTF-8 and garbles them) and the
+    \\X\\, \\S\\ and \\X2\\ escapes: the bodies' names and the CLI's lines carry the decoded text."""
+    data = BOX.read_bytes().replace(b"PRODUCT('box (build123d twin)','box (build123d twin)'",
+                                    b"PRODUCT('bo\\X\\EEte','caf\\S\\i \xe9t\xe9 \\X2\\03A9\\X0\\'")
+    path = tmp_path / "names.step"
+    path.write_bytes(data)
+    model = pg.load_step(path)
+    assert {b.product for b in model.bodies} == {"café été Ω"}
+    res = _cli("props", str(path), "--json")
+    assert res.returncode in (0, 1), res.stderr
+    assert "café été Ω" in json.dumps(json.loads(res.stdout), ensure_ascii=False)
+
+
 def test_a_malformed_property_entity_is_a_typed_refusal_naming_it(tmp_path):
     bad = _mutate(BEAM, tmp_path / "mal.step", r"PROPERTY_DEFINITION_REPRESENTATION\(#(\d+),#(\d+)\)",
                   r"PROPERTY_DEFINITION_REPRESENTATION(#\1)")

@@ -148,3 +148,54 @@ def test_strings_with_semicolons_and_comments(tmp_path):
     body = "/* a comment; with a semicolon */\n#80=PRODUCT('a;b','it''s',' ',(#2));\n"
     p21 = _file(tmp_path, body)
     assert p21.get(80)["PRODUCT"][:2] == ("a;b", "it's")
+
+
+@pytest.mark.parametrize("body,pattern", [
+    ("#80=PRODUCT('never closed,'',(#2));\n", r"entity #80 opens a string that is never closed"),
+    ("#80=PRODUCT('a','b','',(#2)) = 3;\n", r"entity #80 has an '=' outside a string"),
+    ("#80=PRODUCT('a','b','',(#));\n", r"entity #80 holds a '#' without an id"),
+    ("#80=PRODUCT('a','b','',(#12345678901));\n", r"entity #80 holds a reference to an id beyond 2\^31-1"),
+    ("#80=PRODUCT('a','b','',(#2));;\n", r"empty statement"),
+    ("#80=PRODUCT('a','b','',(#2))\n", r"entity #80 runs into ENDSEC"),
+    ("#80=PRODUCT('a','b','',(#2));\nPRODUCT(#1);\n", r"not an entity instance after entity #80"),
+    ("#99999999999=PRODUCT('a','b','',(#2));\n", r"entity #99999999999 has an id beyond 2\^31-1"),
+    ("#5=PRODUCT('a','b','',(#2));\n", r"entity #5 is defined twice"),
+])
+def test_malformed_statements_are_refused_naming_the_instance(tmp_path, body, pattern):
+    with pytest.raises(Part21Error, match=pattern):
+        _file(tmp_path, body)
+
+
+def test_vectorised_reading_agrees_with_the_tokenizer(tmp_path):
+    """Instances, type index and references, read from the blanked text with numpy, against
+    the same found statement by statement: strings with ';', '#', '=' and quotes, comments
+    between and inside statements, complex instances, odd white space."""
+    import re
+
+    import numpy as np
+
+    from propgeo_occ.stepfile.part21 import parse_record
+
+    body = ("#80 =\tPRODUCT('a;#81=b','it''s #2 = x',' ',(#2,#3));\n"
+            "/* between; #82=NOT(#1) */ #81= ( NAMED_UNIT(*) SI_UNIT($,.METRE.) /* inside (#3) */ LENGTH_UNIT() );\n"
+            "  #82 = PRODUCT_CONTEXT('',#3,'=');\n")
+    p21 = _file(tmp_path, body)
+    assert p21.get(80)["PRODUCT"][:2] == ("a;#81=b", "it's #2 = x")
+    assert set(p21.get(81)) == {"NAMED_UNIT", "SI_UNIT", "LENGTH_UNIT"}
+    assert p21.of_type("PRODUCT") == [1, 80] and p21.of_type("LENGTH_UNIT") == [81]
+    src, dst = p21.references()
+    found = sorted(zip(src.tolist(), dst.tolist()))
+    expected = []
+    for ident, text in p21.raw.items():  # references of each instance's parsed parameters
+        def walk(v):
+            if isinstance(v, tuple):
+                for x in v:
+                    yield from walk(x)
+            elif hasattr(v, "args"):
+                yield from walk(v.args)
+            elif hasattr(v, "id"):
+                yield v.id
+        for args in parse_record(re.sub(r"/\*.*?\*/", "", text, flags=re.S)).values():
+            expected += [(ident, r) for r in walk(args)]
+    assert found == sorted(expected) and (80, 2) in found and (82, 3) in found and (81, 3) not in found
+    assert np.all(np.isin(dst, list(p21.raw)))

@@ -13,6 +13,7 @@ from ..brep import Solid
 from ..stepfile import FileProperty, Part21, Part21Error, length_unit, read_part21, validation_properties
 from ..faults import FAULT_ENV, inject
 from ..stepfile.part21 import MALFORMED, check_assembly, check_references
+from ..stepfile.structure import label_strings
 from .step_io import StepReadError, unit_factor
 from .step_read import Body, read_bodies
 
@@ -71,7 +72,7 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
         raise StepReadError(f"{path}: {what}") from None
     unit = file_unit if units is None else (units, unit_factor(units))
     children: dict = {}
-    bodies = read_bodies(path, list(p21.raw), children)
+    bodies = read_bodies(path, list(p21.raw), children, label_strings(p21))
     if not bodies:
         raise StepReadError(f"{path}: the file holds no geometry")
     return StepModel(str(path), file_unit, unit, tuple(bodies), props, p21, children)

@@ -29,7 +29,7 @@ from ..io import atomic_path
 from ..settings import LENGTH_UNITS
 
 UNIT_MM = LENGTH_UNITS  # the one units table (settings.py)
-_OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH"}
+_OCCT_UNIT = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH", "inch": "INCH", "ft": "FT", "um": "UM"}  # write.step.unit
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +50,7 @@ def unit_factor(unit: str) -> float:
     try:
         return UNIT_MM[unit.lower()]
     except KeyError:
-        raise StepWriteError(f"unknown length unit {unit!r}; use one of mm, cm, m, in") from None
+        raise StepWriteError(f"unknown length unit {unit!r}; use one of {', '.join(UNIT_MM)}") from None
 
 
 @contextlib.contextmanager

@@ -56,14 +56,46 @@ class Body:
         return self.kind in ("solid", "closed shell")
 
 
-def _label_name(label) -> str:
+def _label_name(label, names: dict[str, str] | None = None) -> str:
+    """A label's name, as ISO 10303-21 decodes it (``names``: OCCT's decoding → ours)."""
     from OCP.TDataStd import TDataStd_Name
 
     if not label.IsAttribute(TDataStd_Name.GetID_s()):
         return ""
     attr = TDataStd_Name()
     label.FindAttribute(TDataStd_Name.GetID_s(), attr)
-    return attr.Get().ToExtString()
+    name = attr.Get().ToExtString()
+    return names.get(name, name) if names else name
+
+
+def decoded_names(reader, ids: list[int] | None, strings: dict[int, tuple[str, ...]] | None) -> dict[str, str]:
+    """OCCT's text of the names it gives labels → the same names as ISO 10303-21 decodes them.
+    OCCT reads undeclared 8-bit bytes in a string as UTF-8 (a Latin-1 'é' becomes another
+    character); ``strings`` holds our decoding of the string parameters of the instances that
+    name labels (products, assembly usages), by id. Only the strings that differ, and only where
+    one of OCCT's texts stands for one of ours."""
+    from OCP.TCollection import TCollection_ExtendedString
+
+    if not ids or not strings:
+        return {}
+    model = reader.StepModel()
+    if model.NbEntities() != len(ids):
+        return {}
+    found: dict[str, set[str]] = {}
+    for k, ident in enumerate(ids):
+        ours = strings.get(ident)
+        if ours is None:
+            continue
+        ent = model.Value(k + 1)  # OCCT's model holds the instances in file order
+        for getter, mine in zip(("Id", "Name", "Description"), ours):
+            get = getattr(ent, getter, None)
+            text = get() if get is not None else None
+            if text is None or not mine:
+                continue
+            theirs = TCollection_ExtendedString(text.String(), True).ToExtString()
+            if theirs != mine:
+                found.setdefault(theirs, set()).add(mine)
+    return {theirs: next(iter(mine)) for theirs, mine in found.items() if len(mine) == 1}
 
 
 _EDGE_KEYS = itertools.count(1)  # edge keys unique across conversions, so faces of several bodies never share one
@@ -199,13 +231,13 @@ def _located_parts(shape, n: int) -> list:
 
 def _walk(tool, label, loc, path: list[str], out: list, index: EntityIndex | None = None,
           occurrences: tuple = (), frames: tuple = (), children: dict | None = None, depth: int = 0,
-          names: tuple = (), ordinals: tuple = ()) -> None:
+          names: tuple = (), ordinals: tuple = (), decoded: dict | None = None) -> None:
     from OCP.TDF import TDF_Label, TDF_LabelSequence
     from OCP.XCAFDoc import XCAFDoc_ShapeTool
 
     if depth > 64:
         raise StepReadError("the assembly structure is nested more than 64 levels deep (a cycle?)")
-    name = _label_name(label)
+    name = _label_name(label, decoded)
     frames = frames + (_matrix(loc) if _matrix(loc) is not None else np.eye(4),)
     names = names or (name,)
     if XCAFDoc_ShapeTool.IsAssembly_s(label):
@@ -216,14 +248,14 @@ def _walk(tool, label, loc, path: list[str], out: list, index: EntityIndex | Non
         seen: dict[str, int] = {}
         for i in range(1, comps.Length() + 1):
             comp = comps.Value(i)
-            cname = _label_name(comp)
+            cname = _label_name(comp, decoded)
             seen[cname] = seen.get(cname, -1) + 1
             ref = TDF_Label()
             XCAFDoc_ShapeTool.GetReferredShape_s(comp, ref)
             child_loc = loc.Multiplied(XCAFDoc_ShapeTool.GetLocation_s(comp))
             nauo = index.of(XCAFDoc_ShapeTool.GetShape_s(comp)) if index is not None else None
-            _walk(tool, ref, child_loc, path + [_label_name(comp) or name], out, index, occurrences + (nauo,),
-                  frames, children, depth + 1, names + (cname,), ordinals + (seen[cname],))
+            _walk(tool, ref, child_loc, path + [cname or name], out, index, occurrences + (nauo,),
+                  frames, children, depth + 1, names + (cname,), ordinals + (seen[cname],), decoded)
         return
     shape = XCAFDoc_ShapeTool.GetShape_s(label)
     if shape.IsNull():
@@ -244,11 +276,13 @@ def _matrix(loc) -> np.ndarray | None:
     return m
 
 
-def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict | None = None) -> list[Body]:
+def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict | None = None,
+                strings: dict[int, tuple[str, ...]] | None = None) -> list[Body]:
     """All bodies of a STEP file (OCCT geometry in mm). ``ids``: the file's entity ids in file
     order (our Part 21 reader's), which lets each body carry its entities; ``children``: filled
     with each assembly's component count as OCCT read it, keyed by its occurrence names (the
-    root's name, then the usages' down to it)."""
+    root's name, then the usages' down to it); ``strings``: our decoding of the names of
+    products and usages by id (:func:`decoded_names`), so that names read as the file has them."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPCAFControl import STEPCAFControl_Reader
     from OCP.TCollection import TCollection_ExtendedString
@@ -282,6 +316,7 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
     tool.GetFreeShapes(labels)
     out: list[Body] = []
     index = EntityIndex(reader.Reader(), ids) if ids is not None else None
+    decoded = decoded_names(reader.Reader(), ids, strings)
     for i in range(1, labels.Length() + 1):
-        _walk(tool, labels.Value(i), TopLoc_Location(), [], out, index, (), (), children)
+        _walk(tool, labels.Value(i), TopLoc_Location(), [], out, index, (), (), children, decoded=decoded)
     return out

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,9 +51,6 @@ _TOKEN = re.compile(
     r"(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)|(?P<kw>[A-Za-z_][A-Za-z_0-9]*)|(?P<p>[(),$*=]))",
     re.S,
 )
-_HEAD = re.compile(r"\s*#(\d+)\s*=\s*(.*)\Z", re.S)
-_COMMENT = re.compile(r"/\*.*?\*/", re.S)
-_USE = re.compile(r"#(\d+)(?!\d)(?!\s*=)")  # a reference (an instance's own "#id =" is not one)
 
 
 def _tokens(text: str):
@@ -148,18 +146,51 @@ def parse_record(body: str) -> dict[str, tuple]:
     return parts
 
 
+class Statements(Mapping):
+    """The DATA section's instances: id → parameter text, in file order, sliced from the text on
+    demand (a file of millions of instances holds one string, not millions of them)."""
+
+    def __init__(self, text: str, ids: np.ndarray, begin: np.ndarray, end: np.ndarray):
+        self._text, self.ids = text, ids
+        self._order = np.argsort(ids, kind="stable")
+        self._sorted = ids[self._order]
+        self._begin, self._end = begin, end
+
+    def _index(self, ident) -> int:
+        if not isinstance(ident, (int, np.integer)):
+            return -1
+        k = int(np.searchsorted(self._sorted, ident))
+        return int(self._order[k]) if k < len(self._sorted) and self._sorted[k] == ident else -1
+
+    def __getitem__(self, ident) -> str:
+        k = self._index(ident)
+        if k < 0:
+            raise KeyError(ident)
+        return self._text[self._begin[k]:self._end[k]]
+
+    def __contains__(self, ident) -> bool:
+        return self._index(ident) >= 0
+
+    def __iter__(self):
+        return iter(self.ids.tolist())
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
 @dataclass
 class Part21:
     """The DATA section: raw instance text by id, parsed on demand."""
 
     path: str
     header: str
-    raw: dict[int, str]
+    raw: Mapping[int, str]  # a dict, or the Statements of a read
     _cache: dict = field(default_factory=dict, repr=False)
 
     last: int | None = None  # the instance read last: where a malformed one is named
     _types: dict | None = field(default=None, repr=False)  # type name → ids (of_type's index)
     refs: tuple | None = field(default=None, repr=False)  # (using instance, referenced id) arrays, from the read
+    _by_target: tuple | None = field(default=None, repr=False)  # the references sorted by referenced id
 
     def get(self, ref) -> dict[str, tuple]:
         """{type name: parameters} of instance ``ref`` (a Ref or an int); {} if missing."""
@@ -172,6 +203,28 @@ class Part21:
             except (Part21Error, StopIteration):
                 self._cache[i] = {}
         return self._cache[i]
+
+    def references(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every reference used, as (using instance, referenced id) arrays: from the read, or
+        (for a Part21 built otherwise) from the instances' text, strings left out."""
+        if self.refs is None:
+            src, dst = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+            for ident, body in self.raw.items():
+                refs = [int(r) for r in _REF.findall(_STRING.sub("''", body))]
+                src.append(np.full(len(refs), ident, np.int64))
+                dst.append(np.asarray(refs, np.int64))
+            self.refs = (np.concatenate(src), np.concatenate(dst))
+        return self.refs
+
+    def referrers(self, ident: int) -> list[int]:
+        """The instances that refer to ``ident`` (each once, in file order of their references)."""
+        if self._by_target is None:
+            src, dst = self.references()
+            order = np.argsort(dst, kind="stable")
+            self._by_target = (dst[order], src[order])
+        dst, src = self._by_target
+        a, b = np.searchsorted(dst, ident), np.searchsorted(dst, ident, side="right")
+        return list(dict.fromkeys(src[a:b].tolist()))
 
     def described(self, exc: BaseException) -> str:
         """A malformed-entity failure in words, naming the instance read last (no raw text)."""
@@ -206,9 +259,10 @@ def read_part21(path: str | Path) -> Part21:
         raise Part21Error(str(exc)) from None
     except OSError as exc:
         raise Part21Error(f"{path}: cannot read ({exc.strerror or exc})") from None
-    if not data.strip():
+    if not data or data.isspace():
         raise Part21Error(f"{path}: the file is empty")
     text = data.decode("latin-1")
+    del data
     if "ISO-10303-21" not in text[:2000]:
         raise Part21Error(f"{path}: not a STEP file (no ISO-10303-21 header)")
     m_data = re.search(r"\bDATA\s*(\([^;]*\))?\s*;", text)
@@ -217,75 +271,171 @@ def read_part21(path: str | Path) -> Part21:
     if not re.search(r"END-ISO-10303-21\s*;", text[-4000:] if len(text) > 4000 else text):
         raise Part21Error(f"{path}: truncated (no END-ISO-10303-21;)")
     header = text[: m_data.start()]
-    body = text[m_data.end():]
-    blank = _blank(body)
-    codes = np.frombuffer(blank.encode("latin-1", "replace"), np.uint8)  # its bytes, for the vectorised scans
+    body = text[m_data.end() - 1:]  # from the ';' that closes the DATA header
+    del text
+    codes = _blanked(body)  # the bytes, strings and comments blanked, for the vectorised scans
+    blank = codes.tobytes().decode("latin-1")  # the same as text, for the regular expressions
+    if "/*" not in body and body.count("'") % 2:  # an odd count of quotes: a string never closed
+        raise Part21Error(f"{path}: {_where(blank, body.rindex(chr(39)))} opens a string that is never closed")
     _check_numbers(path, blank, codes)
     _check_nesting(path, blank, codes)
-    raw: dict[int, str] = {}
-    ends = np.flatnonzero(codes == 59)  # every ';' outside strings and comments ends a statement
-    owner: list[int] = []  # the instance of each statement (-1: not an instance)
-    start = 0
-    for end in ends.tolist():
-        stmt = body[start:end]
-        if "/*" in stmt:  # a comment inside a statement: dropped, as a tokenizer would
-            stmt = _COMMENT.sub("", stmt)
-        h = _HEAD.match(stmt)
-        start = end + 1
-        if h:
-            ident = int(h.group(1))
-            if ident > MAX_ID:
-                raise Part21Error(f"{path}: entity #{h.group(1)[:24]} has an id beyond 2^31-1 (readers keep ids in "
-                                  "32-bit integers)")
-            if ident in raw:
-                raise Part21Error(f"{path}: entity #{ident} is defined twice (instance ids must be unique)")
-            raw[ident] = h.group(2)
-            owner.append(ident)
-        elif stmt.strip().upper().startswith("ENDSEC"):
-            owner.append(-1)
-            ends = ends[:len(owner)]
-            break
-        elif stmt.strip().upper().startswith("END-ISO-10303-21"):
-            raise Part21Error(f"{path}: the DATA section has no ENDSEC (it runs into END-ISO-10303-21)")
-        elif stmt.strip():  # the DATA section holds instances only: this is a syntax error
-            last = next((o for o in reversed(owner) if o >= 0), None)
-            after = f"after entity #{last}" if last is not None else "before its first entity"
-            shown = " ".join(stmt.split())[:40]
-            raise Part21Error(f"{path}: the DATA section has text that is not an entity instance {after}: {shown!r}")
-        else:
-            owner.append(-1)
-    # every reference used, with the instance using it: one scan of the blanked text
-    uses = [(m.start(), int(m.group(1))) for m in _USE.finditer(blank, 0, int(ends[-1]) + 1 if len(ends) else 0)]
-    if uses:
-        pos, dst = np.array(uses, np.int64).T
-        src = np.asarray(owner, np.int64)[np.searchsorted(ends, pos)]
-        keep = src >= 0
-        refs = (src[keep], dst[keep])
-    else:
-        refs = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    source = _uncommented(body) if "/*" in body else body  # comments inside statements dropped (lengths kept)
+    raw, types, refs = _instances(path, source, blank, codes)
     if not raw:
         raise Part21Error(f"{path}: the DATA section holds no entity instances")
-    return Part21(str(path), header, raw, refs=refs)
+    return Part21(str(path), header, raw, _types=types, refs=refs)
+
+
+# a statement's head, found at the ';' before it: "#id =" and its type name ("(" for a complex instance)
+_HEADS = re.compile(r";[ \t\r\n\f]*#\d+[ \t\r\n\f]*=[ \t\r\n\f]*(\(|[A-Za-z_][A-Za-z_0-9]*)?")
+_HEAD_ID = re.compile(r";[ \t\r\n\f]*#(\d+)")
+_ENDSEC = re.compile(r"ENDSEC[ \t\r\n\f]*;")
+
+
+def _instances(path, source: str, blank: str, codes: np.ndarray):
+    """The DATA section's instances: {id: parameter text}, the type index, and every reference
+    used as (using instance, referenced id) arrays. The text starts at the ';' that closes the
+    DATA header; statements end at the ';' of the blanked text, and every statement before
+    ENDSEC must be an instance ``#id = ...``. Vectorised: one regex pass over the statement
+    heads (each found at the ';' before it), one numpy pass over the '#' characters."""
+    stop = _endsec(blank)
+    ends = np.flatnonzero(codes[:len(blank) if stop is None else stop] == 59)
+    heads = _HEADS.findall(blank, 0, len(blank) if stop is None else stop)
+    if stop is None or len(heads) != len(ends) - 1:
+        _refuse_statements(path, blank, ends, stop)
+    # outside strings, '=' is only in the heads "#id =": one per statement, its parameters after it
+    equals = np.flatnonzero(codes[:int(ends[-1])] == 61)
+    if len(equals) != len(heads):  # every statement has its head's; one has another
+        second = equals[1:][np.diff(np.searchsorted(ends[1:], equals)) == 0][0]
+        raise Part21Error(f"{path}: {_where(blank, int(second))} has an '=' outside a string (only an instance's "
+                          "name has one)")
+    hashes = np.flatnonzero(codes[:int(ends[-1])] == 35)
+    heads_at = hashes[np.searchsorted(hashes, equals) - 1]  # each statement's own '#': the last before its '='
+    ids, digits = _digits(codes, heads_at)
+    if np.any(digits > 10) or (len(ids) and ids.max() > MAX_ID):
+        k = int(np.argmax((digits > 10) | (ids > MAX_ID)))
+        shown = _HEAD_ID.match(blank, int(ends[k])).group(1)
+        raise Part21Error(f"{path}: entity #{shown[:24]} has an id beyond 2^31-1 (readers keep ids in 32-bit integers)")
+    raw = Statements(source, ids, equals + 1, ends[1:])
+    twice = np.flatnonzero(raw._sorted[1:] == raw._sorted[:-1])
+    if len(twice):
+        raise Part21Error(f"{path}: entity #{int(raw._sorted[twice[0]])} is defined twice (instance ids must be unique)")
+    types: dict[str, list[int]] = {}
+    for ident, kind in zip(ids.tolist(), heads):
+        if kind not in types:
+            types[kind] = []
+        types[kind].append(ident)
+    for kind in [k for k in types if k.upper() != k]:  # type names are case-insensitive
+        types.setdefault(kind.upper(), []).extend(types.pop(kind))
+    return raw, types, _references(path, blank, codes, ends[1:], ids, equals, hashes)
+
+
+def _endsec(blank: str) -> int | None:
+    """Where the DATA section's ENDSEC statement starts (None if it has none)."""
+    for m in _ENDSEC.finditer(blank):
+        j = m.start() - 1
+        while j >= 0 and blank[j] in " \t\r\n\f":
+            j -= 1
+        if j >= 0 and blank[j] == ";":
+            return j + 1
+    return None
+
+
+def _digits(codes: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The number after each '#' at ``at`` and how many digits it has (read up to 11: an id has
+    at most 10)."""
+    value = np.zeros(len(at), np.int64)
+    digits = np.zeros(len(at), np.int64)
+    going = np.ones(len(at), bool)
+    for k in range(1, 12):
+        c = codes[np.minimum(at + k, len(codes) - 1)].astype(np.int64) - 48
+        going &= (c >= 0) & (c <= 9) & (at + k < len(codes))
+        if not going.any():
+            break
+        value = np.where(going, value * 10 + c, value)
+        digits += going
+    return value, digits
+
+
+def _references(path, blank: str, codes: np.ndarray, ends: np.ndarray, ids: np.ndarray, equals: np.ndarray,
+                hashes: np.ndarray):
+    """Every ``#id`` used after an instance's head, as (using instance, referenced id) arrays:
+    the '#' characters of the blanked text after each statement's '=', and their digits, read
+    in chunks. A '#' without digits, or with more than ids have, is refused."""
+    src, dst = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    chunk = 1 << 20
+    for a in range(0, len(hashes), chunk):
+        at = hashes[a:a + chunk]
+        at = at[at > equals[np.searchsorted(ends, at)]]  # a statement's own "#id =" is not a reference
+        value, digits = _digits(codes, at)
+        bad = np.flatnonzero((digits == 0) | (digits > 10) | (value > MAX_ID))
+        if len(bad):
+            what = "a '#' without an id" if digits[bad[0]] == 0 else "a reference to an id beyond 2^31-1"
+            raise Part21Error(f"{path}: {_where(blank, int(at[bad[0]]))} holds {what}")
+        src.append(ids[np.searchsorted(ends, at)])
+        dst.append(value)
+    return np.concatenate(src), np.concatenate(dst)
+
+
+def _refuse_statements(path, blank: str, ends: np.ndarray, stop: int | None) -> None:
+    """The precise refusal for a DATA section whose statements are not all instances."""
+    for k in range(len(ends) - 1):
+        a, b = int(ends[k]), int(ends[k + 1])
+        stmt = blank[a + 1:b]
+        head = _HEADS.match(blank, a)
+        if head and stop is None and re.search(r"\bENDSEC\s*$", stmt):
+            raise Part21Error(f"{path}: entity #{_HEAD_ID.match(blank, a).group(1)} runs into ENDSEC (the ';' that "
+                              "ends it is missing)")
+        if head or not stmt.strip():
+            continue
+        if stmt.strip().upper().startswith("END-ISO-10303-21"):
+            raise Part21Error(f"{path}: the DATA section has no ENDSEC (it runs into END-ISO-10303-21)")
+        before = _HEAD_ID.findall(blank, 0, a)
+        after = f"after entity #{before[-1]}" if before else "before its first entity"
+        shown = " ".join(stmt.split())[:40]
+        raise Part21Error(f"{path}: the DATA section has text that is not an entity instance {after}: {shown!r}")
+    if stop is None:
+        raise Part21Error(f"{path}: the DATA section has no ENDSEC")
+    raise Part21Error(f"{path}: the DATA section has an empty statement (a ';' with nothing before it)")
 
 
 _STRING = re.compile(r"'(?:[^']|'')*'")
 _REF = re.compile(r"#(\d+)")
 # numbers OCCT's healing cannot live with (it loops for minutes on them): non-finite words,
 # exponents beyond float64, mantissas of absurd length
-_BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE][-+]?\d{3,}|\d{40,}", re.I)
+_BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE]\+?0*[1-9]\d{2,}|\d{40,}", re.I)
 _INSTANCE = re.compile(r"#(\d+)\s*=")
-_EXPONENT3 = re.compile(r"[eE][-+]?\d{3}")
+# an exponent of 100 or more (a negative one, however long, gives a finite value)
+_EXPONENT3 = re.compile(r"[eE]\+?0*[1-9]\d\d")
 
 
 def _maybe_bad(blank: str, codes: np.ndarray) -> bool:
-    """Whether the text can hold a number _BAD_NUMBER refuses: a word NAN or INF, a
-    three-digit exponent, or a run of 40 digits (found on the bytes, vectorised)."""
-    upper = blank.upper()
-    if "NAN" in upper or "INF" in upper or _EXPONENT3.search(blank):
-        return True
-    digit = np.concatenate(([False], (codes >= 48) & (codes <= 57), [False]))
-    edges = np.flatnonzero(digit[1:] != digit[:-1])
-    return bool(len(edges)) and int((edges[1::2] - edges[::2]).max()) >= 40
+    """Whether the text can hold a number _BAD_NUMBER refuses: a word NAN or INF, an exponent
+    of 100 or more, or a run of 40 digits (vectorised on the bytes: a run of 40 digits holds an
+    aligned block of 20, an exponent is a letter E followed by digits; a leading zero in an
+    exponent is read exactly)."""
+    n, chunk = len(codes), 20 << 20  # chunks of a multiple of 20 bytes
+    for a in range(0, n, chunk):
+        upper = blank[a:a + chunk + 3].upper()
+        if "NAN" in upper or "INF" in upper:
+            return True
+        d = codes[a:a + chunk]
+        blocks = d[:len(d) - len(d) % 20].reshape(-1, 20)
+        if np.any(((blocks >= 48) & (blocks <= 57)).all(axis=1)):
+            return True
+        e = a + np.flatnonzero((d == 69) | (d == 101))
+        e = e[e + 4 < n]
+        q = e + 1 + (codes[e + 1] == 43)  # past a '+' (a '-' gives a finite value, however long)
+        three = np.ones(len(q), bool)
+        for k in range(3):
+            c = codes[q + k]
+            three &= (c >= 48) & (c <= 57)
+        first = codes[q[three]]
+        if np.any(first != 48):
+            return True
+        if len(first) and _EXPONENT3.search(blank, a, a + chunk + 8):  # leading zeros in an exponent: read exactly
+            return True
+    return False
 
 
 MAX_ID = 2**31 - 1  # OCCT (and most readers) keep instance ids in 32-bit integers
@@ -293,10 +443,34 @@ MAX_DEPTH = 64  # parameter lists nested deeper than this are refused (real file
 _TEXT = re.compile(r"'(?:[^']|'')*'|/\*.*?\*/", re.S)
 
 
+def _blanked(body: str) -> np.ndarray:
+    """The text's bytes with the insides of strings and comments blanked (lengths kept), so a
+    scan for numbers, parentheses or references sees only the structure. Without comments, on
+    the bytes: a character is inside a string when an odd number of quotes precede it (a doubled
+    quote inside a string toggles twice), in chunks of 16 MB."""
+    if "/*" in body:  # strings keep their quotes, comments become spaces
+        body = _TEXT.sub(lambda m: "'" + " " * (len(m.group(0)) - 2) + "'" if m.group(0)[0] == "'"
+                         else " " * len(m.group(0)), body)
+        return np.frombuffer(body.encode("latin-1", "replace"), np.uint8)
+    out = np.frombuffer(body.encode("latin-1", "replace"), np.uint8).copy()
+    inside, chunk = 0, 1 << 24
+    for a in range(0, len(out), chunk):
+        d = out[a:a + chunk]
+        quote = d == 39
+        odd = np.bitwise_xor.accumulate(quote.view(np.uint8)) ^ inside
+        d[(odd == 1) & ~quote] = 32
+        inside = int(odd[-1])
+    return out
+
+
 def _blank(body: str) -> str:
-    """The DATA section with the insides of strings and comments blanked (lengths kept), so a
-    scan for numbers, parentheses or references sees only the structure."""
-    return _TEXT.sub(lambda m: m.group(0)[0] + " " * (len(m.group(0)) - 2) + m.group(0)[-1], body)
+    """:func:`_blanked` as text."""
+    return _blanked(body).tobytes().decode("latin-1")
+
+
+def _uncommented(body: str) -> str:
+    """The text with its comments (outside strings) turned to spaces, lengths kept."""
+    return _TEXT.sub(lambda m: m.group(0) if m.group(0)[0] == "'" else " " * len(m.group(0)), body)
 
 
 def _where(blank: str, pos: int) -> str:
@@ -311,13 +485,14 @@ def _where(blank: str, pos: int) -> str:
 
 def _check_nesting(path, blank: str, data: np.ndarray) -> None:
     """Refuse parameter lists nested deeper than MAX_DEPTH (OCCT's reader recurses on them and
-    overflows its stack: a segfault), naming the instance; one vectorised pass, in chunks."""
+    overflows its stack: a segfault), naming the instance; the parentheses only, in chunks."""
     depth, chunk = 0, 1 << 24
     for a in range(0, len(data), chunk):
         d = data[a:a + chunk]
-        run = depth + np.cumsum((d == 40).astype(np.int32) - (d == 41), dtype=np.int32)
+        at = np.flatnonzero((d == 40) | (d == 41))
+        run = depth + np.cumsum(np.where(d[at] == 40, 1, -1), dtype=np.int64)
         if len(run) and run.max() > MAX_DEPTH:
-            pos = a + int(np.argmax(run > MAX_DEPTH))
+            pos = a + int(at[np.argmax(run > MAX_DEPTH)])
             raise Part21Error(f"{path}: {_where(blank, pos)} nests its parameters more than {MAX_DEPTH} deep")
         depth = int(run[-1]) if len(run) else depth
 
@@ -329,7 +504,7 @@ def _check_numbers(path, blank: str, codes: np.ndarray) -> None:
         return
     for m in _BAD_NUMBER.finditer(blank):
         tok = m.group(0)
-        if re.fullmatch(r"[-+]?\d[\d.]*[eE][-+]?\d{3,}", tok):
+        if re.fullmatch(r"[-+]?\d[\d.]*[eE]\+?\d+", tok):
             try:
                 value = float(tok)
             except ValueError:
@@ -349,17 +524,9 @@ def check_references(p21: "Part21") -> None:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    ids = np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
+    ids = p21.raw.ids if isinstance(p21.raw, Statements) else np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
     order = np.sort(ids)
-    if p21.refs is not None:
-        src_a, dst_a = p21.refs
-    else:  # a Part21 built otherwise: its references from the instances' text
-        src, dst = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for ident, body in p21.raw.items():
-            refs = [int(r) for r in _REF.findall(_STRING.sub("''", body))]
-            src.append(np.full(len(refs), ident, np.int64))
-            dst.append(np.asarray(refs, np.int64))
-        src_a, dst_a = np.concatenate(src), np.concatenate(dst)
+    src_a, dst_a = p21.references()
     at = np.clip(np.searchsorted(order, dst_a), 0, max(len(order) - 1, 0))
     missing = np.flatnonzero(order[at] != dst_a) if len(order) else np.arange(len(dst_a))
     if len(missing):

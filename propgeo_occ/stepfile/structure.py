@@ -9,7 +9,6 @@ the two meet on ids, never on names or coordinates.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -25,8 +24,6 @@ POINT_TYPES = ("CARTESIAN_POINT", "POINT_ON_CURVE", "POINT_ON_SURFACE", "VERTEX_
 ASPECT_TYPES = ("SHAPE_ASPECT", "COMPOSITE_SHAPE_ASPECT", "COMPOSITE_GROUP_SHAPE_ASPECT", "DATUM_FEATURE", "DATUM",
                 "DIMENSIONAL_LOCATION_WITH_PATH", "CONTINUOUS_SHAPE_ASPECT", "ALL_AROUND_SHAPE_ASPECT",
                 "BETWEEN_SHAPE_ASPECT", "CENTRE_OF_SYMMETRY", "DATUM_TARGET", "PLACED_DATUM_TARGET_FEATURE")
-_REF = re.compile(r"#(\d+)")
-_STRING = re.compile(r"'(?:[^']|'')*'")
 
 
 def _kind(rec: dict, names) -> str | None:
@@ -61,19 +58,10 @@ class Structure:
         self.p21 = p21
 
     # --- reverse references -----------------------------------------------------------------
-    @cached_property
-    def referrers(self) -> dict[int, list[int]]:
-        """id → the ids of the instances that reference it (strings blanked), built once."""
-        out: dict[int, list[int]] = {}
-        for ident, body in self.p21.raw.items():  # over instances; one regex scan each
-            for r in _REF.findall(_STRING.sub("''", body)):
-                out.setdefault(int(r), []).append(ident)
-        return out
-
     def users(self, ident: int, types) -> list[int]:
         """Instances of one of ``types`` that reference ``ident``."""
         out = []
-        for r in self.referrers.get(ident, ()):
+        for r in self.p21.referrers(ident):
             if _kind(self.p21.get(r), types):
                 out.append(r)
         return out
@@ -170,9 +158,9 @@ class Structure:
         # representations related to an owned one (the CAD system's B-rep representation
         # beside the product's shape representation), followed transitively
         links: list[tuple[int, int]] = []
-        for i, body in self.p21.raw.items():  # over instances: the relationships among them
-            if "RELATIONSHIP" not in body.upper():
-                continue
+        related = set(self.p21.of_type("SHAPE_REPRESENTATION_RELATIONSHIP"))
+        related.update(self.p21.of_type("REPRESENTATION_RELATIONSHIP"))
+        for i in sorted(related):  # the relationships among representations
             rec = self.p21.get(i)
             if "REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION" in rec:
                 continue  # an assembly placement between two products' shapes: no ownership
@@ -192,7 +180,7 @@ class Structure:
 
     def item_owner(self, item: int) -> int | None:
         """The PRODUCT_DEFINITION a geometric item (solid, shell, surface model) is the shape of."""
-        for rep in self.referrers.get(item, ()):
+        for rep in self.p21.referrers(item):
             pd = self._shape_owner.get(rep)
             if pd is not None:
                 return pd
@@ -311,3 +299,17 @@ class Structure:
             for r in rec[k][1]:
                 out += self.solid_faces(r.id)
         return out
+
+
+def label_strings(p21: Part21) -> dict[int, tuple[str, ...]]:
+    """The string parameters (id, name, description) of the products and assembly usages whose
+    decoded text is not plain ASCII: the ones OCCT may decode otherwise when it names its labels."""
+    out: dict[int, tuple[str, ...]] = {}
+    for kind in ("PRODUCT", "NEXT_ASSEMBLY_USAGE_OCCURRENCE"):
+        for i in p21.of_type(kind):
+            args = p21.get(i).get(kind) or ()
+            strings = tuple(a if isinstance(a, str) else "" for a in args[:3])
+            if not all(x.isascii() for x in strings):
+                out[i] = strings
+    return out
+

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..settings import LENGTH_UNITS
 from .aspects import AspectFaces, face_ref
 from .part21 import Enum, Part21, Part21Error, Ref, Typed
 from .structure import Items, Structure
@@ -128,13 +129,15 @@ def context_length_factor(p21: Part21, ctx) -> float | None:
 
 def length_unit(p21: Part21) -> tuple[str, float]:
     """The file's length unit (name, mm per unit), from its shape representation contexts."""
-    names = {1.0: "mm", 10.0: "cm", 1000.0: "m", 25.4: "in", 304.8: "ft", 1e-3: "um"}
-    for i, body in p21.raw.items():
-        if "GLOBAL_UNIT_ASSIGNED_CONTEXT" in body.upper():
-            f = context_length_factor(p21, i)
-            if f is not None:
-                name = next((n for k, n in names.items() if abs(k - f) <= 1e-9 * k), f"{f:g} mm")
-                return name, f
+    contexts = p21.of_type("GLOBAL_UNIT_ASSIGNED_CONTEXT")
+    if len(contexts) > 1:  # the first in the file's order
+        known = set(contexts)
+        contexts = [i for i in p21.raw if i in known]
+    for i in contexts:
+        f = context_length_factor(p21, i)
+        if f is not None:
+            name = next((n for n, k in LENGTH_UNITS.items() if abs(k - f) <= 1e-9 * k), f"{f:g} mm")
+            return name, f
     return "mm", 1.0
 
 
