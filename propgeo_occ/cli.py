@@ -287,6 +287,8 @@ def _props_report_text(rep) -> str:
     """The console form of a :class:`~propgeo_occ.analysis.reports.FileReport`."""
     import numpy as np
 
+    from .analysis.reports import ValueVerdict
+
     u = rep.unit
     lines = [f"{rep.path}  (file unit {rep.file_unit}; lengths in {u}, areas in {u}², volumes in {u}³)"]
     for b in rep.bodies:
@@ -308,6 +310,8 @@ def _props_report_text(rep) -> str:
         cmp = b.comparison().get("occt_adaptive")
         if cmp:
             lines.append("      RIM vs OCCT adaptive (relative): " + ", ".join(f"{k} {v:.1e}" for k, v in cmp.items()))
+        if b.verdict is not None:
+            lines.append(f"      verdict: {b.verdict}" + (f" ({b.reason})" if b.reason else ""))
         lines += _face_check_lines(b, u)
     if rep.total is not None and len([b for b in rep.bodies if b.rim is not None]) > 1:
         t = rep.total
@@ -318,7 +322,7 @@ def _props_report_text(rep) -> str:
                      "OCCT's relative difference; verdict):")
         reported: dict[str, list] = {}
         for v in rep.validation:
-            if v.verdict is not None and str(v.verdict) == "reported, not judged":
+            if v.verdict is ValueVerdict.REPORTED:
                 reported.setdefault(v.target, []).append(v)
             else:
                 lines.append("    " + _validation_line(v))
@@ -331,6 +335,9 @@ def _props_report_text(rep) -> str:
                          "reported as read, not judged (--json lists them)"
                          + (": " + ", ".join(shown) + (f" and {len(counts) - len(shown)} more counts" if len(counts) > 6 else "")
                             if shown else ""))
+    if rep.verdict is not None:
+        lines.append(f"  verdict: {rep.verdict} (RIM against OCCT, and the file's own validation properties; as "
+                     "propgeo validate gives it)")
     return "\n".join(lines)
 
 
@@ -526,6 +533,7 @@ def _compare_command(args) -> int:
 
 
 def _compare_collection(args) -> int:
+    from .analysis.reports import Verdict
     from .batch.compare_run import pairs_of, run_compare_batch
     from .settings import BatchSettings
 
@@ -547,7 +555,7 @@ def _compare_collection(args) -> int:
               f"{len(unpaired)} files without a partner: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
     if any(r["status"] == "bad input" for r in summary.rows):
         return EXIT_BAD_INPUT
-    return EXIT_FAIL if unpaired or any(r["verdict"] != "pass" for r in summary.rows) else EXIT_OK
+    return EXIT_FAIL if unpaired or any(r["verdict"] != Verdict.PASS for r in summary.rows) else EXIT_OK
 
 
 IN_PROCESS = ("props", "section", "compare", "stamp", "extrude", "revolve")  # commands that run OCCT here

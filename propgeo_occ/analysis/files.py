@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..brep import Solid
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
 from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
@@ -78,8 +77,10 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
     if kind.has_volume:
         if "rim" in engines:
             t0 = time.perf_counter()
+            from ..occ.load import body_solid
+
             try:  # the one closure and orientation policy of mass_properties, as for API callers
-                solid = Solid(body.faces, body.name)
+                solid = body_solid(body)  # in mm: the results are scaled to the report's unit below
                 rim = mass_properties(solid)
                 rim_seconds = time.perf_counter() - t0
                 if rim.closing_area > 0 and "occt" in engines:
@@ -165,7 +166,13 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     for body, rep in rows:
         if rep.mass is not None:
             products.setdefault(body.product, []).append(rep.mass)
-    return FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows),
-                      {k: combined(v) for k, v in products.items()}, total,
-                      tuple(match_validation(model, rows, f, eps=eps, rim="rim" in engines)))
+    report = FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows),
+                        {k: combined(v) for k, v in products.items()}, total,
+                        tuple(match_validation(model, rows, f, eps=eps, rim="rim" in engines)))
+    if set(engines) != {"rim", "occt"}:
+        return report  # a verdict weighs RIM against OCCT: with one engine there is none
+    from .verdicts import judge_body, judge_file
+
+    report = dataclasses.replace(report, bodies=tuple(judge_body(r, b, f) for b, r in rows))
+    return dataclasses.replace(report, verdict=judge_file(report))
 

@@ -130,6 +130,11 @@ class BodyReport:
     # integrates the open faces, so this, not our closed volume, is what its volume must match
     occt_open_volume: float | None = None
     occt_open_allowance: float = 0.0  # what the faces' own open loops can add to OCCT's volume there
+    # the judgement (analysis/verdicts.py), when both engines ran: the verdict, its reason in
+    # words, and RIM against OCCT at the tight eps when the run's eps did not settle it
+    verdict: "Verdict | None" = None
+    reason: str = ""
+    occt_tight: dict[str, float] | None = None
 
     @property
     def mass(self) -> MassProperties | None:
@@ -170,11 +175,15 @@ class BodyReport:
             d["occt_seconds"] = {"occt_default": self.occt_seconds[0], "occt_adaptive": self.occt_seconds[1]}
         if self.rim is not None and occ:
             d["comparison"] = self.comparison()
+            if self.occt_tight is not None:
+                d["comparison"]["occt_1e-12"] = self.occt_tight
             if self.occt_open_volume is not None:
                 d["occt_open_volume"] = self.occt_open_volume
                 d["occt_open_allowance"] = self.occt_open_allowance
         if self.note:
             d["note"] = self.note
+        if self.verdict is not None:
+            d["verdict"], d["reason"] = str(self.verdict), self.reason
         if self.face_checks:
             d["face_checks"] = [c.to_dict() for c in self.face_checks]
         if self.rim_surface is not None:
@@ -240,6 +249,7 @@ class FileReport:
     products: dict[str, MassProperties] = field(default_factory=dict)
     total: MassProperties | None = None
     validation: tuple[ValidationMatch, ...] = ()
+    verdict: Verdict | None = None  # the file's (analysis/verdicts.py), when both engines ran
 
     def worst_rim_vs_occt(self) -> dict[str, float] | None:
         """The largest RIM-vs-OCCT-adaptive difference per quantity over the bodies compared."""
@@ -257,6 +267,7 @@ class FileReport:
     def to_dict(self) -> dict:
         return {
             "file": self.path, "file_unit": self.file_unit, "unit": self.unit,
+            **({"verdict": str(self.verdict)} if self.verdict is not None else {}),
             "solids": [b.to_dict() for b in self.bodies],
             "products": {k: mass_dict(v) for k, v in self.products.items()},
             "total": mass_dict(self.total) if self.total is not None else None,

@@ -180,8 +180,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     PropgeoError : ``src`` already has validation properties (and not ``replace``), or has no
         product whose solids could be computed
     """
-    from ..brep import Solid
-    from ..occ.load import load_step
+    from ..occ.load import body_solid, load_step
 
     src, dst = Path(src), Path(dst)
     model = load_step(src)
@@ -201,11 +200,12 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     props: list[MassProperties] = []  # one quadrature per solid, used by its part and the assembly
     skipped = []
     for b in model.bodies:
-        if not (b.has_volume and b.faces and not b.diagnostics):
-            skipped.append(f"{b.name}: not stamped ({'no volume' if not b.has_volume else 'not converted'})")
+        solid = body_solid(b, f)
+        if isinstance(solid, str):
+            skipped.append(f"{b.name}: not stamped ({solid})")
             continue
         by_part.setdefault(b.product.split("/")[-1], []).append((len(props), b.placement))
-        props.append(mass_properties(Solid(b.faces, b.name).transformed(f * np.eye(3))))
+        props.append(mass_properties(solid))
     if not props:
         raise PropgeoError(f"{src}: no solid whose properties could be computed")
     values: list[tuple[int, str, str, float, float, np.ndarray]] = []

@@ -1,5 +1,5 @@
 """The task function: everything the batch records for one STEP file (``propgeo props`` per
-body, a mesh cross-check, a thumbnail, timings, a verdict). Runs inside an isolated worker; it
+body with its verdicts, a mesh cross-check, a thumbnail, timings). Runs inside an isolated worker; it
 never raises: a bad file is a result with status "bad input", an unexpected error "failed"."""
 
 from __future__ import annotations
@@ -8,11 +8,10 @@ import os
 import time
 import traceback
 
-from ..analysis.reports import BodyReport, BodyStatus, ValueVerdict, Verdict
+from ..analysis.reports import BodyStatus, Verdict
 from ..settings import TOL
 from ..occ.pictures import thumbnail
 from ..faults import FAULT_ENV
-from ..properties.compare import relative
 
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the part's box diagonal (a coarse and a fine mesh)
 
@@ -29,49 +28,6 @@ def _mesh_check(body, rim: dict | None, size: float, f: float) -> list[dict]:
             row["area_rel_diff"] = abs(m["area"] * f**2 - rim["area"]) / abs(rim["area"])
         out.append(row)
     return out
-
-
-FACE_CHECK_FROM = 1e-10  # a body whose RIM and OCCT areas differ by more gets the per-face cross-check
-
-
-def solid_verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict | None]:
-    """(verdict, reason, RIM vs OCCT at the tight eps or None) of one body; ``f``: report units
-    per mm. pass: RIM and OCCT adaptive agree on volume and area within ``TOL.agree`` (or RIM's
-    own estimate, which carries the file's gaps); where they do not at the run's eps, OCCT is
-    asked again at ``TOL.occt_eps_tight`` (its adaptive rule is often not converged on rational
-    faces) before the solid is said to differ."""
-    if rep.status is not BodyStatus.OK:
-        return Verdict.ERROR, "; ".join(rep.diagnostics)[:300] or str(rep.status), None
-    rim = rep.rim
-    if rim is None:
-        return Verdict.AREA_ONLY, rep.note, None
-    cmp = rep.comparison().get("occt_adaptive")
-    err = {"volume": rim.error.volume, "area": rim.error.area}
-    tol = {q: max(TOL.agree, 2 * err[q] / abs(getattr(rim, q))) for q in err}
-    # OCCT integrates the faces open (between faces and within their loops): what that can do
-    tol["volume"] = max(tol["volume"], 2 * rep.occt_open_allowance / abs(rim.volume))
-    if not cmp or all(cmp[q] <= tol[q] for q in tol):
-        return Verdict.PASS, "", None
-    from ..occ.gprop import occ_mass_properties
-
-    tight = occ_mass_properties(body.shape, eps=TOL.occt_eps_tight)
-    vol, area = abs(tight.volume) * f**3, tight.area * f**2
-    ours = rim.volume if rep.occt_open_volume is None else rep.occt_open_volume  # OCCT integrates the open faces
-    again = {"volume": relative(ours, vol), "area": relative(rim.area, area)}
-    if all(again[q] <= tol[q] for q in tol):
-        return Verdict.PASS, (f"OCCT adaptive at eps {TOL.occt_eps:g} was {max(cmp['volume'], cmp['area']):.1e} off; "
-                              f"at {TOL.occt_eps_tight:g} it agrees ({max(again.values()):.1e}, within RIM's estimate)"), again
-    # OCCT still moving: if its own value changed between the two eps by at least what still
-    # separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
-    occ9 = rep.occt_adaptive
-    moved = {"volume": relative(occ9.volume, vol), "area": relative(occ9.area, area)}
-    failing = [q for q in tol if again[q] > tol[q]]
-    if all(moved[q] >= again[q] for q in failing):
-        return Verdict.PASS_UNCONVERGED, (
-            f"OCCT adaptive not converged: between eps {TOL.occt_eps:g} and {TOL.occt_eps_tight:g} its "
-            + ", ".join(f"{q} moved {moved[q]:.1e} and is still {again[q]:.1e} from RIM" for q in failing)), again
-    return Verdict.DIFFERS, (f"RIM vs OCCT adaptive (eps {TOL.occt_eps_tight:g}): volume {again['volume']:.1e}, "
-                             f"area {again['area']:.1e}"), again
 
 
 def process_task(task: dict) -> dict:
@@ -126,22 +82,11 @@ def _validate_file(path: str, settings: dict) -> dict:
     from ..occ.load import load_step
 
     model = load_step(path, settings.get("units"))
-    report = analyse_step(path, eps=settings.get("eps", TOL.occt_eps), model=model)
+    report = analyse_step(path, eps=settings.get("eps", TOL.occt_eps), model=model)  # judged there
     f = 1.0 / model.unit[1]
     data = report.to_dict()
-    sizes, verdicts = [], set()
+    sizes = []
     for body, rep, entry in zip(model.bodies, report.bodies, data["solids"]):
-        verdict, reason, again = solid_verdict(rep, body, f)
-        verdicts.add(verdict)
-        entry["verdict"], entry["reason"] = str(verdict), reason
-        if again is not None:
-            entry["comparison"]["occt_1e-12"] = again
-        area_diff = (entry.get("comparison") or {}).get("occt_adaptive", {}).get("area", 0.0)
-        if rep.rim is not None and (again is not None or area_diff > FACE_CHECK_FROM):
-            from ..analysis.faces import face_checks
-
-            flagged = [c.scaled(f) for c in face_checks(body) if c.cause]
-            entry["face_checks"] = [c.to_dict() for c in flagged]
         size = rep.size / f
         sizes.append(size)
         if settings.get("mesh", True) and size > 0 and rep.status is BodyStatus.OK:
@@ -149,9 +94,7 @@ def _validate_file(path: str, settings: dict) -> dict:
                 entry["mesh"] = _mesh_check(body, entry.get("rim"), size, f)
             except Exception as exc:  # noqa: BLE001 - a mesh failure is itself a finding
                 entry["mesh"] = [{"error": f"{type(exc).__name__}: {exc}"}]
-    if any(v.verdict is ValueVerdict.DIFFERS for v in report.validation):
-        verdicts.add(Verdict.FILE_DIFFERS)
-    out = {"status": "ok", "verdict": str(Verdict.worst(verdicts)), "report": data,
+    out = {"status": "ok", "verdict": str(report.verdict), "report": data,
            "faces": sum(b.faces for b in report.bodies)}
     if settings.get("thumbnails", True) and sizes and max(sizes) > 0:
         try:

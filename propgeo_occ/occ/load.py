@@ -40,12 +40,18 @@ class StepModel:
         closure policy a file needs (closed to the file's precision: every property, the gap in
         the estimate)."""
         f = 1.0 / self.unit[1]
-        out = []
-        for b in self.bodies:
-            if b.has_volume and b.faces and not b.diagnostics:
-                s = Solid(b.faces, b.name)
-                out.append(s if f == 1.0 else s.transformed(f * np.eye(3)))
-        return out
+        return [s for s in (body_solid(b, f) for b in self.bodies) if isinstance(s, Solid)]
+
+
+def body_solid(body: Body, f: float = 1.0) -> Solid | str:
+    """The one conversion of a file's body to our solid, in the unit ``f`` (units per mm) gives;
+    or, for a body that has none, why: it bounds no volume, or faces of it were not read."""
+    if not body.has_volume:
+        return "no volume (an open shell)"
+    if body.diagnostics or not body.faces:
+        return "; ".join(body.diagnostics) or "no faces converted"
+    s = Solid(body.faces, body.name)
+    return s if f == 1.0 else s.transformed(f * np.eye(3))
 
 
 def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:

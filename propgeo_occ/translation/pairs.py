@@ -249,15 +249,14 @@ def _definitions(bodies: list[_Body]) -> list[int]:
 
 def _bodies(model, f: float, side: str) -> tuple[list[_Body], list[Unmatched]]:
     from ..occ.face_types import surface_types
+    from ..occ.load import body_solid
 
     out, skipped = [], []
     for b in model.bodies:
-        if not b.has_volume or not b.faces or b.diagnostics:
-            why = "no volume (an open shell)" if not b.has_volume else "; ".join(b.diagnostics) or "no faces converted"
-            skipped.append(Unmatched(side, b.name, f"not compared: {why}"))
+        solid = body_solid(b, f)
+        if isinstance(solid, str):
+            skipped.append(Unmatched(side, b.name, f"not compared: {solid}"))
             continue
-        solid = Solid(b.faces, b.name)
-        solid = solid if f == 1.0 else solid.transformed(f * np.eye(3))
         try:
             props = mass_properties(solid)
         except PropgeoError as exc:

@@ -1,0 +1,76 @@
+"""Judge: the verdicts of a file's bodies and of the file, made from the typed reports of
+:mod:`~propgeo_occ.analysis.files`, in this one place. ``propgeo props`` and ``propgeo validate``
+both show them; the batch only runs, stores and schedules."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..properties.compare import relative
+from ..settings import TOL
+from .reports import BodyReport, BodyStatus, FileReport, ValueVerdict, Verdict
+
+FACE_CHECK_FROM = 1e-10  # a body whose RIM and OCCT areas differ by more gets the per-face cross-check
+
+
+def judge_body(rep: BodyReport, body, f: float) -> BodyReport:
+    """``rep`` with its verdict, the reason in words, RIM against OCCT at the tight eps when the
+    run's eps did not settle it, and the flagged faces of the per-face cross-check when RIM and
+    OCCT differ in area (``body``: the file's body, ``f``: report units per mm).
+
+    pass: RIM and OCCT adaptive agree on volume and area within ``TOL.agree`` (or RIM's own
+    estimate, which carries the file's gaps); where they do not at the run's eps, OCCT is asked
+    again at ``TOL.occt_eps_tight`` (its adaptive rule is often not converged on rational faces)
+    before the body is said to differ."""
+    verdict, reason, again = _verdict(rep, body, f)
+    out = dataclasses.replace(rep, verdict=verdict, reason=reason, occt_tight=again)
+    area_diff = (rep.comparison().get("occt_adaptive") or {}).get("area", 0.0)
+    if rep.rim is not None and not rep.face_checks and (again is not None or area_diff > FACE_CHECK_FROM):
+        from .faces import face_checks
+
+        out = dataclasses.replace(out, face_checks=tuple(c.scaled(f) for c in face_checks(body) if c.cause))
+    return out
+
+
+def _verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict | None]:
+    if rep.status is not BodyStatus.OK:
+        return Verdict.ERROR, "; ".join(rep.diagnostics)[:300] or str(rep.status), None
+    rim = rep.rim
+    if rim is None:
+        return Verdict.AREA_ONLY, rep.note, None
+    cmp = rep.comparison().get("occt_adaptive")
+    err = {"volume": rim.error.volume, "area": rim.error.area}
+    tol = {q: max(TOL.agree, 2 * err[q] / abs(getattr(rim, q))) for q in err}
+    # OCCT integrates the faces open (between faces and within their loops): what that can do
+    tol["volume"] = max(tol["volume"], 2 * rep.occt_open_allowance / abs(rim.volume))
+    if not cmp or all(cmp[q] <= tol[q] for q in tol):
+        return Verdict.PASS, "", None
+    from ..occ.gprop import occ_mass_properties
+
+    tight = occ_mass_properties(body.shape, eps=TOL.occt_eps_tight)
+    vol, area = abs(tight.volume) * f**3, tight.area * f**2
+    ours = rim.volume if rep.occt_open_volume is None else rep.occt_open_volume  # OCCT integrates the open faces
+    again = {"volume": relative(ours, vol), "area": relative(rim.area, area)}
+    if all(again[q] <= tol[q] for q in tol):
+        return Verdict.PASS, (f"OCCT adaptive at eps {TOL.occt_eps:g} was {max(cmp['volume'], cmp['area']):.1e} off; "
+                              f"at {TOL.occt_eps_tight:g} it agrees ({max(again.values()):.1e}, within RIM's estimate)"), again
+    # OCCT still moving: if its own value changed between the two eps by at least what still
+    # separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
+    occ9 = rep.occt_adaptive
+    moved = {"volume": relative(occ9.volume, vol), "area": relative(occ9.area, area)}
+    failing = [q for q in tol if again[q] > tol[q]]
+    if all(moved[q] >= again[q] for q in failing):
+        return Verdict.PASS_UNCONVERGED, (
+            f"OCCT adaptive not converged: between eps {TOL.occt_eps:g} and {TOL.occt_eps_tight:g} its "
+            + ", ".join(f"{q} moved {moved[q]:.1e} and is still {again[q]:.1e} from RIM" for q in failing)), again
+    return Verdict.DIFFERS, (f"RIM vs OCCT adaptive (eps {TOL.occt_eps_tight:g}): volume {again['volume']:.1e}, "
+                             f"area {again['area']:.1e}"), again
+
+
+def judge_file(report: FileReport) -> Verdict:
+    """The file's verdict: its bodies' worst, and "file differs" when a validation property the
+    CAD system wrote disagrees with our value."""
+    verdicts = {b.verdict for b in report.bodies if b.verdict is not None}
+    if any(v.verdict is ValueVerdict.DIFFERS for v in report.validation):
+        verdicts.add(Verdict.FILE_DIFFERS)
+    return Verdict.worst(verdicts)
