@@ -255,16 +255,16 @@ def test_closure_and_orientation_are_data_not_messages():
     assert any("point inward (volume -24" in n for n in p.notes)
     # the flipped solid reuses the sums (no second integration)
     again = flipped(inside_out)
-    assert any(k[0] == "moments" for k in again.cache if isinstance(k, tuple))
+    assert again.cache.moments
     assert mass_properties(again).volume == pytest.approx(24.0, rel=1e-14) and not mass_properties(again).reoriented
 
 
 def test_the_same_solid_asked_again_reuses_its_integrals():
     solid = extrude(filleted_polygons([rectangle(2, 3)]), 4.0)
     a = mass_properties(solid)
-    sums = next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments")
+    (sums,) = solid.cache.moments.values()
     b = mass_properties(solid, density=7.85)
-    assert next(v for k, v in solid.cache.items() if isinstance(k, tuple) and k[0] == "moments") is sums
+    assert list(solid.cache.moments.values()) == [sums]
     assert b.mass == pytest.approx(7.85 * a.volume, rel=1e-15) and b.volume == a.volume
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
-from ..properties import MassProperties, SurfaceProperties, combined, mass_properties, scaled, surface_properties
+from ..properties import MassProperties, combined, mass_properties, scaled, surface_properties
 from ..settings import TOL
 from .matching import match_validation
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport
@@ -38,10 +38,6 @@ def _occ_volume(shape, eps: float) -> tuple[MassProperties, MassProperties, tupl
 def _negated(p: MassProperties) -> MassProperties:
     return dataclasses.replace(p, volume=-p.volume, mass=-p.mass, inertia=-p.inertia, inertia_origin=-p.inertia_origin,
                                principal_moments=-p.principal_moments[::-1])
-
-
-def _scaled_surface(sp: SurfaceProperties, f: float) -> SurfaceProperties:
-    return SurfaceProperties(sp.area * f * f, sp.centroid * f, sp.area_error * f * f, sp.centroid_error * f)
 
 
 def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
@@ -113,7 +109,7 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
                               occt_adaptive=occ_adaptive, reversed=reoriented, rim_seconds=rim_seconds,
                               occt_seconds=occ_seconds, occt_open_volume=open_volume,
                               occt_open_allowance=open_allowance, **base)
-    surface = _scaled_surface(surface_properties(body.faces), f) if "rim" in engines else None
+    surface = scaled(surface_properties(body.faces), f) if "rim" in engines else None
     occ_surface = None
     if "occt" in engines and not kind.has_volume:
         from ..occ.checks import occ_surface_properties

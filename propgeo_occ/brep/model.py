@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -137,6 +138,45 @@ class TrimmedFace:
         return -1.0 if self.reversed else 1.0
 
 
+class PlanKey(NamedTuple):
+    """What a quadrature plan was built with."""
+
+    polynomial: bool
+    gauss_points: int | None
+    refine: int
+
+
+class ClosureKey(NamedTuple):
+    """What a closing surface was built with."""
+
+    refine: int
+    closest: bool
+
+
+class MomentKey(NamedTuple):
+    """What a solid's moment sums were integrated with (the origin as its bytes)."""
+
+    gauss_points: int | None
+    rtol: float
+    refine: int
+    origin: bytes
+    ruling: str
+
+
+@dataclass(eq=False, slots=True)
+class SolidCache:
+    """What is built once for an immutable solid, and stays valid because it is immutable: its
+    box and reach, and per settings its quadrature plans, closing surfaces, moment sums and
+    unit-scaled copies (values typed by the quadrature floor, which this floor does not see)."""
+
+    box: np.ndarray | None = None
+    reach: float | None = None
+    plans: dict[PlanKey, object] = field(default_factory=dict)
+    closures: dict[ClosureKey, object] = field(default_factory=dict)
+    moments: dict[MomentKey, object] = field(default_factory=dict)
+    scaled: dict[int, "Solid"] = field(default_factory=dict)  # by the power of two applied
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Solid:
     """A closed solid bounded by trimmed NURBS faces with consistent outward orientation."""
@@ -144,7 +184,7 @@ class Solid:
     faces: tuple[TrimmedFace, ...]
     name: str = ""
     # the quadrature plan and results built for this solid (it is immutable, so they stay valid)
-    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    cache: SolidCache = field(default_factory=SolidCache, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.faces:
@@ -195,12 +235,12 @@ class Solid:
     def box(self) -> np.ndarray:
         """(2, 3) box that contains the trimmed faces (:func:`trimmed_box` of each), never the
         extent of an untrimmed surface a small face is cut from."""
-        box = self.cache.get("box")
+        box = self.cache.box
         if box is None:
             boxes = np.array([trimmed_box(f) for f in self.faces])
             box = np.array([boxes[:, 0].min(0), boxes[:, 1].max(0)])
             box.flags.writeable = False
-            self.cache["box"] = box
+            self.cache.box = box
         return box
 
     def control_box(self) -> np.ndarray:
@@ -212,10 +252,10 @@ class Solid:
         """The largest |coordinate| of any control point: surface points are combinations of
         control points, so they carry ulps of this (a small face cut from a huge net, a part far
         from the global origin), whatever the solid's own size."""
-        r = self.cache.get("reach")
+        r = self.cache.reach
         if r is None:
             r = max(float(np.abs(f.surface.ctrl).max()) for f in self.faces)
-            self.cache["reach"] = r
+            self.cache.reach = r
         return r
 
 

@@ -14,6 +14,7 @@ from ..errors import GeometryError, InwardOrientedError
 from ..quadrature import moment_terms
 from ..quadrature.solid import SolidSums, integrate_faces
 from ..brep import Solid
+from ..brep.model import MomentKey
 from ..nurbs.scale import NORMAL_MIN, unit_scale_exponent
 from ..settings import TOL
 from .closure import assess, moment_errors
@@ -133,14 +134,15 @@ def _plain(v):
 
 
 def map_lengths(obj, fn):
-    """``obj`` (a :class:`MassProperties` or :class:`MassErrors`) with every length-carrying
-    field v of dimension d replaced by ``fn(v, d)`` (nested results too): the one mechanism for
-    changes of unit and exact power-of-two scaling. Fields without a dimension are kept."""
+    """``obj`` (a result dataclass whose fields carry their length dimension: MassProperties,
+    MassErrors, SurfaceProperties) with every length-carrying field v of dimension d replaced by
+    ``fn(v, d)`` (nested results too): the one mechanism for changes of unit and exact
+    power-of-two scaling. Fields without a dimension are kept."""
     changes = {}
     for f in fields(obj):
         d = f.metadata.get("dim")
         v = getattr(obj, f.name)
-        if isinstance(v, (MassErrors, MassProperties)):
+        if dataclasses.is_dataclass(v):
             changes[f.name] = map_lengths(v, fn)
         elif d:
             out = fn(np.asarray(v, dtype=float), d)
@@ -214,12 +216,12 @@ def moment_sums(solid: Solid, *, gauss_points: int | None = None, rtol: float = 
     between them, computed once and kept on the immutable solid: asking again (another density,
     another closure tolerance, the flipped solid) costs no integration."""
     o = solid_origin(solid) if origin is None else np.asarray(origin, dtype=float)
-    key = ("moments", gauss_points, rtol, refine, o.tobytes(), ruling)
-    sums = solid.cache.get(key)
+    key = MomentKey(gauss_points, rtol, refine, o.tobytes(), ruling)
+    sums = solid.cache.moments.get(key)
     if sums is None:
         sums = integrate_faces(solid, o, moment_terms, gauss_points=gauss_points, rtol=rtol,
                                polynomial=True, refine=refine, closest=ruling == "closest")
-        solid.cache[key] = sums
+        solid.cache.moments[key] = sums
     return sums
 
 
@@ -227,13 +229,12 @@ def flipped(solid: Solid) -> Solid:
     """The solid with every face's orientation reversed (a file whose faces point inward). Its
     moment sums are those of ``solid`` negated (the area rows stay), so no integration is redone."""
     out = Solid(tuple(dataclasses.replace(f, reversed=not f.reversed) for f in solid.faces), solid.name)
-    for key, sums in list(solid.cache.items()):
-        if isinstance(key, tuple) and key[0] == "moments":
-            neg = lambda a: None if a is None else np.concatenate([a[:1], -a[1:]])  # noqa: E731
-            per_face = sums.per_face.copy()
-            per_face[:, 1:] = -per_face[:, 1:]
-            out.cache[key] = dataclasses.replace(sums, value=neg(sums.value), per_face=per_face,
-                                                 closing=neg(sums.closing))
+    neg = lambda a: None if a is None else np.concatenate([a[:1], -a[1:]])  # noqa: E731
+    for key, sums in solid.cache.moments.items():
+        per_face = sums.per_face.copy()
+        per_face[:, 1:] = -per_face[:, 1:]
+        out.cache.moments[key] = dataclasses.replace(sums, value=neg(sums.value), per_face=per_face,
+                                                     closing=neg(sums.closing))
     return out
 
 
@@ -368,10 +369,10 @@ def unit_scaled(solid: Solid) -> tuple[Solid, int]:
     k = unit_scale_exponent(solid.control_box())
     if k == 0:
         return solid, 0
-    work = solid.cache.get(("unit_scaled", k))
+    work = solid.cache.scaled.get(k)
     if work is None:
         work = solid.transformed(np.ldexp(np.eye(3), k))
-        solid.cache[("unit_scaled", k)] = work
+        solid.cache.scaled[k] = work
     return work, k
 
 
@@ -400,8 +401,9 @@ def _representable(props: MassProperties, solid: Solid) -> MassProperties:
     return props
 
 
-def scaled(props: MassProperties, factor: float) -> MassProperties:
-    """The same properties with every length multiplied by ``factor`` (a change of unit)."""
+def scaled(props, factor: float):
+    """The same properties (MassProperties, SurfaceProperties) with every length multiplied by
+    ``factor`` (a change of unit)."""
     f = float(factor)
     return map_lengths(props, lambda v, d: v * f**d)
 

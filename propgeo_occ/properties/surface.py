@@ -12,17 +12,18 @@ from ..errors import GeometryError
 from ..quadrature.solid import integrate_faces
 from ..brep import Solid, TrimmedFace
 from ..nurbs.scale import NORMAL_MIN
-from .mass import unit_scaled
+from .mass import _dim, unit_scaled
 
 
 @dataclass(frozen=True, slots=True)
 class SurfaceProperties:
-    """``area``, area ``centroid`` (3,), and their estimated absolute errors."""
+    """``area``, area ``centroid`` (3,), and their estimated absolute errors (each field with
+    its length dimension: :func:`~propgeo_occ.properties.mass.scaled` changes their unit)."""
 
-    area: float
-    centroid: np.ndarray
-    area_error: float
-    centroid_error: np.ndarray
+    area: float = _dim(2)
+    centroid: np.ndarray = _dim(1)
+    area_error: float = _dim(2)
+    centroid_error: np.ndarray = _dim(1)
 
     def to_dict(self) -> dict:
         return {"area": self.area, "centroid": self.centroid.tolist(),
@@ -33,6 +34,9 @@ def _area_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """Area and its first moments: x, normal (3, n) → (4, n)."""
     da = np.sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
     return np.vstack([da[None], x * da])
+
+
+_area_terms.row_scales = ((0, 0),) + ((0, 1),) * 3  # area, and area·L for its first moments
 
 
 def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: int | None = None) -> SurfaceProperties:

@@ -49,3 +49,7 @@ def moment_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
         out[r] = x[i] * x[j] * xn5
     out[11:14] = normal
     return out
+
+
+# what each of moment_terms' rows is judged against: area, volume, volume·L, volume·L², area
+moment_terms.row_scales = ((0, 0), (1, 0)) + ((1, 1),) * 3 + ((1, 2),) * 6 + ((0, 0),) * 3

@@ -15,6 +15,7 @@ pieces); on a curved surface it is smooth but of high degree, and is checked.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 from enum import Enum
 from math import ceil
 
@@ -230,7 +231,7 @@ def _rect_blocks(cells, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: 
         s = inv == ri
         tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
                           np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
-        parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(as_rule(row))), []).append(tb)
+        parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule=rule_for(as_rule(row))), []).append(tb)
 
 
 def _line_blocks(lp, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dict, rule_for) -> None:
@@ -255,7 +256,19 @@ def _line_blocks(lp, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dic
         mm = int(s.sum())
         lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], left[s], umap[s], vmap[s],
                         np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
-        parts.setdefault((BlockKind.LINE, pu, pv, p_c, on_plane, rule_for(rule)), []).append(lb)
+        parts.setdefault(GroupKey(BlockKind.LINE, pu, pv, p_c, on_plane, rule_for(rule)), []).append(lb)
+
+
+class GroupKey(NamedTuple):
+    """What the blocks of one group share: their kind, the surface degrees, for line blocks
+    the trimming curve's degree and whether the surface is a plane, and the rule."""
+
+    kind: BlockKind
+    pu: int
+    pv: int
+    p_curve: int = 0
+    on_plane: bool = False
+    rule: Rule | None = None
 
 
 def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> SolidPlan:
@@ -268,7 +281,7 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
     n = len(faces)
     maps = np.array([[map_params(m) for m in f.param_map] for f in faces]).reshape(n, 2, 3)
     sgroups = _surface_groups(faces, maps[:, :, 2] > 0)
-    parts: dict[tuple, list] = {}
+    parts: dict[GroupKey, list] = {}
 
     def rule_for(r: Rule) -> Rule:
         if gauss_points:
@@ -290,7 +303,7 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
             f = np.repeat(sg.ids[sel], m)
             tb = TensorBlocks(sg.pw[sel].reshape(-1, *sg.pw.shape[2:]), f, sign[f], np.ones(f.size), np.zeros(f.size, int),
                               np.zeros(f.size, int))
-            parts.setdefault((BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
+            parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule=rule_for(rule)), []).append(tb)
     tids = np.flatnonzero(trimmed)
     if tids.size:
         knots = []
@@ -309,12 +322,12 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
                     _line_blocks(lp, np.flatnonzero(on), tids, sg, where, maps, sign, parts, rule_for)
     groups = []
     for gkey, members in parts.items():
-        grule, blocks = gkey[-1], concat_blocks(members) if len(members) > 1 else members[0]
-        curved = gkey[0] is BlockKind.LINE and not gkey[4]  # pieces on planes take their own order
+        grule, blocks = gkey.rule, concat_blocks(members) if len(members) > 1 else members[0]
+        curved = gkey.kind is BlockKind.LINE and not gkey.on_plane  # pieces on planes take their own order
         if curved and not grule.exact[0] and grule.a > TOL.start_order and not gauss_points:
-            groups.append(BlockGroup(gkey[0], Rule(TOL.start_order, grule.b, grule.exact), blocks, escalate=grule))
+            groups.append(BlockGroup(gkey.kind, Rule(TOL.start_order, grule.b, grule.exact), blocks, escalate=grule))
         else:
-            groups.append(BlockGroup(gkey[0], grule, blocks))
+            groups.append(BlockGroup(gkey.kind, grule, blocks))
     return SolidPlan(tuple(groups), n, tuple(sgroups), where, maps)
 
 

@@ -20,27 +20,26 @@ import numpy as np
 from .blocks import PROBE, concat_blocks
 from .closure import ClosureSurface, closure_surface
 from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
+from ..brep.model import ClosureKey, PlanKey
 from ..settings import TOL
 
 EPS = np.finfo(float).eps
 
 
-def _row_scales(solid, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
+def _row_scales(solid, terms, total: np.ndarray, abs_total: np.ndarray) -> np.ndarray:
     """The natural magnitude of each row, against which a block's error is judged.
 
-    For the moment rows (area, volume, first and second moments, vector area) these are
-    area, volume, volume·L and volume·L² with L the solid's size, so a moment that vanishes
-    by symmetry is judged against the size of the solid, not against its own round-off; for
-    the area rows (area and its first moments) area and area·L. Rows of any other integrand
-    use their absolute sums.
+    An integrand of the moments' family declares it (``terms.row_scales``: per row, the row
+    whose magnitude it takes and the power of the solid's size L that multiplies it): for the
+    moments area, volume, volume·L and volume·L², so a moment that vanishes by symmetry is
+    judged against the size of the solid, not against its own round-off; for the area rows area
+    and area·L. Rows of any other integrand use their absolute sums.
     """
-    size = solid.size
-    if total.size == 4:  # area and its first moments
-        return np.array([abs(total[0])] + [abs(total[0]) * size] * 3)
-    if total.size != 14:
+    rows = getattr(terms, "row_scales", None)
+    if rows is None or len(rows) != total.size:
         return np.maximum(abs_total, np.finfo(float).tiny)
-    area, vol = abs(total[0]), abs(total[1])
-    return np.array([area, vol] + [vol * size] * 3 + [vol * size**2] * 6 + [area] * 3)
+    base, power = np.array(rows).T
+    return np.abs(total[base]) * solid.size ** power
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,22 +117,22 @@ def closing_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
                     tol: np.ndarray | None = None) -> ClosureSurface | None:
     """The solid's closing surface (:func:`.closure.closure_surface`), built once and kept on
     the (immutable) solid (the first call's ``tol`` decides its refinement)."""
-    key = ("closure", refine, closest)
-    if key not in solid.cache:
-        solid.cache[key] = closure_surface(solid, plan, refine=refine, closest=closest, tol=tol)
-    return solid.cache[key]
+    key = ClosureKey(refine, closest)
+    if key not in solid.cache.closures:
+        solid.cache.closures[key] = closure_surface(solid, plan, refine=refine, closest=closest, tol=tol)
+    return solid.cache.closures[key]
 
 
 def solid_plan(solid, *, polynomial: bool, gauss_points: int | None, refine: int = 0) -> SolidPlan:
     """The solid's plan, built once and kept on the (immutable) solid; ``refine``: every block
     bisected that many times more (a rule 2^refine times finer, to check the estimate)."""
-    key = ("plan", polynomial, gauss_points, refine)
-    plan = solid.cache.get(key)
+    key = PlanKey(polynomial, gauss_points, refine)
+    plan = solid.cache.plans.get(key)
     if plan is None:
         plan = build_plan(solid, polynomial=polynomial, gauss_points=gauss_points)
         for _ in range(refine):
             plan = replace(plan, groups=tuple(replace(g, blocks=g.blocks.split((True, True))) for g in plan.groups))
-        solid.cache[key] = plan
+        solid.cache.plans[key] = plan
     return plan
 
 
@@ -170,7 +169,7 @@ def integrate_faces(
         ab_tot = sum(d.ab.sum(axis=1) for d in done)
         # never judged against less than the row's sum of |contributions| (a row whose value
         # nearly cancels, like the volume of an open face, would otherwise refine without end)
-        scale = np.maximum(_row_scales(solid, hi_tot, ab_tot), ab_tot)[:, None]
+        scale = np.maximum(_row_scales(solid, terms, hi_tot, ab_tot), ab_tot)[:, None]
         for _ in range(max_refine + 2):  # rounds: only the blocks still too coarse change
             changed = False
             nxt = []
@@ -223,7 +222,7 @@ def integrate_faces(
                 notes.append(f"{int(bad.sum())} {d.group.kind.value} blocks on face(s) "
                              f"{', '.join(str(int(f) + 1) for f in faces_bad[:8])}{' ...' if faces_bad.size > 8 else ''} "
                              f"did not reach rtol {rtol:g} after {max_refine} bisections (worst {worst:.1e} of the scale)")
-        solid.cache[("plan", polynomial, gauss_points, refine)] = replace(plan, groups=tuple(d.group for d in done))
+        solid.cache.plans[PlanKey(polynomial, gauss_points, refine)] = replace(plan, groups=tuple(d.group for d in done))
     rows = done[0].hi.shape[0] if done else 1
     per_face = np.zeros((plan.n_faces, rows))
     value = np.zeros(rows)
