@@ -76,7 +76,7 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
             from ..occ.load import body_solid
 
             try:  # the one closure and orientation policy of mass_properties, as for API callers
-                solid = body_solid(body)  # in mm: the results are scaled to the report's unit below
+                solid = body_solid(body, f)  # in the report's unit, as StepModel.solids() gives it
                 rim = mass_properties(solid)
                 rim_seconds = time.perf_counter() - t0
                 if rim.closing_area > 0 and "occt" in engines:
@@ -85,15 +85,13 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
                     from ..occ.gprop import occt_apex
                     from ..properties.mass import open_faces_volume
 
-                    open_volume, open_allowance = open_faces_volume(solid, occt_apex(body.shape))
-                    open_volume, open_allowance = open_volume * f**3, open_allowance * f**3
+                    open_volume, open_allowance = open_faces_volume(solid, f * occt_apex(body.shape))
             except NotClosedError as exc:
                 status = BodyStatus.NOT_CLOSED
                 diagnostics.append(str(exc))
             if rim is not None:
                 diagnostics += rim.notes
                 reoriented = rim.reoriented
-                rim = scaled(rim, f)
                 if open_volume is not None and abs(open_volume - rim.volume) > 1e-12 * abs(rim.volume):
                     diagnostics.append(
                         f"OCCT integrates the faces open, about its vertex barycentre: there they give {open_volume:.12g} "
