@@ -199,3 +199,39 @@ def test_vectorised_reading_agrees_with_the_tokenizer(tmp_path):
             expected += [(ident, r) for r in walk(args)]
     assert found == sorted(expected) and (80, 2) in found and (82, 3) in found and (81, 3) not in found
     assert np.all(np.isin(dst, list(p21.raw)))
+
+
+def test_the_writer_encodes_strings_and_reals_so_the_reader_gets_them_back():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from propgeo_occ.stepfile.part21 import parse_record
+    from propgeo_occ.stepfile.writer import real, string
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.text(), st.floats(allow_nan=False, allow_infinity=False))
+    def round_trip(s, x):
+        rec = parse_record(f"PRODUCT({string(s)},{real(x)})")["PRODUCT"]
+        assert rec == (s, x) and string(s).isascii()
+
+    round_trip()
+
+
+def test_a_data_edit_drops_and_appends_outside_strings_and_comments(tmp_path):
+    from propgeo_occ.stepfile.writer import DataEdit
+
+    body = "#80=PRODUCT('x;#81=Y();ENDSEC;','b','',(#2));\n/* #82=Z(); ENDSEC; */\n#81=PRODUCT_CONTEXT('',#3,'m');\n"
+    path = tmp_path / "e.stp"
+    path.write_text(HEADER + PRODUCT + body + FOOTER)
+    p21 = read_part21(path)
+    edit = DataEdit(p21, 2)
+    edit.drop.add(81)
+    new = edit.add("PRODUCT_CONTEXT('',#3,'n')")
+    assert new == 82  # above the largest id
+    text, removed = edit.applied(path.read_text(), "added", path)
+    assert removed == 1 and "#81=" not in text.split("/*")[0].split("'x;#81")[1]
+    assert text.index("#82=PRODUCT_CONTEXT") > text.index("/* #82=Z(); ENDSEC; */") and "'x;#81=Y();ENDSEC;'" in text
+    out = tmp_path / "out.stp"
+    out.write_text(text)
+    back = read_part21(out)
+    assert 81 not in back.raw and back.get(82)["PRODUCT_CONTEXT"][2] == "n" and back.get(80)["PRODUCT"][0] == "x;#81=Y();ENDSEC;"

@@ -14,7 +14,6 @@ assembly's frame. Values are in the file's length unit.
 
 from __future__ import annotations
 
-import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,8 @@ import numpy as np
 from ..errors import PropgeoError
 from ..io import atomic_path
 from ..properties import MassProperties, combined, mass_properties
-from ..stepfile.part21 import MAX_ID, Part21, Ref, _blank, check_references, read_part21
+from ..stepfile.part21 import Part21, Ref, check_references, read_part21
+from ..stepfile.writer import DataEdit, real, string
 from ..stepfile.validation import validation_properties
 
 
@@ -46,14 +46,6 @@ class StampReport:
     stamped: tuple[Stamped, ...]
     replaced: int
     skipped: tuple[str, ...]
-
-
-def _real(x: float) -> str:
-    return f"{float(x):.17E}"
-
-
-def _string(s: str) -> str:
-    return "'" + s.replace("'", "''") + "'"
 
 
 def _products(p21: Part21) -> dict[int, tuple[int, str, str]]:
@@ -107,41 +99,6 @@ def _length_unit(p21: Part21, ctx: int) -> int | None:
     return None
 
 
-def _statement_spans(blank: str, start: int, end: int, ids: set[int]) -> list[tuple[int, int]]:
-    """Spans of the statements ``#id = ...;`` (with their line end) of ``ids`` in the DATA
-    section, found on the text with strings and comments blanked (:func:`_blank`: same
-    offsets), so that neither a ';' nor a '#12=' inside a string or a comment is taken for one."""
-    spans = []
-    for m in re.finditer(r"#(\d+)\s*=", blank[start:end]):
-        if int(m.group(1)) not in ids:
-            continue
-        i = start + m.start()
-        j = blank.find(";", start + m.end(), end)
-        j = end if j < 0 else j + 1
-        while j < end and blank[j] in "\r\n":
-            j += 1
-        spans.append((i, j))
-    return spans
-
-
-def _fresh_ids(used, n: int):
-    """n instance ids not in ``used``, above the largest if there is room below 2^31-1, else
-    the smallest free ones (ids need not be ordered; readers keep them in 32-bit integers)."""
-    top = max(used)
-    if top + n <= MAX_ID:
-        return iter(range(top + 1, top + n + 1))
-    free = (i for i in range(1, MAX_ID + 1) if i not in used)
-    return iter([next(free) for _ in range(n)])
-
-
-def _endsec(blank: str, start: int, src) -> int:
-    """Where the DATA section's ENDSEC statement starts (never a word inside a string)."""
-    m = re.compile(r"\bENDSEC\s*;").search(blank, start)
-    if m is None:
-        raise PropgeoError(f"{src}: the DATA section has no ENDSEC")
-    return m.start()
-
-
 def _check_output(tmp, dst: Path, stamped) -> None:
     """Read what we wrote back, with our reader and OCCT's, before it is renamed into place:
     every reference defined, no cycle, and each stamped value read back as written."""
@@ -184,9 +141,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
 
     src, dst = Path(src), Path(dst)
     model = load_step(src)
-    p21 = read_part21(src)
-    raw = src.read_bytes()
-    text = raw.decode("latin-1")
+    p21 = model.part21  # the reading load_step made
     existing = [e for e in validation_properties(p21) if e.family == "geometric"]
     if existing and not replace:
         n_defs = len({e.entity for e in existing})
@@ -233,67 +188,45 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         values.append((pds, pname or pid, "part", part.volume, part.area, _local(part.centroid, first, f)))
     if not values:
         raise PropgeoError(f"{src}: no product to stamp ({'; '.join(skipped)})")
-    m_data = re.search(r"\bDATA\s*(\([^;]*\))?\s*;", text)
-    if m_data is None:  # read_part21 found it: cannot happen on a file that was read
-        raise PropgeoError(f"{src}: no DATA section")
-    data_start = m_data.end()
-    blank = _blank(text)  # strings and comments blanked: ENDSEC and ';' found only where they are
-    end = _endsec(blank, data_start, src)
-    line_end = "\r\n" if "\r\n" in text[:4000] else "\n"
-    removed = 0
+    edit = DataEdit(p21, 16 * len(values))  # 16 instances per product at most
     if existing and replace:
-        drop = set()
         for i in p21.of_type("PROPERTY_DEFINITION_REPRESENTATION"):
             args = p21.get(i).get("PROPERTY_DEFINITION_REPRESENTATION")
             if args and isinstance(args[0], Ref) and args[0].id in {e.entity for e in existing}:
-                drop.add(i)
+                edit.drop.add(i)
                 rep = p21.get(args[1])
                 key = next((k for k in rep if k.endswith("REPRESENTATION")), None)
-                drop.add(args[1].id)
+                edit.drop.add(args[1].id)
                 for item in (rep[key][1] if key else ()):
                     if isinstance(item, Ref):
-                        drop.add(item.id)
-        drop |= {e.entity for e in existing}
-        spans = _statement_spans(blank, data_start, end, drop)
-        removed = len(spans)
-        for a, b_ in sorted(spans, reverse=True):
-            text, blank = text[:a] + text[b_:], blank[:a] + blank[b_:]
-        end = _endsec(blank, data_start, src)
-    fresh = _fresh_ids(p21.raw, 16 * len(values))  # 16 instances per product at most
-    next_id = next(fresh)
-    lines, stamped = [], []
+                        edit.drop.add(item.id)
+        edit.drop |= {e.entity for e in existing}
+    stamped = []
     for pds, name, kind, volume, area, centroid in values:
         ctx = _context(p21, pds)
         unit = _length_unit(p21, ctx) if ctx is not None else None
         if ctx is None or unit is None:
             skipped.append(f"product {name!r}: no representation context with a length unit")
             continue
-        ids = []
-
-        def add(body: str) -> int:
-            nonlocal next_id
-            i = next_id
-            next_id = next(fresh, None)
-            lines.append(f"#{i}={body};")
-            ids.append(i)
-            return i
-
+        first = len(edit.lines)
+        add = edit.add
         for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, volume),
                                              ("surface area", "AREA_MEASURE", 2, area)):
-            pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{_string(label)},#{pds})")
-            element = add(f"DERIVED_UNIT_ELEMENT(#{unit},{_real(power)})")
+            pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{string(label)},#{pds})")
+            element = add(f"DERIVED_UNIT_ELEMENT(#{unit},{real(power)})")
             du = add(f"DERIVED_UNIT((#{element}))")
-            item = add(f"MEASURE_REPRESENTATION_ITEM({_string(label + ' measure')},{measure}({_real(value)}),#{du})")
-            rep_id = add(f"REPRESENTATION({_string(label)},(#{item}),#{ctx})")
+            item = add(f"MEASURE_REPRESENTATION_ITEM({string(label + ' measure')},{measure}({real(value)}),#{du})")
+            rep_id = add(f"REPRESENTATION({string(label)},(#{item}),#{ctx})")
             add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
         pd_ = add(f"PROPERTY_DEFINITION('geometric validation property','centroid',#{pds})")
-        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(_real(c) for c in centroid) + "))")
+        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(real(c) for c in centroid) + "))")
         rep_id = add(f"REPRESENTATION('centroid',(#{pt}),#{ctx})")
         add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
         cx, cy, cz = (float(c) for c in centroid)
-        stamped.append(Stamped(name, kind, volume, area, (cx, cy, cz), tuple(ids)))
-    block = line_end.join(["/* geometric validation properties computed by propgeo (RIM) */"] + lines) + line_end
-    out = text[:end] + block + text[end:]
+        ids = tuple(int(line[1:line.index("=")]) for line in edit.lines[first:])
+        stamped.append(Stamped(name, kind, volume, area, (cx, cy, cz), ids))
+    text = src.read_bytes().decode("latin-1")  # the file's own text, edited byte for byte
+    out, removed = edit.applied(text, "geometric validation properties computed by propgeo (RIM)", src)
     with atomic_path(dst, suffix=dst.suffix or ".step") as tmp:  # bytes: the file's own encoding kept
         Path(tmp).write_bytes(out.encode("latin-1"))
         _check_output(tmp, dst, stamped)
