@@ -479,7 +479,47 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("-o", "--output", required=True, metavar="OUT.step", help="where to write the stamped file")
     st.add_argument("--replace", action="store_true", help="replace the file's own geometric validation properties")
     st.add_argument("--json", action="store_true", help="print what was stamped as JSON")
+    q = sub.add_parser("quadrature", help="quadrature points, weights and normals of a STEP file's exact trimmed "
+                                          "faces, for IGA and BEM (.npz or .vtu)")
+    q.add_argument("file", metavar="FILE.step", help="the STEP file")
+    q.add_argument("-o", "--output", required=True, metavar="OUT.npz|OUT.vtu", help="where to write the rule")
+    how = q.add_mutually_exclusive_group()
+    how.add_argument("--order", type=_number("count"), default=None,
+                     help="a fixed Gauss rule of N points per direction on every block (no refinement)")
+    how.add_argument("--rtol", type=_number("positive"), default=None,
+                     help=f"refine until the solids' moments reach this relative accuracy (default {TOL.rtol:g})")
+    q.add_argument("--no-closure", action="store_true", help="leave out the pieces that close the gaps between faces")
+    q.add_argument("--units", choices=units, default=None, help="unit of the points (default: the file's)")
+    q.add_argument("--json", action="store_true", help="print the summary as JSON")
     return p
+
+
+def _quadrature_command(args) -> int:
+    import numpy as np
+
+    from .analysis.inputs import boundary_quadrature
+    from .errors import PropgeoError
+    from .occ.load import load_step
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".npz", ".vtu"):
+        raise PropgeoError(f"-o {args.output}: the output must end in .npz or .vtu")
+    model = load_step(args.file, args.units)
+    q = boundary_quadrature(model, order=args.order, rtol=args.rtol, closure=not args.no_closure)
+    q.save(out)
+    faces = q.face >= 0
+    summary = {"file": args.file, "output": str(out), "unit": model.unit[0], "points": len(q),
+               "faces": len(q.face_names), "closing_points": int((~faces).sum()),
+               "area": float(q.weights[faces].sum()), "area_error": float(q.face_area_error.sum()),
+               "volume": q.flux(lambda x: x / 3).value}
+    if args.json:
+        print(dumps(summary))
+    else:
+        u = model.unit[0]
+        print(f"{out}: {len(q)} points on {len(q.face_names)} faces ({summary['closing_points']} on closing pieces); "
+              f"Σw = area {summary['area']:.12g} {u}² (± {summary['area_error']:.1e}), Σw (x·n)/3 = volume "
+              f"{summary['volume']:.12g} {u}³; weights signed (min {float(np.min(q.weights)):.3g})")
+    return EXIT_OK
 
 
 def _stamp_command(args) -> int:
@@ -558,7 +598,7 @@ def _compare_collection(args) -> int:
     return EXIT_FAIL if unpaired or any(r["verdict"] != Verdict.PASS for r in summary.rows) else EXIT_OK
 
 
-IN_PROCESS = ("props", "section", "compare", "stamp", "extrude", "revolve")  # commands that run OCCT here
+IN_PROCESS = ("props", "section", "compare", "stamp", "extrude", "revolve", "quadrature")  # commands that run OCCT here
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -643,6 +683,8 @@ def _run(args) -> int:
             code = _compare_command(args)
         elif args.command == "stamp":
             code = _stamp_command(args)
+        elif args.command == "quadrature":
+            code = _quadrature_command(args)
         else:
             code = _validate_command(args)
         sys.stdout.flush()  # a reader that went away (``| head``) is met here, not at exit

@@ -77,6 +77,8 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
 
             try:  # the one closure and orientation policy of mass_properties, as for API callers
                 solid = body_solid(body, f)  # in the report's unit, as StepModel.solids() gives it
+                if isinstance(solid, str):  # cannot be: the body bounds a volume and was read whole
+                    raise PropgeoError(f"{body.name}: {solid}")
                 rim = mass_properties(solid)
                 rim_seconds = time.perf_counter() - t0
                 if rim.closing_area > 0 and "occt" in engines:

@@ -4,8 +4,9 @@ only when such a shape comes in, so the core still imports with numpy and scipy 
 
 from __future__ import annotations
 
-from ..brep import Solid
+from ..brep import Solid, TrimmedFace
 from ..properties import IntegralResult, MassProperties, combined
+from ..properties.boundary import BoundaryQuadrature, SurfaceIntegral, boundary_quadrature_of, surface_integral
 from ..sections import Section
 from ..sections.figure import PlaneFigure
 from ..sections.properties import SectionProperties
@@ -58,3 +59,55 @@ def section_properties(x) -> SectionProperties:
     from ..occ.shapes import figure_of
 
     return _section(figure_of(x))
+
+
+def _boundary_solids(x) -> list[Solid]:
+    """What a boundary rule can be made of: a StepModel (its solids), a face, or anything
+    :func:`solids_of` takes."""
+    if isinstance(x, TrimmedFace):
+        return [Solid((x,), x.name)]
+    if hasattr(x, "solids") and hasattr(x, "bodies"):  # a StepModel (occ/load), not imported here
+        solids = x.solids()
+        if not solids:
+            from ..errors import PropgeoError
+
+            raise PropgeoError(f"{x.path}: no solid whose faces were all read")
+        return solids
+    return solids_of(x)
+
+
+def boundary_quadrature(x, *, order: int | None = None, rtol: float | None = None,
+                        closure: bool = True) -> BoundaryQuadrature:
+    """Quadrature points, signed weights and unit outward normals on the exact trimmed faces of
+    ``x`` (a STEP model from :func:`~propgeo_occ.load_step`, a Solid, a TrimmedFace, or a
+    build123d / cadquery / OCP shape), with the face of each point and each face's area
+    estimate. ``order``: a fixed Gauss rule per block; ``rtol``: the accuracy the solid's
+    moments are refined to (default ``TOL.rtol``); ``closure``: include the pieces that close
+    the gaps between faces (a single face never has them).
+    See :class:`~propgeo_occ.properties.boundary.BoundaryQuadrature`."""
+    from ..settings import TOL
+
+    closes = closure and not isinstance(x, TrimmedFace)
+    return boundary_quadrature_of(_boundary_solids(x), order=order, rtol=TOL.rtol if rtol is None else rtol,
+                                  closure=closes)
+
+
+def integrate_surface(x, f, *, rtol: float | None = None, closure: bool = True) -> SurfaceIntegral:
+    """∫ f dA over the boundary of ``x`` (what :func:`boundary_quadrature` takes), refined for f
+    itself until its estimate reaches ``rtol`` (default ``TOL.rtol``); ``f(x)`` or ``f(x, n)``
+    maps (n, 3) points (and unit outward normals) to (n,) or (n, ...) values (vector and tensor
+    fields too). See :func:`~propgeo_occ.properties.boundary.surface_integral`."""
+    from ..settings import TOL
+
+    closes = closure and not isinstance(x, TrimmedFace)
+    return surface_integral(_boundary_solids(x), f, rtol=TOL.rtol if rtol is None else rtol, closure=closes)
+
+
+def flux(x, field, *, rtol: float | None = None, closure: bool = True) -> SurfaceIntegral:
+    """∫ F·n dA over the boundary of ``x`` (outward normal), refined for F itself;
+    ``field`` maps (n, 3) points to (n, 3) vectors."""
+    from ..settings import TOL
+
+    closes = closure and not isinstance(x, TrimmedFace)
+    return surface_integral(_boundary_solids(x), field, flux=True, rtol=TOL.rtol if rtol is None else rtol,
+                            closure=closes)

@@ -57,6 +57,7 @@ def _verdict(rep: BodyReport, body, f: float) -> tuple[Verdict, str, dict | None
     # OCCT still moving: if its own value changed between the two eps by at least what still
     # separates it from RIM, the disagreement is OCCT's unconverged rule, not a finding
     occ9 = rep.occt_adaptive
+    assert occ9 is not None  # the comparison above was made with it
     moved = {"volume": relative(occ9.volume, vol), "area": relative(occ9.area, area)}
     failing = [q for q in tol if again[q] > tol[q]]
     if all(moved[q] >= again[q] for q in failing):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -171,9 +171,9 @@ class SolidCache:
 
     box: np.ndarray | None = None
     reach: float | None = None
-    plans: dict[PlanKey, object] = field(default_factory=dict)
-    closures: dict[ClosureKey, object] = field(default_factory=dict)
-    moments: dict[MomentKey, object] = field(default_factory=dict)
+    plans: dict[PlanKey, Any] = field(default_factory=dict)
+    closures: dict[ClosureKey, Any] = field(default_factory=dict)
+    moments: dict[MomentKey, Any] = field(default_factory=dict)
     scaled: dict[int, "Solid"] = field(default_factory=dict)  # by the power of two applied
 
 

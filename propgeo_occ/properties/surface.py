@@ -36,7 +36,7 @@ def _area_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return np.vstack([da[None], x * da])
 
 
-_area_terms.row_scales = ((0, 0),) + ((0, 1),) * 3  # area, and area·L for its first moments
+_area_terms.row_scales = ((0, 0),) + ((0, 1),) * 3  # type: ignore[attr-defined]  # area, area·L
 
 
 def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: int | None = None) -> SurfaceProperties:

@@ -65,6 +65,10 @@ class TensorBlocks:
         """:func:`tensor_sums` of these blocks."""
         return tensor_sums(self, na, nb, origin, terms, with_abs)
 
+    def nodes(self, na: int, nb: int, origin: np.ndarray):
+        """:func:`tensor_nodes` of these blocks."""
+        return tensor_nodes(self, na, nb, origin)
+
     def points(self, na: int, nb: int) -> int:
         """Surface evaluations of an na × nb rule on these blocks."""
         return na * nb * len(self)
@@ -116,6 +120,10 @@ class LineBlocks:
     def sums(self, na: int, nb: int, origin: np.ndarray, terms, with_abs: bool = True):
         """:func:`line_sums` of these pieces."""
         return line_sums(self, na, nb, origin, terms, with_abs)
+
+    def nodes(self, na: int, nb: int, origin: np.ndarray):
+        """:func:`line_nodes` of these pieces."""
+        return line_nodes(self, na, nb, origin)
 
     def points(self, na: int, nb: int) -> int:
         """Surface evaluations of an na × nb rule on these pieces (composite parts counted)."""
@@ -202,31 +210,55 @@ def _geometry(h, hu, hv, origin, sign):
     return x, n
 
 
+def _tensor_geometry(part: TensorBlocks, nu: int, nv: int, origin: np.ndarray):
+    """Points relative to ``origin`` and oriented area-element normals (3, nu·nv·k) of the
+    nu × nv Gauss grid on every block, grid-major (point i of block b at i·k + b)."""
+    pu, pv = part.pw.shape[1] - 1, part.pw.shape[2] - 1
+    bu, dbu, _ = gauss_bernstein(pu, nu)
+    bv, dbv, _ = gauss_bernstein(pv, nv)
+    k = len(part)
+    p = part.pw.transpose(3, 1, 2, 0)  # (4, pu+1, pv+1, k)
+    t = np.matmul(bv, p)  # (4, pu+1, nv, k)
+    tv = np.matmul(dbv, p)
+    flat = t.reshape(4, pu + 1, nv * k)
+    h = np.matmul(bu, flat)  # (4, nu, nv·k)
+    hu = np.matmul(dbu, flat)
+    hv = np.matmul(bu, tv.reshape(4, pu + 1, nv * k))
+    return _geometry(h, hu, hv, origin, np.tile(part.sign, nu * nv))
+
+
+def _grid_weights(tb: TensorBlocks, nu: int, nv: int) -> np.ndarray:
+    _, _, wu = gauss_bernstein(tb.pw.shape[1] - 1, nu)
+    _, _, wv = gauss_bernstein(tb.pw.shape[2] - 1, nv)
+    return np.outer(wu, wv).ravel()
+
+
 def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, with_abs: bool = True):
     """Integrals (rows, k) and, with ``with_abs``, sums of |contributions| (rows, k) over every
     block (else None)."""
-    pu, pv = tb.pw.shape[1] - 1, tb.pw.shape[2] - 1
-    bu, dbu, wu = gauss_bernstein(pu, nu)
-    bv, dbv, wv = gauss_bernstein(pv, nv)
-    w = np.outer(wu, wv).ravel()
+    w = _grid_weights(tb, nu, nv)
     step = max(1, CHUNK_POINTS // (nu * nv))
     out, out_abs = [], []
     for c in range(0, len(tb), step):  # chunks of blocks bound the memory
         part = tb if step >= len(tb) else tb.take(slice(c, c + step))
         k = len(part)
-        p = part.pw.transpose(3, 1, 2, 0)  # (4, pu+1, pv+1, k)
-        t = np.matmul(bv, p)  # (4, pu+1, nv, k)
-        tv = np.matmul(dbv, p)
-        flat = t.reshape(4, pu + 1, nv * k)
-        h = np.matmul(bu, flat)  # (4, nu, nv·k)
-        hu = np.matmul(dbu, flat)
-        hv = np.matmul(bu, tv.reshape(4, pu + 1, nv * k))
-        x, normal = _geometry(h, hu, hv, origin, np.tile(part.sign, nu * nv))
+        x, normal = _tensor_geometry(part, nu, nv, origin)
         vals = terms(x, normal).reshape(-1, nu * nv, k)
         out.append(np.matmul(w, vals) * part.weight)
         if with_abs:
             out_abs.append(np.matmul(w, np.abs(vals)) * np.abs(part.weight))
     return np.concatenate(out, axis=1), (np.concatenate(out_abs, axis=1) if with_abs else None)
+
+
+def tensor_nodes(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray):
+    """The rule's nodes on every block, chunk by chunk: (x (3, n) relative to ``origin``,
+    oriented area-element normal (3, n), weight (n,), block index (n,))."""
+    w = _grid_weights(tb, nu, nv)
+    step = max(1, CHUNK_POINTS // (nu * nv))
+    for c in range(0, len(tb), step):
+        part = tb if step >= len(tb) else tb.take(slice(c, c + step))
+        x, normal = _tensor_geometry(part, nu, nv, origin)
+        yield x, normal, (w[:, None] * part.weight[None, :]).ravel(), np.tile(c + np.arange(len(part)), nu * nv)
 
 
 def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms, with_abs: bool = True):
@@ -249,7 +281,11 @@ def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms, with_
     return np.concatenate(out, axis=1)[:, inv], (np.concatenate(out_abs, axis=1)[:, inv] if with_abs else None)
 
 
-def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, with_abs: bool):
+def _line_geometry(lb: LineBlocks, nb: int, nl: int, parts: int, origin):
+    """Points and oriented area-element normals (3, nl·parts·k·nb) of the nested rule on every
+    piece, with its weights: along the horizontal segments ``wl`` (nl,) and per boundary point
+    ``wq`` (k·nb,): the piece's Gauss weight, v'(τ), the v-map and the segment's direction.
+    Point (l, part, piece, node) is at l·(parts·k·nb) + part·(k·nb) + piece·nb + node."""
     k = len(lb)
     p = lb.piece.shape[1] - 1
     pu, pv = lb.pw.shape[1] - 1, lb.pw.shape[2] - 1
@@ -282,12 +318,33 @@ def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, wit
     hu = np.matmul(dtab, cu)
     hv = np.matmul(tab, cv)
     x, normal = _geometry(h, hu, hv, origin, np.tile(np.repeat(lb.sign, nb), parts * nl))
+    return x, normal, wl, (wb * dv * dtv).ravel() * direction
+
+
+def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, with_abs: bool):
+    k = len(lb)
+    x, normal, wl, wq = _line_geometry(lb, nb, nl, parts, origin)
     vals = terms(x, normal).reshape(-1, nl, parts * k * nb)
-    # weight of each boundary point: the piece's Gauss weight, v'(τ), the v-map, the direction
-    wq = (wb * dv * dtv).ravel() * direction
     s = (np.matmul(wl, vals) * np.tile(wq, parts)).reshape(-1, parts * k, nb).sum(axis=2)
     s = s.reshape(-1, parts, k).sum(axis=1)
     if not with_abs:
         return s, None
     a_ = (np.matmul(wl, np.abs(vals)) * np.tile(np.abs(wq), parts)).reshape(-1, parts * k, nb).sum(axis=2)
     return s, a_.reshape(-1, parts, k).sum(axis=1)
+
+
+def line_nodes(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray):
+    """The nested rule's nodes on every piece, chunk by chunk (as :func:`tensor_nodes`). Their
+    weights are signed: the rule integrates along the trimming curve, and a piece running
+    backwards (or a segment [κ, u] with u < κ) contributes with its sign, so Σ w f ≈ ∫ f dA."""
+    for parts in np.unique(lb.parts):
+        sel = np.flatnonzero(lb.parts == parts)
+        step = max(1, CHUNK_POINTS // (nb * nl * int(parts)))
+        for c in range(0, sel.size, step):
+            idx = sel[c:c + step]
+            part = lb.take(idx)
+            k = len(part)
+            x, normal, wl, wq = _line_geometry(part, nb, nl, int(parts), origin)
+            w = (wl[:, None] * np.tile(wq, int(parts))[None, :]).ravel()
+            piece = np.tile(np.tile(np.repeat(np.arange(k), nb), int(parts)), nl)
+            yield x, normal, w, idx[piece]

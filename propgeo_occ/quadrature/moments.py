@@ -52,4 +52,4 @@ def moment_terms(x: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
 
 # what each of moment_terms' rows is judged against: area, volume, volume·L, volume·L², area
-moment_terms.row_scales = ((0, 0), (1, 0)) + ((1, 1),) * 3 + ((1, 2),) * 6 + ((0, 0),) * 3
+moment_terms.row_scales = ((0, 0), (1, 0)) + ((1, 1),) * 3 + ((1, 2),) * 6 + ((0, 0),) * 3  # type: ignore[attr-defined]

@@ -231,7 +231,7 @@ def _rect_blocks(cells, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: 
         s = inv == ri
         tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
                           np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
-        parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule=rule_for(as_rule(row))), []).append(tb)
+        parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule_for(as_rule(row))), []).append(tb)
 
 
 def _line_blocks(lp, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dict, rule_for) -> None:
@@ -256,19 +256,19 @@ def _line_blocks(lp, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: dic
         mm = int(s.sum())
         lb = LineBlocks(pw[s], f[s], sign[f[s]], piece[s], left[s], umap[s], vmap[s],
                         np.zeros(mm, int), np.ones(mm, int), lp.gap[sel][s])
-        parts.setdefault(GroupKey(BlockKind.LINE, pu, pv, p_c, on_plane, rule_for(rule)), []).append(lb)
+        parts.setdefault(GroupKey(BlockKind.LINE, pu, pv, rule_for(rule), p_c, on_plane), []).append(lb)
 
 
 class GroupKey(NamedTuple):
-    """What the blocks of one group share: their kind, the surface degrees, for line blocks
-    the trimming curve's degree and whether the surface is a plane, and the rule."""
+    """What the blocks of one group share: their kind, the surface degrees, the rule, and for
+    line blocks the trimming curve's degree and whether the surface is a plane."""
 
     kind: BlockKind
     pu: int
     pv: int
+    rule: Rule
     p_curve: int = 0
     on_plane: bool = False
-    rule: Rule | None = None
 
 
 def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> SolidPlan:
@@ -303,7 +303,7 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
             f = np.repeat(sg.ids[sel], m)
             tb = TensorBlocks(sg.pw[sel].reshape(-1, *sg.pw.shape[2:]), f, sign[f], np.ones(f.size), np.zeros(f.size, int),
                               np.zeros(f.size, int))
-            parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule=rule_for(rule)), []).append(tb)
+            parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
     tids = np.flatnonzero(trimmed)
     if tids.size:
         knots = []

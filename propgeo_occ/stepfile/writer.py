@@ -67,7 +67,7 @@ class DataEdit:
         self.lines.append(f"#{i}={body};")
         return i
 
-    def applied(self, text: str, comment: str, where: str) -> tuple[str, int]:
+    def applied(self, text: str, comment: str, where: object) -> tuple[str, int]:
         """(the edited text, how many statements were dropped). Statements, ';' and ENDSEC are
         found on the text with strings and comments blanked (same offsets), so none inside a
         string or a comment is taken for one; the new block goes before the DATA section's
