@@ -11,7 +11,7 @@ from os import PathLike
 from typing import TYPE_CHECKING
 
 from .analysis.figures import load_figure
-from .analysis.inputs import (boundary_quadrature, flux, integrate, integrate_surface, mass_properties,
+from .analysis.inputs import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface, mass_properties,
                               section_properties, solids_of)
 from .brep import Solid, TrimmedFace
 from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,
@@ -64,6 +64,6 @@ __all__ = [
     "TOL", "BatchSettings", "CompareSettings", "compare", "GeometryError", "IntegralResult", "InwardOrientedError", "MassErrors", "MassProperties",
     "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
     "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
-    "boundary_quadrature", "extrude", "flux", "integrate", "integrate_surface", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
+    "boundary_quadrature", "boundary_quadrature_chunks", "extrude", "flux", "integrate", "integrate_surface", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
     "solids_of", "surface_properties",
 ]

@@ -93,21 +93,21 @@ def _double_layer(p):
 
 def test_gauss_law_inside_and_outside_a_filleted_box():
     """The solid angle, refined for the kernel itself (pg.flux): 4π inside the material, 0
-    outside, to 1e-10 of 4π at points 1 % of the size or more from the surface whose nearest
-    faces are the planes and the edge fillets; everywhere (the corner patches' blocks near
-    (15, 5, 2) stop short of it), the estimate covers the error."""
+    outside, to 1e-10 of 4π at points 1 % of the size or more from the surface (near the planes,
+    the edge fillets and the corner patches), and still with the estimate covering the error
+    down to 1e-4 mm from a face."""
     (solid,) = pg.solids_of(_filleted_box())
     size = solid.size
-    inside = [(0, 0, 0), (-18.5, 0, 0), (0, 0, 5 - 0.01 * size)]
-    outside = [(0, 0, 5 + 0.01 * size), (30, 0, 0)]
+    inside = [(0, 0, 0), (15, 5, 2), (-18.5, 0, 0), (-4.3, -1.9, -2.5), (0, 0, 5 - 0.01 * size)]
+    outside = [(0, 0, 5 + 0.01 * size), (30, 0, 0), (19.5, 9.5, 4.5)]  # the last: off a corner's fillets
     for p, expected in [(p, 4 * math.pi) for p in inside] + [(p, 0.0) for p in outside]:
         r = pg.flux(solid, _double_layer(p), rtol=1e-13)
         assert abs(r.value - expected) <= 1e-10 * 4 * math.pi, (p, r.value - expected)
         assert abs(r.value - expected) <= r.error, (p, r)
-    for p, expected in [((15, 5, 2), 4 * math.pi), ((19.5, 9.5, 4.5), 0.0), ((0, 0, 4.99), 4 * math.pi),
-                        ((0, 0, 4.9), 4 * math.pi)]:
-        r = pg.flux(solid, _double_layer(p), rtol=1e-13)
-        assert abs(r.value - expected) <= r.error, (p, r)
+    for d in (1e-2, 1e-3, 1e-4):
+        for side, expected in ((-1, 4 * math.pi), (1, 0.0)):
+            r = pg.flux(solid, _double_layer((-4.3, -1.9, -5 - side * d)), rtol=1e-13)
+            assert abs(r.value - expected) <= r.error, (d, side, r)
 
 
 def test_the_point_set_carries_an_honest_estimate_for_a_kernel():
@@ -165,3 +165,12 @@ def test_npz_and_vtu_exports_and_the_command(tmp_path, capsys):
     w = np.array([pd.GetArray("weight").GetValue(i) for i in range(len(q))])
     assert np.array_equal(w, q.weights)
     assert main(["quadrature", str(BEAM), "-o", str(tmp_path / "q.txt")]) == 2
+
+
+def test_the_streamed_rule_is_the_whole_rule_in_chunks():
+    model = pg.load_step(BEAM)
+    q = pg.boundary_quadrature(model)
+    chunks = list(pg.boundary_quadrature_chunks(model))
+    assert len(chunks) >= 2 and sum(len(c.weights) for c in chunks) == len(q)
+    assert np.array_equal(np.concatenate([c.weights for c in chunks]), q.weights)
+    assert np.array_equal(np.concatenate([c.face for c in chunks]), q.face)

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from ..brep import Solid, TrimmedFace
 from ..properties import IntegralResult, MassProperties, combined
-from ..properties.boundary import BoundaryQuadrature, SurfaceIntegral, boundary_quadrature_of, surface_integral
+from ..properties.boundary import (BoundaryQuadrature, SurfaceIntegral, boundary_chunks, boundary_quadrature_of,
+                                   surface_integral)
 from ..sections import Section
 from ..sections.figure import PlaneFigure
 from ..sections.properties import SectionProperties
@@ -90,6 +91,16 @@ def boundary_quadrature(x, *, order: int | None = None, rtol: float | None = Non
     closes = closure and not isinstance(x, TrimmedFace)
     return boundary_quadrature_of(_boundary_solids(x), order=order, rtol=TOL.rtol if rtol is None else rtol,
                                   closure=closes)
+
+
+def boundary_quadrature_chunks(x, *, order: int | None = None, rtol: float | None = None, closure: bool = True):
+    """:func:`boundary_quadrature`'s rule streamed in chunks (each a
+    :class:`~propgeo_occ.properties.boundary.Rule` of at most some 130,000 points, with its
+    points' faces), for files whose whole rule is too large to hold."""
+    from ..settings import TOL
+
+    closes = closure and not isinstance(x, TrimmedFace)
+    yield from boundary_chunks(_boundary_solids(x), order=order, rtol=TOL.rtol if rtol is None else rtol, closure=closes)
 
 
 def integrate_surface(x, f, *, rtol: float | None = None, closure: bool = True) -> SurfaceIntegral:

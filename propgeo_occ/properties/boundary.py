@@ -25,6 +25,9 @@ from ..quadrature.solid import integrate_faces
 from ..settings import TOL
 
 EPS = np.finfo(float).eps
+# bisections a block may take for a user's field: refinement is local (only the blocks whose two
+# rules disagree split), so a peak 2^-30 of a face wide (a point that near the surface) is followed
+FIELD_MAX_REFINE = 30
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,7 +72,8 @@ def surface_integral(solids: list[Solid], f, *, flux: bool = False, rtol: float 
     notes: list[str] = []
     for solid in solids:
         origin = 0.5 * (solid.box()[0] + solid.box()[1])
-        sums = integrate_faces(solid, origin, terms, rtol=rtol, polynomial=False, closure=closure)
+        sums = integrate_faces(solid, origin, terms, rtol=rtol, polynomial=False, closure=closure,
+                               max_refine=FIELD_MAX_REFINE)
         value, error = value + sums.value, error + sums.error
         notes += sums.notes
     dims = shape[0] if shape and not flux else ()
@@ -227,15 +231,15 @@ def _joined(rules: list[Rule]) -> Rule:
     return Rule(*(np.concatenate([getattr(r, k) for r in rules]) for k in ("points", "weights", "normals", "face")))
 
 
-def _solid_rules(solid: Solid, order, rtol, closure, base: int) -> tuple[Rule, Rule, np.ndarray]:
-    """(the value rule, the other rule, per-face area error) of one solid, its face indices
-    offset by ``base``."""
+def _node_chunks(solid: Solid, order, rtol, closure, base: int, value: bool):
+    """The nodes of one solid's value rule (``value``) or of its other rule, chunk by chunk:
+    (x (3, n), area-element normal (3, n), parametric weight (n,), face (n,), offset by
+    ``base``; -1 on the closing pieces). The plan is the moments' refinement with no direction
+    taken as exact (a user's field is no polynomial): every block has two rules, whose
+    difference is the estimate."""
     origin = 0.5 * (solid.box()[0] + solid.box()[1])
-    # the moments' refinement, with no direction taken as exact (a user's field is no polynomial):
-    # every block then has two rules, whose difference is the estimate; the plan it leaves
     integrate_faces(solid, origin, moment_terms, gauss_points=order, rtol=rtol, polynomial=False, closure=closure)
     plan = solid.cache.plans[PlanKey(False, order, 0)]
-    parts: dict[bool, list] = {True: [], False: []}
     for group in plan.groups:
         blocks = group.blocks
         if np.any(blocks.gap == PROBE):  # blocks that only measure a gap are no part of the rule
@@ -243,16 +247,31 @@ def _solid_rules(solid: Solid, order, rtol, closure, base: int) -> tuple[Rule, R
         if not len(blocks):
             continue
         raised = group.rule.raised()
-        value, other = (group.rule, raised) if order else (raised, group.rule)
-        for which, r in ((True, value), (False, other)):
-            for x, n, w, b in blocks.nodes(r.a, r.b, origin):
-                parts[which].append((x + origin[:, None], n, w, blocks.face[b] + base))
-    if closure:
-        surface = solid.cache.closures.get(ClosureKey(0, False))
-        if surface is not None and not surface.empty:
-            for which, keep in ((True, surface.rule >= 1), (False, surface.rule != 1)):
-                parts[which].append((surface.x[:, keep], surface.n[:, keep], surface.w[keep], np.full(int(keep.sum()), -1)))
-    hi, lo = (_rule(parts[w]) for w in (True, False))
+        r = (group.rule if order else raised) if value else (raised if order else group.rule)
+        for x, n, w, b in blocks.nodes(r.a, r.b, origin):
+            yield x + origin[:, None], n, w, blocks.face[b] + base
+    surface = solid.cache.closures.get(ClosureKey(0, False)) if closure else None
+    if surface is not None and not surface.empty:
+        keep = surface.rule >= 1 if value else surface.rule != 1
+        yield surface.x[:, keep], surface.n[:, keep], surface.w[keep], np.full(int(keep.sum()), -1)
+
+
+def boundary_chunks(solids: list[Solid], *, order: int | None = None, rtol: float = TOL.rtol,
+                    closure: bool = True):
+    """The value rule of :func:`boundary_quadrature_of`, streamed: :class:`Rule` chunks of at
+    most ``CHUNK_POINTS`` points (by face group; face indices as in the whole rule), so that a
+    large file's rule never has to be held at once. No estimate comes with them."""
+    base = 0
+    for solid in solids:
+        for chunk in _node_chunks(solid, order, rtol, closure, base, True):
+            yield _rule([chunk])
+        base += len(solid.faces)
+
+
+def _solid_rules(solid: Solid, order, rtol, closure, base: int) -> tuple[Rule, Rule, np.ndarray]:
+    """(the value rule, the other rule, per-face area error) of one solid, its face indices
+    offset by ``base``."""
+    hi, lo = (_rule(list(_node_chunks(solid, order, rtol, closure, base, v))) for v in (True, False))
     n_faces = len(solid.faces)
     area = [np.bincount(r.face[r.face >= 0] - base, r.weights[r.face >= 0], minlength=n_faces) for r in (hi, lo)]
     ab = np.bincount(hi.face[hi.face >= 0] - base, np.abs(hi.weights[hi.face >= 0]), minlength=n_faces)
@@ -314,4 +333,5 @@ def solid_angle_sum(q: BoundaryQuadrature, p) -> SurfaceIntegral:
     return q.flux(field)
 
 
-__all__ = ["BoundaryQuadrature", "SurfaceIntegral", "boundary_quadrature_of", "solid_angle_sum"]
+__all__ = ["BoundaryQuadrature", "Rule", "SurfaceIntegral", "boundary_chunks", "boundary_quadrature_of", "solid_angle_sum",
+           "surface_integral"]

@@ -195,9 +195,11 @@ def integrate_faces(
                     children = moved.split((not exact[0], not exact[1]))
                     ev = _evaluate(BlockGroup(d.group.kind, d.group.rule, children), origin, terms, True)
                     # a bisection that does not halve the rules' difference has stalled (round-off
-                    # or a singular integrand): those children are not split again, and say so
+                    # or a singular integrand): those children are not split again, and say so.
+                    # A field that is no polynomial may be pre-asymptotic for many bisections (a
+                    # peak far narrower than the block): it is bisected to max_refine instead
                     per_parent = _excess(ev, rtol * scale).reshape(-1, int(can.sum())).sum(axis=0)
-                    stalled = np.tile(per_parent > 0.5 * excess[can], len(children) // int(can.sum()))
+                    stalled = np.tile(per_parent > 0.5 * excess[can], len(children) // int(can.sum())) & polynomial
                     if np.any(stalled):
                         level = children.level.copy()
                         level[stalled] = max_refine
