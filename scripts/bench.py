@@ -8,7 +8,10 @@ section``, and sectionproperties when installed), every valid closed solid of th
 (each file in a fresh worker process, whose peak memory is recorded), and three scaling series
 (a section with N fillets; a plate with N holes; one B-spline surface of N × N spans trimmed by
 a loop of M arcs), and our Part 21 pass against OCCT's reading (scripts/bench_reading.py: the
-corpus, and a big file made from it, with peak memory).
+corpus, and a big file made from it, with peak memory), and what a user waits for
+(scripts/bench_command.py: the whole ``propgeo props`` command per corpus file against a fresh
+OCP read with BRepGProp's default rule; ``pg.mass_properties`` of a build123d part against its
+``.volume``).
 
 Times are medians of repeated runs (``--repeat``; a run longer than a second is not repeated).
 RIM is always timed on its first call on a fresh solid object, as a user's first call would be
@@ -45,6 +48,7 @@ from propgeo_occ.brep import Solid  # noqa: E402
 from propgeo_occ.properties.compare import relative_differences  # noqa: E402
 from propgeo_occ.io import dumps, write_atomic  # noqa: E402
 from bench_reading import bench_part21, part21_lines, part21_table  # noqa: E402
+from bench_command import bench_cad, bench_command, command_lines, command_table  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
@@ -552,7 +556,7 @@ def markdown(rows, lines, seconds) -> str:
                 c += " (not watertight)"
             cells.append(c)
         out.append(f"| {r['group']} | {r['name']} | {r['faces']} | " + " | ".join(cells) + " |")
-    return "\n".join(out + part21_table(rows)) + "\n"
+    return "\n".join(out + part21_table(rows) + command_table(rows)) + "\n"
 
 
 def plots(rows, out: Path) -> None:
@@ -638,12 +642,13 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="smaller scaling series, no corpus")
-    ap.add_argument("--only", default=None, help="comma-separated groups: suite,section,corpus,scaling,part21")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated groups: suite,section,corpus,scaling,part21,command,cad")
     ap.add_argument("--big-mb", type=float, default=200.0,
                     help="part21: size of the big file made from the corpus's largest (0: none)")
     ap.add_argument("--cases", default=None, help="suite: comma-separated case names only")
     args = ap.parse_args(argv)
-    groups = set((args.only or "suite,section,corpus,scaling,part21").split(","))
+    groups = set((args.only or "suite,section,corpus,scaling,part21,command,cad").split(","))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -661,12 +666,18 @@ def main(argv=None) -> int:
     if "part21" in groups and not args.quick and corpus.is_dir():
         print("part21:", flush=True)
         rows += bench_part21(corpus, args.big_mb)
+    if "command" in groups and not args.quick and corpus.is_dir():
+        print("command:", flush=True)
+        rows += bench_command(corpus)
+    if "cad" in groups:
+        print("cad:", flush=True)
+        rows += bench_cad()
     if "scaling" in groups:
         print("scaling:", flush=True)
         rows += bench_scaling(args.repeat, args.quick)
         rows += bench_trim_scaling(args.repeat, args.quick)
     seconds = time.perf_counter() - t0
-    lines = summary(rows) + part21_lines(rows)
+    lines = summary(rows) + part21_lines(rows) + command_lines(rows)
     print("\n".join(lines))
     write_atomic(out / "bench.json", dumps({"seconds": seconds, "summary": lines, "rows": rows}))
     write_atomic(out / "bench.md", markdown(rows, lines, seconds))

@@ -42,3 +42,20 @@ def test_bench_part21_group_on_two_files(tmp_path):
     assert big["megabytes"] > 0.9 and big["read"] and big["ours_peak_mb"] >= 0 and big["occt_peak_mb"] >= 0
     assert any(line.startswith("target part21: our Part 21 pass") for line in data["summary"])
     assert any("MB file" in line for line in data["summary"])
+
+
+def test_bench_command_and_cad_groups_on_one_file(tmp_path):
+    corpus = tmp_path / "corpus"
+    corpus.mkdir()
+    src = SCRIPT.parent.parent / "reference" / "box_twin.step"
+    (corpus / src.name).write_bytes(src.read_bytes())
+    r = subprocess.run([sys.executable, str(SCRIPT), "--only", "command,cad", "--corpus", str(corpus),
+                        "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    data = json.loads((tmp_path / "out" / "bench.json").read_text())
+    (row,) = [row for row in data["rows"] if row["group"] == "command"]
+    assert row["exit"] == 0 and row["occt_exit"] == 0 and row["ours"] > 0 and row["occt"] > 0
+    (cad,) = [row for row in data["rows"] if row["group"] == "cad"]
+    assert abs(cad["rim"] - cad["volume"]) <= 1e-9 * cad["volume"]
+    assert any(line.startswith("target command:") for line in data["summary"])
+    assert any(line.startswith("target cad:") for line in data["summary"])

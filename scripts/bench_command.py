@@ -1,0 +1,94 @@
+"""Benchmark groups ``command`` and ``cad`` (imported by scripts/bench.py): what a user waits for.
+
+``command``: per corpus file, the wall time of a fresh ``propgeo props FILE --engine rim --json``
+against a fresh Python process that reads the file with OCP (``STEPControl_Reader``, transfer)
+and runs BRepGProp's default rule (volume and surface): both with their imports, one after the
+other. ``cad``: in a fresh process, the README's build123d part: its ``.volume`` (OCCT's default
+rule, first call) against ``pg.mass_properties(part)`` (first call: conversion, plan, RIM).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+_OCCT = """
+import sys
+from OCP.STEPControl import STEPControl_Reader
+from OCP.GProp import GProp_GProps
+from OCP.BRepGProp import BRepGProp
+r = STEPControl_Reader(); r.ReadFile(sys.argv[1]); r.TransferRoots(); s = r.OneShape()
+v, a = GProp_GProps(), GProp_GProps()
+BRepGProp.VolumeProperties_s(s, v); BRepGProp.SurfaceProperties_s(s, a)
+print(v.Mass(), a.Mass())
+"""
+
+_CAD = """
+import json, time
+from build123d import Box, Cylinder, Mode, fillet
+part = fillet(Box(40, 20, 10).edges().group_by()[-1], 3) - Cylinder(4, 10, mode=Mode.PRIVATE)
+t = time.perf_counter(); v = part.volume; occt = time.perf_counter() - t
+import propgeo_occ as pg
+t = time.perf_counter(); p = pg.mass_properties(part); ours = time.perf_counter() - t
+t = time.perf_counter(); pg.mass_properties(part); again = time.perf_counter() - t
+print(json.dumps({"occt": occt, "ours": ours, "again": again, "volume": v, "rim": p.volume}))
+"""
+
+
+def _wall(args: list[str]) -> tuple[float, int]:
+    t = time.perf_counter()
+    res = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)
+    return time.perf_counter() - t, res.returncode
+
+
+def bench_command(corpus: Path) -> list[dict]:
+    propgeo = str(Path(sys.executable).parent / "propgeo")
+    rows = []
+    for f in sorted(p for p in corpus.iterdir() if p.suffix.lower() in (".stp", ".step")):
+        occt, occt_rc = _wall([sys.executable, "-c", _OCCT, str(f)])
+        ours, rc = _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])
+        rows.append({"group": "command", "name": f.name, "ours": ours, "occt": occt, "exit": rc, "occt_exit": occt_rc})
+        print(f"  {f.name}: props {ours:.2f} s (exit {rc}), OCP read + default rule {occt:.2f} s", flush=True)
+    return rows
+
+
+def bench_cad() -> list[dict]:
+    res = subprocess.run([sys.executable, "-c", _CAD], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    if res.returncode:
+        return [{"group": "cad", "name": "README part", "skipped": res.stderr.strip()[-300:]}]
+    d = json.loads(res.stdout.strip().splitlines()[-1])
+    return [{"group": "cad", "name": "README part", **d}]
+
+
+def command_lines(rows: list[dict]) -> list[str]:
+    lines = []
+    rs = [r for r in rows if r["group"] == "command" and r["exit"] in (0, 1) and r["occt_exit"] == 0]
+    if rs:
+        ratios = sorted(r["ours"] / r["occt"] for r in rs)
+        worst = max(rs, key=lambda r: r["ours"] / r["occt"])
+        total = sum(r["ours"] for r in rs) / sum(r["occt"] for r in rs)
+        within = sum(1 for x in ratios if x <= 1.0)
+        lines.append(f"target command: propgeo props FILE --engine rim / a fresh OCP read + default rule: median "
+                     f"{ratios[len(ratios) // 2]:.2f}, aggregate {total:.2f}, worst {worst['ours'] / worst['occt']:.2f} "
+                     f"({worst['name']}); {within} of {len(rs)} files within 1.0 (target: every file)")
+    for r in (r for r in rows if r["group"] == "cad" and "ours" in r):
+        lines.append(f"target cad: pg.mass_properties(part) first call {r['ours'] * 1e3:.1f} ms vs its .volume "
+                     f"{r['occt'] * 1e3:.2f} ms = {r['ours'] / r['occt']:.0f}x (target <= 5x); asked again "
+                     f"{r['again'] * 1e3:.2f} ms")
+    return lines
+
+
+def command_table(rows: list[dict]) -> list[str]:
+    rs = [r for r in rows if r["group"] == "command"]
+    if not rs:
+        return []
+    out = ["", "## The whole command against OCP's read and default rule (s, fresh processes)", "",
+           "| file | propgeo props --engine rim | exit | OCP read + BRepGProp default | ratio |", "|---|---|---|---|---|"]
+    for r in rs:
+        out.append(f"| {r['name']} | {r['ours']:.2f} | {r['exit']} | {r['occt']:.2f} | {r['ours'] / r['occt']:.2f} |")
+    return out
