@@ -313,3 +313,21 @@ def test_every_length_field_scales_with_its_dimension():
         np.testing.assert_array_equal(q.inertia, p.inertia * f**5)
         np.testing.assert_array_equal(q.inertia_origin, p.inertia_origin * f**5)
         assert q.error.volume == p.error.volume * f**3
+
+
+def test_the_tight_box_of_curved_faces_is_their_exact_extent():
+    """properties/bounds.tight_box: the six extremes of every face refined at once, against
+    closed forms (a torus tilted out of its axes' alignment has interior extremes; a filleted
+    box's extremes lie on its trimming curves)."""
+    from build123d import Box, Rot, Torus, fillet
+
+    from propgeo_occ import solids_of
+    from propgeo_occ.properties.bounds import tight_box
+
+    (box,) = solids_of(fillet(Box(40, 20, 10).edges(), 2.0))
+    np.testing.assert_allclose(tight_box(box), [[-20, -10, -5], [20, 10, 5]], rtol=0, atol=1e-12)
+    (torus,) = solids_of(Rot(30, 0, 0) * Torus(10, 2))
+    c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
+    # a circle of radius R in a plane tilted by 30° about x, swept by a ball of radius r
+    half = np.array([12.0, 10 * c + 2, 10 * s + 2])
+    np.testing.assert_allclose(tight_box(torus), [-half, half], rtol=0, atol=1e-9)

@@ -56,18 +56,28 @@ def _eval(face: TrimmedFace, uv: np.ndarray):
     return x
 
 
-def _grad(face: TrimmedFace, uv: np.ndarray, axis: int, h: np.ndarray):
+AXES = np.repeat(np.arange(3), 2)  # the six extremes of a box: each coordinate's maximum and minimum
+SIGNS = np.tile([1.0, -1.0], 3)
+
+
+def _coordinate(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """x_axis[k] at uv[k]: one coordinate per point (n, 2), all points in one evaluation."""
+    return _eval(face, uv)[np.arange(len(uv)), axis]
+
+
+def _grad(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, h: np.ndarray):
     """∂x_axis/∂(u, v) by central differences of the coordinate (h per direction)."""
     g = np.empty((len(uv), 2))
     for d in range(2):
         e = np.zeros(2)
         e[d] = h[d]
-        g[:, d] = (_eval(face, uv + e)[:, axis] - _eval(face, uv - e)[:, axis]) / (2 * h[d])
+        g[:, d] = (_coordinate(face, uv + e, axis) - _coordinate(face, uv - e, axis)) / (2 * h[d])
     return g
 
 
-def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: int, sign: float, lo, hi) -> np.ndarray:
-    """Newton steps towards the extreme of sign·x_axis from each start (n, 2), kept in the box."""
+def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, sign: np.ndarray, lo, hi) -> np.ndarray:
+    """Newton steps towards the extreme of sign·x_axis from each start (n, 2; one axis and sign
+    each), kept in the box."""
     h = 1e-5 * np.maximum(hi - lo, 1e-300)
     for _ in range(NEWTON):  # a few iterations, all starts at once
         g = _grad(face, uv, axis, h)
@@ -87,15 +97,16 @@ def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: int, sign: float, 
     return uv
 
 
-def _refine_curve(face: TrimmedFace, curve, t: np.ndarray, a: np.ndarray, b: np.ndarray, axis: int, sign: float):
-    """Golden-section search for the extreme of sign·x_axis on [a, b] around each start."""
+def _refine_curve(face: TrimmedFace, curve, a: np.ndarray, b: np.ndarray, axis: np.ndarray, sign: np.ndarray):
+    """Golden-section search for the extreme of sign·x_axis on each bracket [a, b] (one axis and
+    sign each), all brackets at once."""
     g = 0.5 * (np.sqrt(5.0) - 1.0)
     lo, hi = a.copy(), b.copy()
     for _ in range(60):  # brackets shrink by 0.618 per step: 60 steps reach round-off
         x1 = hi - g * (hi - lo)
         x2 = lo + g * (hi - lo)
-        f1 = sign * _eval(face, curve.points(x1))[:, axis]
-        f2 = sign * _eval(face, curve.points(x2))[:, axis]
+        f1 = sign * _coordinate(face, curve.points(x1), axis)
+        f2 = sign * _coordinate(face, curve.points(x2), axis)
         better = f1 > f2
         hi = np.where(better, x2, hi)
         lo = np.where(better, lo, x1)
@@ -120,13 +131,9 @@ def face_box(face: TrimmedFace) -> np.ndarray:
         x = _eval(face, c.points(t))
         pts.append(x)
         dt = np.diff(t).max() if t.size > 1 else 0.0
-        for axis in range(3):
-            for sign in (1.0, -1.0):
-                j = int(np.argmax(sign * x[:, axis]))
-                a = np.array([max(t[0], t[j] - dt)])
-                b = np.array([min(t[-1], t[j] + dt)])
-                tr = _refine_curve(face, c, t[j:j + 1], a, b, axis, sign)
-                pts.append(_eval(face, c.points(tr)))
+        j = np.argmax(SIGNS * x[:, AXES], axis=0)  # the best sample of each of the six extremes
+        tr = _refine_curve(face, c, np.maximum(t[0], t[j] - dt), np.minimum(t[-1], t[j] + dt), AXES, SIGNS)
+        pts.append(_eval(face, c.points(tr)))
     # the interior: a grid over the parameter box, inside the trim, refined by Newton
     uv_lo, uv_hi = np.array([u0, v0]), np.array([u1, v1])
     if face.loops:
@@ -139,12 +146,11 @@ def face_box(face: TrimmedFace) -> np.ndarray:
     if len(uv):
         x = _eval(face, uv)
         pts.append(x)
-        for axis in range(3):
-            for sign in (1.0, -1.0):
-                j = int(np.argmax(sign * x[:, axis]))
-                r = _refine_interior(face, uv[j:j + 1], axis, sign, uv_lo, uv_hi)
-                if _inside(face, r)[0]:
-                    pts.append(_eval(face, r))
+        j = np.argmax(SIGNS * x[:, AXES], axis=0)
+        r = _refine_interior(face, uv[j], AXES, SIGNS, uv_lo, uv_hi)
+        r = r[_inside(face, r)]
+        if len(r):
+            pts.append(_eval(face, r))
     allx = np.concatenate(pts)
     return np.array([allx.min(0), allx.max(0)])
 
