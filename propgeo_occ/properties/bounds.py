@@ -19,6 +19,7 @@ from ..brep import Solid, TrimmedFace
 
 SAMPLES = 24  # per Bezier piece of a trimming curve, and per direction over a face's parameter box
 NEWTON = 12
+GOLDEN_STEPS = 48  # a bracket of two sample spacings shrinks by 0.618 a step: to 2e-10 of it
 
 
 def _loop_polygons(face: TrimmedFace):
@@ -97,17 +98,21 @@ def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, sign: 
     return uv
 
 
-def _refine_curve(face: TrimmedFace, curve, a: np.ndarray, b: np.ndarray, axis: np.ndarray, sign: np.ndarray):
-    """Golden-section search for the extreme of sign·x_axis on each bracket [a, b] (one axis and
-    sign each), all brackets at once."""
+def _refine_curves(face: TrimmedFace, curves: list, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Golden-section search for the six extremes (AXES, SIGNS) on every trimming curve at once:
+    ``a``, ``b`` (n_curves, 6) brackets; the face is evaluated once per step for all of them."""
     g = 0.5 * (np.sqrt(5.0) - 1.0)
     lo, hi = a.copy(), b.copy()
-    for _ in range(60):  # brackets shrink by 0.618 per step: 60 steps reach round-off
+    axis, sign = np.tile(AXES, len(curves)), np.tile(SIGNS, len(curves))
+
+    def value(t):
+        uv = np.concatenate([c.points(t[k]) for k, c in enumerate(curves)])
+        return sign * _coordinate(face, uv, axis)
+
+    for _ in range(GOLDEN_STEPS):
         x1 = hi - g * (hi - lo)
         x2 = lo + g * (hi - lo)
-        f1 = sign * _coordinate(face, curve.points(x1), axis)
-        f2 = sign * _coordinate(face, curve.points(x2), axis)
-        better = f1 > f2
+        better = (value(x1) > value(x2)).reshape(lo.shape)
         hi = np.where(better, x2, hi)
         lo = np.where(better, lo, x1)
     return 0.5 * (lo + hi)
@@ -124,6 +129,7 @@ def face_box(face: TrimmedFace) -> np.ndarray:
 
         corners = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)]
         curves = [make_line(np.array(corners[k]), np.array(corners[(k + 1) % 4])) for k in range(4)]
+    brackets = []
     for c in curves:
         breaks = c.breakpoints()
         t = np.concatenate([np.linspace(breaks[k], breaks[k + 1], SAMPLES, endpoint=False) for k in range(breaks.size - 1)]
@@ -132,8 +138,9 @@ def face_box(face: TrimmedFace) -> np.ndarray:
         pts.append(x)
         dt = np.diff(t).max() if t.size > 1 else 0.0
         j = np.argmax(SIGNS * x[:, AXES], axis=0)  # the best sample of each of the six extremes
-        tr = _refine_curve(face, c, np.maximum(t[0], t[j] - dt), np.minimum(t[-1], t[j] + dt), AXES, SIGNS)
-        pts.append(_eval(face, c.points(tr)))
+        brackets.append((np.maximum(t[0], t[j] - dt), np.minimum(t[-1], t[j] + dt)))
+    tr = _refine_curves(face, curves, np.array([b[0] for b in brackets]), np.array([b[1] for b in brackets]))
+    pts.append(_eval(face, np.concatenate([c.points(tr[k]) for k, c in enumerate(curves)])))
     # the interior: a grid over the parameter box, inside the trim, refined by Newton
     uv_lo, uv_hi = np.array([u0, v0]), np.array([u1, v1])
     if face.loops:
