@@ -15,16 +15,30 @@ from propgeo_occ.nurbs import kernels
 def test_patch_kernel_matches_numpy(pu, pv):
     rng = np.random.default_rng(pu * 10 + pv)
     pw = rng.random((7, pu + 1, pv + 1, 4)) + 0.5
-    idx, a, b = rng.integers(0, 7, 500), rng.random(500), rng.random(500)
+    n = kernels.COMPILED_FROM  # as many points as take the compiled path
+    idx, a, b = rng.integers(0, 7, n), rng.random(n), rng.random(n)
     for got, want in zip(kernels.patch_points(pw, idx, a, b), kernels._patch_points_numpy(pw, idx, a, b)):
         assert np.allclose(got, want, rtol=1e-14, atol=1e-14)
+
+
+def test_small_evaluations_take_the_numpy_form_and_large_ones_the_compiled_one(monkeypatch):
+    """The path depends on the size alone (a result never depends on what ran before it)."""
+    if not kernels.COMPILED:
+        pytest.skip("numba not installed")
+    calls = []
+    monkeypatch.setattr(kernels, "_piece_compiled", lambda *a: calls.append(len(a[1])) or kernels._piece_points_numpy(*a))
+    pw = np.ones((2, 3, 3))
+    kernels.piece_points(pw, np.zeros(10, int), np.full(10, 0.5))
+    kernels.piece_points(pw, np.zeros(kernels.COMPILED_FROM, int), np.full(kernels.COMPILED_FROM, 0.5))
+    assert calls == [kernels.COMPILED_FROM]
 
 
 @pytest.mark.parametrize("p, dim", [(1, 3), (2, 3), (3, 4), (7, 3)])
 def test_piece_kernel_matches_numpy(p, dim):
     rng = np.random.default_rng(p)
     pw = rng.random((5, p + 1, dim)) + 0.5
-    idx, t = rng.integers(0, 5, 300), rng.random(300)
+    n = kernels.COMPILED_FROM
+    idx, t = rng.integers(0, 5, n), rng.random(n)
     for got, want in zip(kernels.piece_points(pw, idx, t), kernels._piece_points_numpy(pw, idx, t)):
         assert np.allclose(got, want, rtol=1e-14, atol=1e-14)
 

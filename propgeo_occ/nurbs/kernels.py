@@ -135,9 +135,16 @@ if _jit is not None:
     _piece_compiled = _jit(_piece_points_loop)
 
 
+# below this many points the numpy form runs: the compiled kernels' first call in a process
+# costs about 0.2 s (numba loads its target and the cached machine code), which only a large
+# evaluation repays; the choice depends on the size alone, so a result never depends on what
+# ran before it in the process
+COMPILED_FROM = 100_000
+
+
 def patch_points(pw: np.ndarray, idx: np.ndarray, a: np.ndarray, b: np.ndarray):
     """See the module docstring."""
-    if _jit is None:
+    if _jit is None or len(idx) < COMPILED_FROM:
         return _patch_points_numpy(pw, idx, a, b)
     return _patch_compiled(np.ascontiguousarray(pw, dtype=np.float64), np.ascontiguousarray(idx, dtype=np.int64),
                            np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64))
@@ -145,7 +152,7 @@ def patch_points(pw: np.ndarray, idx: np.ndarray, a: np.ndarray, b: np.ndarray):
 
 def piece_points(pw: np.ndarray, idx: np.ndarray, t: np.ndarray):
     """See the module docstring."""
-    if _jit is None:
+    if _jit is None or len(idx) < COMPILED_FROM:
         return _piece_points_numpy(pw, idx, t)
     return _piece_compiled(np.ascontiguousarray(pw, dtype=np.float64), np.ascontiguousarray(idx, dtype=np.int64),
                            np.ascontiguousarray(t, dtype=np.float64))
