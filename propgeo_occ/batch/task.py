@@ -109,7 +109,10 @@ def warm_up() -> None:
     cache), so that a worker's start-up is paid before its first task's clock starts."""
     import importlib
 
-    from ..nurbs import kernels  # noqa: F401
+    from ..nurbs import kernels
+
+    if kernels.COMPILED:
+        kernels.load_compiled()
     from ..occ import load, step_read  # noqa: F401
 
     for name in WARM_MODULES:  # OCCT's libraries load here, not inside the first file's time

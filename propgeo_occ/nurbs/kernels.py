@@ -11,6 +11,7 @@ derivative (m, d) each.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 import numpy as np
@@ -19,17 +20,11 @@ from .bezier import bernstein_ders
 
 from typing import Any
 
-_jit: Any = None
-try:  # optional: the core imports with numpy and scipy alone
-    if os.environ.get("PROPGEO_NO_NUMBA"):
-        raise ImportError("numba disabled by PROPGEO_NO_NUMBA")
-    import numba
-
-    _jit = numba.njit(cache=True, nogil=True)
-except ImportError:  # pragma: no cover - exercised with PROPGEO_NO_NUMBA=1
-    pass
-
-COMPILED = _jit is not None
+# optional: the core imports with numpy and scipy alone, and numba itself (0.2 s) is imported
+# only when an evaluation large enough for the compiled form comes (see load_compiled)
+COMPILED = not os.environ.get("PROPGEO_NO_NUMBA") and importlib.util.find_spec("numba") is not None
+_patch_compiled: Any = None
+_piece_compiled: Any = None
 
 
 def _patch_points_numpy(pw, idx, a, b):
@@ -128,11 +123,18 @@ def _piece_points_loop(pw, idx, t):  # pragma: no cover - compiled
     return c, dc
 
 
-if _jit is not None:
-    _raise_degree = _jit(_raise_degree)
-    _bernstein_into = _jit(_bernstein_into)
-    _patch_compiled = _jit(_patch_points_loop)
-    _piece_compiled = _jit(_piece_points_loop)
+def load_compiled() -> None:
+    """Compile (or load from numba's on-disk cache) the kernels, once per process."""
+    global _raise_degree, _bernstein_into, _patch_compiled, _piece_compiled
+    if _patch_compiled is not None and _piece_compiled is not None:
+        return
+    import numba
+
+    jit = numba.njit(cache=True, nogil=True)
+    _raise_degree = jit(_raise_degree)
+    _bernstein_into = jit(_bernstein_into)
+    _patch_compiled = jit(_patch_points_loop)
+    _piece_compiled = jit(_piece_points_loop)
 
 
 # below this many points the numpy form runs: the compiled kernels' first call in a process
@@ -144,15 +146,17 @@ COMPILED_FROM = 100_000
 
 def patch_points(pw: np.ndarray, idx: np.ndarray, a: np.ndarray, b: np.ndarray):
     """See the module docstring."""
-    if _jit is None or len(idx) < COMPILED_FROM:
+    if not COMPILED or len(idx) < COMPILED_FROM:
         return _patch_points_numpy(pw, idx, a, b)
+    load_compiled()
     return _patch_compiled(np.ascontiguousarray(pw, dtype=np.float64), np.ascontiguousarray(idx, dtype=np.int64),
                            np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64))
 
 
 def piece_points(pw: np.ndarray, idx: np.ndarray, t: np.ndarray):
     """See the module docstring."""
-    if _jit is None or len(idx) < COMPILED_FROM:
+    if not COMPILED or len(idx) < COMPILED_FROM:
         return _piece_points_numpy(pw, idx, t)
+    load_compiled()
     return _piece_compiled(np.ascontiguousarray(pw, dtype=np.float64), np.ascontiguousarray(idx, dtype=np.int64),
                            np.ascontiguousarray(t, dtype=np.float64))
