@@ -235,3 +235,25 @@ def test_a_data_edit_drops_and_appends_outside_strings_and_comments(tmp_path):
     out.write_text(text)
     back = read_part21(out)
     assert 81 not in back.raw and back.get(82)["PRODUCT_CONTEXT"][2] == "n" and back.get(80)["PRODUCT"][0] == "x;#81=Y();ENDSEC;"
+
+
+def test_the_cycle_check_peels_without_scipy_and_hands_deep_graphs_on():
+    import numpy as np
+
+    from propgeo_occ.stepfile.part21 import PEEL_ROUNDS, _acyclic
+
+    assert _acyclic(3, np.array([0, 1]), np.array([1, 2]))
+    assert not _acyclic(3, np.array([0, 1, 2]), np.array([1, 2, 0]))  # a cycle
+    deep = PEEL_ROUNDS + 10
+    assert not _acyclic(deep, np.arange(deep - 1), np.arange(1, deep))  # undecided: the components decide
+
+
+def test_a_reference_chain_deeper_than_the_peeling_is_still_read(tmp_path):
+    from propgeo_occ.stepfile.part21 import check_references
+
+    chain = "".join(f"#{100 + k}=PRODUCT_RELATED_PRODUCT_CATEGORY('c','',(#{101 + k}));\n" for k in range(200))
+    p21 = _file(tmp_path, chain + "#300=PRODUCT_CATEGORY('end','');\n")
+    check_references(p21)  # acyclic, 200 deep: no refusal
+    looped = _file(tmp_path, chain + "#300=PRODUCT_RELATED_PRODUCT_CATEGORY('c','',(#100));\n", name="loop.stp")
+    with pytest.raises(Part21Error, match="cycle"):
+        check_references(looped)

@@ -521,9 +521,6 @@ def check_references(p21: "Part21") -> None:
     references. A dangling reference or a cycle (an assembly that contains itself) crashes
     OCCT's reader or its transfer (segfaults, measured on mutated files), so both are reported
     before OCCT sees the file, naming the instances."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     ids = p21.raw.ids if isinstance(p21.raw, Statements) else np.fromiter(p21.raw.keys(), np.int64, len(p21.raw))
     order = np.sort(ids)
     src_a, dst_a = p21.references()
@@ -536,6 +533,11 @@ def check_references(p21: "Part21") -> None:
     if len(loop):
         raise Part21Error(f"{p21.path}: entity #{src_a[loop[0]]} refers to itself")
     a, b = np.searchsorted(order, src_a), np.searchsorted(order, dst_a)
+    if _acyclic(len(order), a, b):
+        return
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(len(order), len(order))).tocsr()
     n, label = connected_components(graph, directed=True, connection="strong")
     if n < len(order):  # a strongly connected component of more than one instance: a cycle
@@ -544,6 +546,25 @@ def check_references(p21: "Part21") -> None:
         shown = ", ".join(f"#{x}" for x in members[:6]) + (f" and {len(members) - 6} more" if len(members) > 6 else "")
         raise Part21Error(f"{p21.path}: entities {shown} refer to each other in a cycle (an instance that "
                           "contains itself)")
+
+
+PEEL_ROUNDS = 64  # reference depth a file's graph is peeled to (real files stay below 30)
+
+
+def _acyclic(n: int, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the graph of edges a → b on n nodes is acyclic, shown by peeling it: the nodes
+    that refer to nothing left go, round after round (Kahn's algorithm, a round at a time). False
+    when a round takes none (a cycle) or the graph is deeper than PEEL_ROUNDS (undecided: the
+    strongly connected components decide)."""
+    left = np.bincount(a, minlength=n)  # references each node still makes to nodes not yet gone
+    alive = np.ones(n, bool)
+    for _ in range(PEEL_ROUNDS):
+        now = alive & (left == 0)
+        if not now.any():
+            break
+        alive &= ~now
+        left -= np.bincount(a[now[b]], minlength=n)  # the sources of the edges into them
+    return not alive.any()
 
 
 _USAGES = ("NEXT_ASSEMBLY_USAGE_OCCURRENCE", "ASSEMBLY_COMPONENT_USAGE", "PROMISSORY_USAGE_OCCURRENCE",
