@@ -6,7 +6,7 @@ nesting, ids, statements), the reference graph (dangling references, cycles), th
 graph, the length unit and the validation properties. OCCT's is ``STEPControl_Reader.ReadFile``
 (its parse into its model; no transfer). On the corpus both run file after file in one process
 with their imports done and a warm-up read of the smallest file (the import of scipy.sparse,
-which the cycle check needs, is timed apart); the big file (the corpus's largest part repeated with fresh ids until it reaches
+which the cycle check needs only for a cyclic or very deep graph, is timed apart); the big file (the corpus's largest part repeated with fresh ids until it reaches
 ``--big-mb``) is read once by each in a fresh process, which reports its time and its peak
 memory above what the process held after its imports.
 """
@@ -124,7 +124,8 @@ def part21_lines(rows: list[dict]) -> list[str]:
     slow = max(rs, key=lambda r: r["ours"] - r["occt"])
     lines = [f"target part21: our Part 21 pass (read, checks, references, assembly, unit, validation properties) "
              f"{ours:.2f} s / OCCT ReadFile {occt:.2f} s = {ours / occt:.2f} over {len(rs)} corpus files "
-             f"(target <= 1); with the scipy.sparse import counted once, {(ours + imp) / occt:.2f}",
+             f"(target <= 1); scipy.sparse ({imp:.2f} s to import) is imported only for a file whose reference graph "
+             f"has a cycle or is deeper than 64",
              f"part21: worst file by ratio {worst['name']} ({worst['ours'] * 1e3:.1f} ms vs {worst['occt'] * 1e3:.1f} ms); "
              f"by time {slow['name']} ({slow['ours'] * 1e3:.0f} ms vs {slow['occt'] * 1e3:.0f} ms)"]
     for b in (r for r in rows if r["group"] == "part21_big"):
