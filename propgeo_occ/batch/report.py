@@ -109,6 +109,8 @@ def _cell(r: dict, k: str):
     """A row's value for column k, with the engines' values of one quantity shown to the digits
     that tell them apart (where RIM and the OCCT rules differ, and two more)."""
     v = r.get(k)
+    if k.endswith("_watertight") and isinstance(v, bool):  # trimesh on OCCT's tessellation, not the solid
+        return "yes" if v else "no (OCCT meshed its faces apart: seams, not a gap in the solid)"
     for q in ("volume", "area"):
         if k in (f"{e}_{q}" for e in ENGINES) and isinstance(v, float):
             return f"{v:.{shared_digits([r.get(f'{e}_{q}') for e in ENGINES])}g}"
@@ -186,7 +188,7 @@ COLUMNS = [("file", "file"), ("solid", "solid"), ("faces", "faces"), ("verdict",
            ("rim_vs_occt_adaptive_area", "Δ area"), ("rim_vs_occt_adaptive_centroid", "Δ centroid"),
            ("rim_vs_occt_adaptive_inertia", "Δ inertia"), ("rim_vs_occt_default_volume", "Δ vol RIM/OCCT def."),
            ("rim_vs_file", "Δ RIM/file"), ("mesh_0.01_volume_diff", "mesh coarse Δ vol"),
-           ("mesh_0.001_volume_diff", "mesh fine Δ vol"), ("mesh_0.001_watertight", "mesh watertight"),
+           ("mesh_0.001_volume_diff", "mesh fine Δ vol"), ("mesh_0.001_watertight", "OCCT mesh closed"),
            ("reason", "reason / diagnostics")]
 
 
