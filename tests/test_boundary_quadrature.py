@@ -62,6 +62,23 @@ def test_corpus_solids(name):
         _moments_agree(solid, q)
 
 
+@pytest.mark.parametrize("name", ["c_beam.step", "occt_caxif_b2-oc-214.stp", "as1-oc-214.stp"])
+def test_each_point_is_its_face_surface_at_its_uv(name):
+    path = BEAM if name == "c_beam.step" else CORPUS / name
+    if not path.exists():
+        pytest.skip(f"corpus file {name} not here")
+    model = pg.load_step(path)
+    faces = [f for s in model.solids() for f in s.faces]
+    q = pg.boundary_quadrature(model)
+    on = q.face >= 0
+    assert np.isnan(q.uv[~on]).all() and not np.isnan(q.uv[on]).any()
+    size = max(s.size for s in model.solids())
+    for k in np.unique(q.face[on]):
+        sel = q.face == k
+        x = faces[k].surface.points(q.uv[sel, 0], q.uv[sel, 1])
+        assert np.abs(x - q.points[sel]).max() <= 1e-14 * size, (k, faces[k].name)
+
+
 def test_a_leaky_box_needs_its_closing_pieces():
     from occ_builders import leaky_box
 
@@ -161,7 +178,9 @@ def test_npz_and_vtu_exports_and_the_command(tmp_path, capsys):
     grid = reader.GetOutput()
     assert grid.GetNumberOfPoints() == len(q) and grid.GetNumberOfCells() == len(q)
     pd = grid.GetPointData()
-    assert {pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())} == {"weight", "normal", "face"}
+    assert {pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())} == {"weight", "normal", "face", "uv"}
+    uv = np.array([pd.GetArray("uv").GetTuple2(i) for i in range(len(q))])
+    assert np.array_equal(np.isnan(uv), np.isnan(q.uv)) and np.array_equal(uv[~np.isnan(uv)], q.uv[~np.isnan(q.uv)])
     w = np.array([pd.GetArray("weight").GetValue(i) for i in range(len(q))])
     assert np.array_equal(w, q.weights)
     assert main(["quadrature", str(BEAM), "-o", str(tmp_path / "q.txt")]) == 2

@@ -84,12 +84,14 @@ def surface_integral(solids: list[Solid], f, *, flux: bool = False, rtol: float 
 @dataclass(frozen=True, slots=True)
 class Rule:
     """One quadrature rule over the boundary: points (n, 3), weights (n,), unit outward normals
-    (n, 3), and the face of each point (n,; -1 for the closing pieces)."""
+    (n, 3), the face of each point (n,; -1 for the closing pieces) and its parameters (n, 2) on
+    that face's surface (the NURBS surface it is integrated on; NaN on the closing pieces)."""
 
     points: np.ndarray
     weights: np.ndarray
     normals: np.ndarray
     face: np.ndarray
+    uv: np.ndarray
 
     def apply(self, f) -> tuple[np.ndarray, np.ndarray]:
         """(Σ w f, Σ |w f|) for f(x) or f(x, n): (n, 3) points (and unit normals) → (n, ...) values."""
@@ -109,6 +111,9 @@ class BoundaryQuadrature:
     ----------
     points : (n, 3) float; weights : (n,) float (signed, see above); normals : (n, 3) unit outward
     face : (n,) int, the face of each point (an index into ``face_names``); -1: a closing piece
+    uv : (n, 2) each point's parameters on its face's surface (``face.surface``, the exact NURBS
+        surface integrated; for faces read from STEP, our NURBS form of OCCT's surface); NaN on
+        the closing pieces
     face_names : the faces' names ("face k of <body>" for faces read from CAD data)
     face_area_error : (n_faces,) the rule's error estimate for each face's area
     closure : whether the pieces closing the gaps between faces are included
@@ -121,6 +126,7 @@ class BoundaryQuadrature:
     weights: np.ndarray
     normals: np.ndarray
     face: np.ndarray
+    uv: np.ndarray
     face_names: tuple[str, ...]
     face_area_error: np.ndarray
     closure: bool
@@ -130,7 +136,7 @@ class BoundaryQuadrature:
 
     @property
     def rule(self) -> Rule:
-        return Rule(self.points, self.weights, self.normals, self.face)
+        return Rule(self.points, self.weights, self.normals, self.face, self.uv)
 
     def __len__(self) -> int:
         return len(self.weights)
@@ -169,7 +175,7 @@ class BoundaryQuadrature:
         with atomic_path(path, suffix=suffix) as tmp:
             if suffix == ".npz":
                 with open(tmp, "wb") as fh:
-                    np.savez(fh, points=self.points, weights=self.weights, normals=self.normals, face=self.face,
+                    np.savez(fh, points=self.points, weights=self.weights, normals=self.normals, face=self.face, uv=self.uv,
                              face_names=np.array(self.face_names, dtype=str), face_area_error=self.face_area_error)
             else:
                 _write_vtu(tmp, self)
@@ -223,12 +229,12 @@ def boundary_quadrature_of(solids: list[Solid], *, order: int | None = None, rto
         names += [f.name or f"face {k + 1}" + (f" of {solid.name}" if solid.name else "") for k, f in enumerate(solid.faces)]
         reach = max(reach, solid.reach)
     hi, lo = _joined(his), _joined(los)
-    return BoundaryQuadrature(hi.points, hi.weights, hi.normals, hi.face, tuple(names), np.concatenate(errors),
+    return BoundaryQuadrature(hi.points, hi.weights, hi.normals, hi.face, hi.uv, tuple(names), np.concatenate(errors),
                               closure, lo, 2.0 if order else 1.0, reach)
 
 
 def _joined(rules: list[Rule]) -> Rule:
-    return Rule(*(np.concatenate([getattr(r, k) for r in rules]) for k in ("points", "weights", "normals", "face")))
+    return Rule(*(np.concatenate([getattr(r, k) for r in rules]) for k in ("points", "weights", "normals", "face", "uv")))
 
 
 def _node_chunks(solid: Solid, order, rtol, closure, base: int, value: bool):
@@ -248,12 +254,13 @@ def _node_chunks(solid: Solid, order, rtol, closure, base: int, value: bool):
             continue
         raised = group.rule.raised()
         r = (group.rule if order else raised) if value else (raised if order else group.rule)
-        for x, n, w, b in blocks.nodes(r.a, r.b, origin):
-            yield x + origin[:, None], n, w, blocks.face[b] + base
+        for x, n, w, b, uv in blocks.nodes(r.a, r.b, origin):
+            yield x + origin[:, None], n, w, blocks.face[b] + base, uv
     surface = solid.cache.closures.get(ClosureKey(0, False)) if closure else None
     if surface is not None and not surface.empty:
         keep = surface.rule >= 1 if value else surface.rule != 1
-        yield surface.x[:, keep], surface.n[:, keep], surface.w[keep], np.full(int(keep.sum()), -1)
+        yield (surface.x[:, keep], surface.n[:, keep], surface.w[keep], np.full(int(keep.sum()), -1),
+               np.full((int(keep.sum()), 2), np.nan))
 
 
 def boundary_chunks(solids: list[Solid], *, order: int | None = None, rtol: float = TOL.rtol,
@@ -286,39 +293,44 @@ def _rule(parts: list) -> Rule:
     collapsed edge) carry no weight and are left out."""
     if not parts:
         z = np.zeros((0, 3))
-        return Rule(z, np.zeros(0), z, np.zeros(0, int))
+        return Rule(z, np.zeros(0), z, np.zeros(0, int), np.zeros((0, 2)))
     x = np.concatenate([p[0] for p in parts], axis=1)
     n = np.concatenate([p[1] for p in parts], axis=1)
     w = np.concatenate([p[2] for p in parts])
     face = np.concatenate([p[3] for p in parts]).astype(int)
+    uv = np.concatenate([p[4] for p in parts])
     da = np.sqrt((n * n).sum(axis=0))
     keep = (da > 0) & (w != 0)
     return Rule(np.ascontiguousarray(x[:, keep].T), w[keep] * da[keep], np.ascontiguousarray((n[:, keep] / da[keep]).T),
-                face[keep])
+                face[keep], uv[keep])
 
 
 def _write_vtu(path, q: BoundaryQuadrature) -> None:
-    """A VTK XML UnstructuredGrid of vertex cells (ASCII), with point data: weight, normal, face."""
+    """A VTK XML UnstructuredGrid of vertex cells, with point data: weight, normal, face, uv
+    (NaN on the closing pieces). Arrays in VTK's inline binary form (base64 of a 32-bit byte
+    count and the little-endian values), which carries NaN and every float64 exactly."""
+    import base64
+
     n = len(q)
 
-    def arr(a, fmt):
-        return " ".join(fmt % v for v in np.ravel(a))
+    def data(name, values, vtk_type, dtype, components=1):
+        raw = np.ascontiguousarray(values, dtype=dtype).tobytes()
+        payload = base64.b64encode(np.uint32(len(raw)).tobytes() + raw).decode("ascii")
+        named = f' Name="{name}"' if name else ""
+        return (f'<DataArray type="{vtk_type}"{named} NumberOfComponents="{components}" format="binary">'
+                f"{payload}</DataArray>\n")
 
     with open(path, "w", encoding="ascii") as fh:
-        fh.write('<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">\n'
+        fh.write('<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian" '
+                 'header_type="UInt32">\n'
                  f'<UnstructuredGrid><Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n'
                  '<PointData Scalars="weight" Normals="normal">\n'
-                 f'<DataArray type="Float64" Name="weight" format="ascii">{arr(q.weights, "%.17g")}</DataArray>\n'
-                 f'<DataArray type="Float64" Name="normal" NumberOfComponents="3" format="ascii">{arr(q.normals, "%.17g")}'
-                 '</DataArray>\n'
-                 f'<DataArray type="Int32" Name="face" format="ascii">{arr(q.face, "%d")}</DataArray>\n'
-                 '</PointData>\n<Points>\n'
-                 f'<DataArray type="Float64" NumberOfComponents="3" format="ascii">{arr(q.points, "%.17g")}</DataArray>\n'
-                 '</Points>\n<Cells>\n'
-                 f'<DataArray type="Int32" Name="connectivity" format="ascii">{arr(np.arange(n), "%d")}</DataArray>\n'
-                 f'<DataArray type="Int32" Name="offsets" format="ascii">{arr(np.arange(1, n + 1), "%d")}</DataArray>\n'
-                 f'<DataArray type="UInt8" Name="types" format="ascii">{arr(np.ones(n, int), "%d")}</DataArray>\n'
-                 '</Cells>\n</Piece></UnstructuredGrid>\n</VTKFile>\n')
+                 + data("weight", q.weights, "Float64", "<f8") + data("normal", q.normals, "Float64", "<f8", 3)
+                 + data("face", q.face, "Int32", "<i4") + data("uv", q.uv, "Float64", "<f8", 2)
+                 + '</PointData>\n<Points>\n' + data("", q.points, "Float64", "<f8", 3) + '</Points>\n<Cells>\n'
+                 + data("connectivity", np.arange(n), "Int32", "<i4") + data("offsets", np.arange(1, n + 1), "Int32", "<i4")
+                 + data("types", np.ones(n), "UInt8", "u1")
+                 + '</Cells>\n</Piece></UnstructuredGrid>\n</VTKFile>\n')
 
 
 def solid_angle_sum(q: BoundaryQuadrature, p) -> SurfaceIntegral:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..nurbs.bezier import bernstein_ders, split_bezier
 from ..nurbs.parammap import forward_many
-from .rules import gauss_bernstein
+from .rules import gauss_bernstein, gauss_legendre
 
 CHUNK_POINTS = 1 << 17  # surface evaluations per batch: some 60 MB of temporaries
 CLOSER, PROBE = 1, 2  # gap flags: closes a gap between trimming curves / only measures one
@@ -46,6 +46,8 @@ class TensorBlocks:
     gap : (k,) int, 0; CLOSER: from a piece that closes a gap in a loop (its |value| also enters
         the estimate); PROBE: measures such a gap only (its |value| enters the estimate, its
         value not the integral)
+    box : (k, 4) the rectangle (u0, u1, v0, v1) in the face surface's own NURBS parameters that
+        the patch's [0, 1]² stands for (linearly)
     """
 
     pw: np.ndarray
@@ -54,6 +56,7 @@ class TensorBlocks:
     weight: np.ndarray
     level: np.ndarray
     gap: np.ndarray
+    box: np.ndarray
 
     def __len__(self) -> int:
         return self.face.size
@@ -82,7 +85,11 @@ class TensorBlocks:
                 m, a = pw.shape[:2]
                 left, right = split_bezier(pw.reshape(m, a, -1))
                 halves = np.concatenate([left, right]).reshape((2 * m,) + pw.shape[1:])
-                out = replace(concat_blocks([out, out]), pw=np.ascontiguousarray(np.moveaxis(halves, 1, 1 + d)))
+                lo, hi = out.box[:, 2 * d], out.box[:, 2 * d + 1]
+                mid = 0.5 * (lo + hi)
+                box = np.concatenate([out.box, out.box])
+                box[:m, 2 * d + 1], box[m:, 2 * d] = mid, mid
+                out = replace(concat_blocks([out, out]), pw=np.ascontiguousarray(np.moveaxis(halves, 1, 1 + d)), box=box)
         return replace(out, level=out.level + 1)
 
 
@@ -252,13 +259,20 @@ def tensor_sums(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray, terms, w
 
 def tensor_nodes(tb: TensorBlocks, nu: int, nv: int, origin: np.ndarray):
     """The rule's nodes on every block, chunk by chunk: (x (3, n) relative to ``origin``,
-    oriented area-element normal (3, n), weight (n,), block index (n,))."""
+    oriented area-element normal (3, n), weight (n,), block index (n,), uv (n, 2) in the face
+    surface's NURBS parameters)."""
     w = _grid_weights(tb, nu, nv)
+    su, sv = gauss_legendre(nu)[0], gauss_legendre(nv)[0]
+    gu, gv = np.repeat(su, nv), np.tile(sv, nu)  # grid point i = iu·nv + iv
     step = max(1, CHUNK_POINTS // (nu * nv))
     for c in range(0, len(tb), step):
         part = tb if step >= len(tb) else tb.take(slice(c, c + step))
         x, normal = _tensor_geometry(part, nu, nv, origin)
-        yield x, normal, (w[:, None] * part.weight[None, :]).ravel(), np.tile(c + np.arange(len(part)), nu * nv)
+        b = part.box
+        u = (b[None, :, 0] + gu[:, None] * (b[None, :, 1] - b[None, :, 0])).ravel()
+        v = (b[None, :, 2] + gv[:, None] * (b[None, :, 3] - b[None, :, 2])).ravel()
+        yield (x, normal, (w[:, None] * part.weight[None, :]).ravel(), np.tile(c + np.arange(len(part)), nu * nv),
+               np.column_stack([u, v]))
 
 
 def line_sums(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray, terms, with_abs: bool = True):
@@ -318,12 +332,12 @@ def _line_geometry(lb: LineBlocks, nb: int, nl: int, parts: int, origin):
     hu = np.matmul(dtab, cu)
     hv = np.matmul(tab, cv)
     x, normal = _geometry(h, hu, hv, origin, np.tile(np.repeat(lb.sign, nb), parts * nl))
-    return x, normal, wl, (wb * dv * dtv).ravel() * direction
+    return x, normal, wl, (wb * dv * dtv).ravel() * direction, (ra, rb, np.tile(tv.ravel(), parts))
 
 
 def _line_chunk(lb: LineBlocks, nb: int, nl: int, parts: int, origin, terms, with_abs: bool):
     k = len(lb)
-    x, normal, wl, wq = _line_geometry(lb, nb, nl, parts, origin)
+    x, normal, wl, wq, _ = _line_geometry(lb, nb, nl, parts, origin)
     vals = terms(x, normal).reshape(-1, nl, parts * k * nb)
     s = (np.matmul(wl, vals) * np.tile(wq, parts)).reshape(-1, parts * k, nb).sum(axis=2)
     s = s.reshape(-1, parts, k).sum(axis=1)
@@ -344,7 +358,14 @@ def line_nodes(lb: LineBlocks, nb: int, nl: int, origin: np.ndarray):
             idx = sel[c:c + step]
             part = lb.take(idx)
             k = len(part)
-            x, normal, wl, wq = _line_geometry(part, nb, nl, int(parts), origin)
+            x, normal, wl, wq, (ra, rb, tv) = _line_geometry(part, nb, nl, int(parts), origin)
             w = (wl[:, None] * np.tile(wq, int(parts))[None, :]).ravel()
-            piece = np.tile(np.tile(np.repeat(np.arange(k), nb), int(parts)), nl)
-            yield x, normal, w, idx[piece]
+            per = np.tile(np.repeat(np.arange(k), nb), int(parts))  # the piece of each segment
+            piece = np.tile(per, nl)
+            # the nodes' patch-local parameters, then the face surface's NURBS ones
+            xl = gauss_legendre(nl)[0]
+            lu = (ra[None, :] + xl[:, None] * (rb - ra)[None, :]).ravel()
+            lv = np.tile(tv, nl)
+            um, vm = part.umap[piece], part.vmap[piece]
+            uv = np.column_stack([um[:, 3] + lu * (um[:, 4] - um[:, 3]), vm[:, 3] + lv * (vm[:, 4] - vm[:, 3])])
+            yield x, normal, w, idx[piece], uv

@@ -226,11 +226,14 @@ def _rect_blocks(cells, sel, tids, sg: _SurfaceGroup, where, maps, sign, parts: 
     r = cells.rects[sel]
     local = np.column_stack([to_local(r[:, 0], umap)[0], to_local(r[:, 1], umap)[0],
                              to_local(r[:, 2], vmap)[0], to_local(r[:, 3], vmap)[0]])
+    # the rectangles in the surface's own NURBS parameters (the patch's interval, linearly)
+    lo_u, du, lo_v, dv = umap[:, 3], umap[:, 4] - umap[:, 3], vmap[:, 3], vmap[:, 4] - vmap[:, 3]
+    box = np.column_stack([lo_u + local[:, 0] * du, lo_u + local[:, 1] * du, lo_v + local[:, 2] * dv, lo_v + local[:, 3] * dv])
     rows, inv = _unique_rows(sg.rules[where[f, 1]])
     for ri, row in enumerate(rows):
         s = inv == ri
         tb = TensorBlocks(restrict_patches(pw[s], local[s]), f[s], sign[f[s]], cells.rect_weight[sel][s],
-                          np.zeros(int(s.sum()), int), cells.rect_gap[sel][s])
+                          np.zeros(int(s.sum()), int), cells.rect_gap[sel][s], box[s])
         parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule_for(as_rule(row))), []).append(tb)
 
 
@@ -301,8 +304,10 @@ def build_plan(solid, *, polynomial: bool, gauss_points: int | None = None) -> S
             rule, sel = as_rule(row), local[inv == r]
             m = sg.pw.shape[1]
             f = np.repeat(sg.ids[sel], m)
+            iu, iv = np.divmod(np.arange(m), sg.bv.size - 1)  # patch j of a face: span (iu, iv)
+            box = np.tile(np.column_stack([sg.bu[iu], sg.bu[iu + 1], sg.bv[iv], sg.bv[iv + 1]]), (sel.size, 1))
             tb = TensorBlocks(sg.pw[sel].reshape(-1, *sg.pw.shape[2:]), f, sign[f], np.ones(f.size), np.zeros(f.size, int),
-                              np.zeros(f.size, int))
+                              np.zeros(f.size, int), box)
             parts.setdefault(GroupKey(BlockKind.TENSOR, pu, pv, rule_for(rule)), []).append(tb)
     tids = np.flatnonzero(trimmed)
     if tids.size:
