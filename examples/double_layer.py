@@ -54,7 +54,12 @@ def main(argv=None) -> int:
     k = on[np.argmin(np.linalg.norm(q.points[on] - centre, axis=1))]
     x0, n0 = q.points[k], q.normals[k]
     rows = []
-    thickness = float(np.ptp(q.points @ n0))  # inside points stay within the part's extent along n
+    # the wall's thickness behind x0: the nearest boundary point of another face near the inward ray
+    rel = q.points - x0
+    depth = -(rel @ n0)
+    lateral = np.linalg.norm(rel + depth[:, None] * n0, axis=1)
+    behind = (q.face != big) & (depth > 1e-9 * solid.size) & (lateral < 0.05 * solid.size)
+    thickness = float(depth[behind].min()) if np.any(behind) else float(np.ptp(q.points @ n0))
     for d in min(0.1 * solid.size, 0.25 * thickness) * np.logspace(0, -4, 9):
         for side, expected in ((-1, 4 * math.pi), (1, 0.0)):
             p = x0 + side * d * n0
