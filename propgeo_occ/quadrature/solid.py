@@ -19,7 +19,7 @@ import numpy as np
 
 from .blocks import PROBE, concat_blocks
 from .closure import ClosureSurface, closure_surface
-from .plan import BlockGroup, BlockKind, Rule, SolidPlan, build_plan
+from .plan import BlockGroup, Rule, SolidPlan, build_plan
 from ..brep.model import ClosureKey, PlanKey
 from ..settings import TOL
 
