@@ -20,16 +20,8 @@ from pathlib import Path
 import numpy as np
 
 import propgeo_occ as pg
-from propgeo_occ.properties.boundary import solid_angle_sum
+from propgeo_occ.properties.boundary import double_layer, solid_angle_sum
 
-
-
-def double_layer(p: np.ndarray):
-    def field(x):
-        d = x - p
-        return d / (np.einsum("ij,ij->i", d, d) ** 1.5)[:, None]
-
-    return field
 
 
 def main(argv=None) -> int:

@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 _OURS = """
-import resource, sys, time
+import json, resource, sys, time
 from propgeo_occ.stepfile import length_unit, read_part21, validation_properties
 from propgeo_occ.stepfile.part21 import Part21Error, check_assembly, check_references
 t = time.perf_counter(); import scipy.sparse.csgraph; imports = time.perf_counter() - t
@@ -42,7 +42,7 @@ for f in sys.argv[2:]:
     out.append((f, time.perf_counter() - t, ok))
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps({"files": out, "scipy_import": imports, "peak_mb": (peak - base) / 1024}))
-""".replace("import resource", "import json, resource")
+"""
 
 _OCCT = """
 import json, resource, sys, time

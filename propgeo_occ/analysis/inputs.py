@@ -77,6 +77,14 @@ def _boundary_solids(x) -> list[Solid]:
     return solids_of(x)
 
 
+def _rule_options(x, rtol: float | None, closure: bool) -> dict:
+    """rtol (default ``TOL.rtol``) and closure (never for a single face, which has no gaps to
+    close) of the boundary rules."""
+    from ..settings import TOL
+
+    return {"rtol": TOL.rtol if rtol is None else rtol, "closure": closure and not isinstance(x, TrimmedFace)}
+
+
 def boundary_quadrature(x, *, order: int | None = None, rtol: float | None = None,
                         closure: bool = True) -> BoundaryQuadrature:
     """Quadrature points, signed weights and unit outward normals on the exact trimmed faces of
@@ -86,21 +94,14 @@ def boundary_quadrature(x, *, order: int | None = None, rtol: float | None = Non
     moments are refined to (default ``TOL.rtol``); ``closure``: include the pieces that close
     the gaps between faces (a single face never has them).
     See :class:`~propgeo_occ.properties.boundary.BoundaryQuadrature`."""
-    from ..settings import TOL
-
-    closes = closure and not isinstance(x, TrimmedFace)
-    return boundary_quadrature_of(_boundary_solids(x), order=order, rtol=TOL.rtol if rtol is None else rtol,
-                                  closure=closes)
+    return boundary_quadrature_of(_boundary_solids(x), order=order, **_rule_options(x, rtol, closure))
 
 
 def boundary_quadrature_chunks(x, *, order: int | None = None, rtol: float | None = None, closure: bool = True):
     """:func:`boundary_quadrature`'s rule streamed in chunks (each a
     :class:`~propgeo_occ.properties.boundary.Rule` of at most some 130,000 points, with its
     points' faces), for files whose whole rule is too large to hold."""
-    from ..settings import TOL
-
-    closes = closure and not isinstance(x, TrimmedFace)
-    yield from boundary_chunks(_boundary_solids(x), order=order, rtol=TOL.rtol if rtol is None else rtol, closure=closes)
+    yield from boundary_chunks(_boundary_solids(x), order=order, **_rule_options(x, rtol, closure))
 
 
 def integrate_surface(x, f, *, rtol: float | None = None, closure: bool = True) -> SurfaceIntegral:
@@ -108,17 +109,10 @@ def integrate_surface(x, f, *, rtol: float | None = None, closure: bool = True) 
     itself until its estimate reaches ``rtol`` (default ``TOL.rtol``); ``f(x)`` or ``f(x, n)``
     maps (n, 3) points (and unit outward normals) to (n,) or (n, ...) values (vector and tensor
     fields too). See :func:`~propgeo_occ.properties.boundary.surface_integral`."""
-    from ..settings import TOL
-
-    closes = closure and not isinstance(x, TrimmedFace)
-    return surface_integral(_boundary_solids(x), f, rtol=TOL.rtol if rtol is None else rtol, closure=closes)
+    return surface_integral(_boundary_solids(x), f, **_rule_options(x, rtol, closure))
 
 
 def flux(x, field, *, rtol: float | None = None, closure: bool = True) -> SurfaceIntegral:
     """∫ F·n dA over the boundary of ``x`` (outward normal), refined for F itself;
     ``field`` maps (n, 3) points to (n, 3) vectors."""
-    from ..settings import TOL
-
-    closes = closure and not isinstance(x, TrimmedFace)
-    return surface_integral(_boundary_solids(x), field, flux=True, rtol=TOL.rtol if rtol is None else rtol,
-                            closure=closes)
+    return surface_integral(_boundary_solids(x), field, flux=True, **_rule_options(x, rtol, closure))

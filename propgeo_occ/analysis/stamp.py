@@ -208,7 +208,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         if ctx is None or unit is None:
             skipped.append(f"product {name!r}: no representation context with a length unit")
             continue
-        start = len(edit.lines)
+        start = len(edit.ids)
         add = edit.add
         for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, volume),
                                              ("surface area", "AREA_MEASURE", 2, area)):
@@ -223,7 +223,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         rep_id = add(f"REPRESENTATION('centroid',(#{pt}),#{ctx})")
         add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
         cx, cy, cz = (float(c) for c in centroid)
-        ids = tuple(int(line[1:line.index("=")]) for line in edit.lines[start:])
+        ids = tuple(edit.ids[start:])
         stamped.append(Stamped(name, kind, volume, area, (cx, cy, cz), ids))
     text = src.read_bytes().decode("latin-1")  # the file's own text, edited byte for byte
     out, removed = edit.applied(text, "geometric validation properties computed by propgeo (RIM)", src)

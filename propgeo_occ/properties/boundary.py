@@ -119,7 +119,8 @@ class BoundaryQuadrature:
     closure : whether the pieces closing the gaps between faces are included
     lower : the second rule the estimates come from (the rule the refinement compared with)
     factor : 2 where the value rule is the lower one (a fixed ``order``), else 1
-    reach : the largest |coordinate| the points carry ulps of (the round-off bound's scale)
+    far : 1 + the largest |coordinate| the points carry ulps of over the solid's size (the
+        round-off bound's scale, as the moments have it)
     """
 
     points: np.ndarray
@@ -132,7 +133,7 @@ class BoundaryQuadrature:
     closure: bool
     lower: Rule
     factor: float = 1.0
-    reach: float = 0.0
+    far: float = 1.0
 
     @property
     def rule(self) -> Rule:
@@ -146,22 +147,11 @@ class BoundaryQuadrature:
         outward normals) to (n,) or (n, ...) values: scalar, vector and tensor fields."""
         hi, ab = self.rule.apply(f)
         lo, _ = self.lower.apply(f)
-        err = self.factor * np.abs(hi - lo) + TOL.roundoff * EPS * ab * (1.0 + self.reach / max(self._size, 1e-300))
-        return SurfaceIntegral(_plain(hi), _plain(err))
+        return SurfaceIntegral(_plain(hi), _plain(self.factor * np.abs(hi - lo) + _rounding(ab, self.far)))
 
     def flux(self, field) -> SurfaceIntegral:
         """∫ F·n dA over the boundary; ``field`` maps (n, 3) points to (n, 3) vectors."""
-        def dotted(x, n):
-            return np.einsum("ij,ij->i", _vectors(field, x), n)
-
-        hi, ab = self.rule.apply(dotted)
-        lo, _ = self.lower.apply(dotted)
-        err = self.factor * abs(hi - lo) + TOL.roundoff * EPS * ab * (1.0 + self.reach / max(self._size, 1e-300))
-        return SurfaceIntegral(float(hi), float(err))
-
-    @property
-    def _size(self) -> float:
-        return float(np.linalg.norm(np.ptp(self.points, axis=0))) if len(self.points) else 0.0
+        return self.integrate(lambda x, n: np.einsum("ij,ij->i", _vectors(field, x), n))
 
     def save(self, path: str | Path) -> Path:
         """Write the rule to ``path``: ``.npz`` (numpy arrays and the face names) or ``.vtu``
@@ -194,6 +184,16 @@ def _takes_normals(f) -> bool:
     return len(params) >= 2
 
 
+def _rounding(abs_sum, far: float):
+    """The round-off bound of a sum of |contributions| ``abs_sum``, as the solid's integrals
+    take it (:func:`~propgeo_occ.quadrature.solid.integrate_faces`)."""
+    return TOL.roundoff * EPS * abs_sum * far
+
+
+def _far(solid: Solid) -> float:
+    return 1.0 + solid.reach / max(solid.size, np.finfo(float).tiny)
+
+
 def _vectors(field, x: np.ndarray) -> np.ndarray:
     v = np.asarray(field(x), dtype=float)
     if v.shape != x.shape:
@@ -220,17 +220,17 @@ def boundary_quadrature_of(solids: list[Solid], *, order: int | None = None, rto
     los: list[Rule] = []
     names: list[str] = []
     errors: list[np.ndarray] = []
-    reach = 0.0
+    far = 1.0
     for solid in solids:
         hi, lo, err = _solid_rules(solid, order, rtol, closure, base=len(names))
         his.append(hi)
         los.append(lo)
         errors.append(err)
         names += [f.name or f"face {k + 1}" + (f" of {solid.name}" if solid.name else "") for k, f in enumerate(solid.faces)]
-        reach = max(reach, solid.reach)
+        far = max(far, _far(solid))
     hi, lo = _joined(his), _joined(los)
     return BoundaryQuadrature(hi.points, hi.weights, hi.normals, hi.face, hi.uv, tuple(names), np.concatenate(errors),
-                              closure, lo, 2.0 if order else 1.0, reach)
+                              closure, lo, 2.0 if order else 1.0, far)
 
 
 def _joined(rules: list[Rule]) -> Rule:
@@ -282,8 +282,7 @@ def _solid_rules(solid: Solid, order, rtol, closure, base: int) -> tuple[Rule, R
     n_faces = len(solid.faces)
     area = [np.bincount(r.face[r.face >= 0] - base, r.weights[r.face >= 0], minlength=n_faces) for r in (hi, lo)]
     ab = np.bincount(hi.face[hi.face >= 0] - base, np.abs(hi.weights[hi.face >= 0]), minlength=n_faces)
-    err = (2.0 if order else 1.0) * np.abs(area[0] - area[1]) + TOL.roundoff * EPS * ab * (
-        1.0 + solid.reach / max(solid.size, 1e-300))
+    err = (2.0 if order else 1.0) * np.abs(area[0] - area[1]) + _rounding(ab, _far(solid))
     return hi, lo, err
 
 
@@ -333,17 +332,22 @@ def _write_vtu(path, q: BoundaryQuadrature) -> None:
                  + '</Cells>\n</Piece></UnstructuredGrid>\n</VTKFile>\n')
 
 
-def solid_angle_sum(q: BoundaryQuadrature, p) -> SurfaceIntegral:
-    """The potential of a uniform double layer at ``p`` (3,): ∫ (x − p)·n / |x − p|³ dA, 4π
-    for a point inside the bounded material, 0 outside."""
+def double_layer(p):
+    """The field (x − p) / |x − p|³ whose flux through a closed surface is the solid angle it
+    subtends at ``p`` (3,): 4π for a point inside the bounded material, 0 outside."""
     p = np.asarray(p, dtype=float)
 
     def field(x):
         d = x - p
         return d / (np.einsum("ij,ij->i", d, d) ** 1.5)[:, None]
 
-    return q.flux(field)
+    return field
 
 
-__all__ = ["BoundaryQuadrature", "Rule", "SurfaceIntegral", "boundary_chunks", "boundary_quadrature_of", "solid_angle_sum",
-           "surface_integral"]
+def solid_angle_sum(q: BoundaryQuadrature, p) -> SurfaceIntegral:
+    """The potential of a uniform double layer at ``p`` on the rule ``q``: ∫ (x − p)·n / |x − p|³ dA."""
+    return q.flux(double_layer(p))
+
+
+__all__ = ["BoundaryQuadrature", "Rule", "SurfaceIntegral", "boundary_chunks", "boundary_quadrature_of", "double_layer",
+           "solid_angle_sum", "surface_integral"]

@@ -57,6 +57,7 @@ class DataEdit:
         self._fresh = fresh_ids(p21.raw, capacity)
         self._next = next(self._fresh)
         self.lines: list[str] = []
+        self.ids: list[int] = []  # of the added instances, in order
         self.drop: set[int] = set()
 
     def add(self, body: str) -> int:
@@ -65,6 +66,7 @@ class DataEdit:
             raise PropgeoError("more new instances than the edit was sized for")
         i, self._next = self._next, next(self._fresh, None)
         self.lines.append(f"#{i}={body};")
+        self.ids.append(i)
         return i
 
     def applied(self, text: str, comment: str, where: object) -> tuple[str, int]:
