@@ -37,10 +37,12 @@ def _number(kind: str):
             raise argparse.ArgumentTypeError(f"{text!r}: OCCT's adaptive eps must be in (0, 1e-3)")
         if kind == "angle" and not 0 < value <= 360:
             raise argparse.ArgumentTypeError(f"{text!r}: the angle must be in (0, 360] degrees")
+        if kind == "poisson" and not -1 < value < 0.5:
+            raise argparse.ArgumentTypeError(f"{text!r}: Poisson's ratio must be in (-1, 0.5)")
         return value
 
     parse.__name__ = {"positive": "positive number", "eps": "eps", "angle": "angle", "count": "positive integer",
-                      "megabytes": "megabytes", "finite": "number"}[kind]
+                      "megabytes": "megabytes", "finite": "number", "poisson": "Poisson's ratio"}[kind]
     return parse
 
 
@@ -112,6 +114,12 @@ SECTION_ROWS = (
     ("y_pc", "x-axis PNA at y ="), ("x_pc", "y-axis PNA at x ="), ("pna_11", "11 PNA offset (along 2)"),
     ("pna_22", "22 PNA offset (along 1)"),
 )
+TORSION_ROWS = (
+    ("j", "torsion constant j"), ("gamma", "warping constant gamma"),
+    ("x_se", "shear centre x_se (elastic)"), ("y_se", "shear centre y_se (elastic)"),
+    ("x_st", "shear centre x_st (Trefftz)"), ("y_st", "shear centre y_st (Trefftz)"),
+    ("a_sx", "shear area a_sx"), ("a_sy", "shear area a_sy"),
+)
 
 
 def _list_faces(args) -> int:
@@ -147,7 +155,7 @@ def _section_command(args) -> int:
 
     try:
         figure = load_figure(args.file, face=args.face, tol=args.tol, units=args.units)
-        props = section_properties(figure)
+        props = section_properties(figure, warping=not args.no_warping, nu=args.nu)
     except SectionError as exc:  # named with the file it is about
         text = str(exc)
         raise SectionError(text if str(args.file) in text else f"{args.file}: {text}") from None
@@ -173,6 +181,11 @@ def _section_command(args) -> int:
         print(f"  plane frame: origin ({o}), x ({ex}), y ({ey})")
     for key, label in SECTION_ROWS:
         print(f"  {label:28s} {getattr(props, key): .15g}   (± {props.errors[key]:.1e})")
+    if props.torsion is not None:
+        t = props.torsion
+        print(f"  torsion and shear (boundary elements, {t.unknowns} nodes, nu = {t.nu:g}; positions global):")
+        for key, label in TORSION_ROWS:
+            print(f"  {label:28s} {getattr(t, key): .15g}   (± {t.errors[key]:.1e})")
     if props.note:
         print(f"  note: {props.note}")
     if plot:
@@ -423,6 +436,10 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--units", choices=units, default=None, help="STEP: unit of the results (default: the file's)")
     sc.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     sc.add_argument("--plot", metavar="OUT.png", help="draw the section with its axes and fibres")
+    sc.add_argument("--nu", type=_number("poisson"), default=0.0,
+                    help="Poisson's ratio for the elastic shear centre and the shear areas (default 0)")
+    sc.add_argument("--no-warping", action="store_true",
+                    help="skip the torsion solve (j, gamma, shear centres, shear areas)")
     v = sub.add_parser("validate", help="validate STEP files and folders (or, with no PATH, the built-in suite) and write a report")
     v.add_argument("paths", nargs="*", metavar="PATH", help="STEP files or folders (searched recursively for *.step, *.stp)")
     v.add_argument("--report", "--out", dest="report", default="propgeo-report", metavar="DIR",

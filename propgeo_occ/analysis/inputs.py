@@ -50,16 +50,18 @@ def integrate(x, f, **options) -> IntegralResult:
     return IntegralResult(sum(p.value for p in parts), sum(p.error for p in parts))
 
 
-def section_properties(x) -> SectionProperties:
+def section_properties(x, *, warping: bool = True, nu: float = 0.0, rtol: float | None = None) -> SectionProperties:
     """Section properties of a :class:`Section`, a :class:`PlaneFigure`, or a planar face of CAD
-    code (a build123d Face or one-face Sketch, a cadquery Face, a ``TopoDS_Face``)."""
+    code (a build123d Face or one-face Sketch, a cadquery Face, a ``TopoDS_Face``); with
+    ``warping`` (default) also the torsion and shear properties (``j``, ``gamma``, ``x_se`` ...)
+    for Poisson's ratio ``nu``, see :func:`propgeo_occ.sections.properties.section_properties`."""
     from ..sections.properties import section_properties as _section
 
-    if isinstance(x, (Section, PlaneFigure)):
-        return _section(x)
-    from ..occ.shapes import figure_of
+    if not isinstance(x, (Section, PlaneFigure)):
+        from ..occ.shapes import figure_of
 
-    return _section(figure_of(x))
+        x = figure_of(x)
+    return _section(x, warping=warping, nu=nu, rtol=rtol)
 
 
 def _boundary_solids(x) -> list[Solid]:

@@ -35,6 +35,7 @@ from ..quadrature.rules import gauss_bernstein, gauss_legendre
 from ..settings import TOL
 from .figure import FigureLoop, PlaneFigure
 from .section import Section
+from .torsion import TorsionProperties
 
 EPS = np.finfo(float).eps
 
@@ -97,8 +98,19 @@ class SectionProperties:
     errors: MappingProxyType
     units: str | None = None
     note: str = ""
+    torsion: TorsionProperties | None = None  # j, gamma, shear centres, shear areas (warping=True)
 
     VALUE_NAMES: ClassVar[tuple[str, ...]] = ()  # filled below
+
+    def __getattr__(self, name: str):
+        """``j``, ``gamma``, ``x_se`` ... (sectionproperties' names) from the torsion solve."""
+        if name in TorsionProperties.NAMES:
+            t = object.__getattribute__(self, "torsion")
+            if t is None:
+                why = object.__getattribute__(self, "note") or "computed with warping=False"
+                raise AttributeError(f"{name}: no torsion properties ({why})")
+            return getattr(t, name)
+        raise AttributeError(name)
 
     def as_dict(self) -> dict:
         out: dict[str, object] = {f: getattr(self, f) for f in self.VALUE_NAMES}
@@ -111,6 +123,12 @@ class SectionProperties:
         out["max_relative_error"] = self.max_relative_error
         out["units"] = self.units
         out["note"] = self.note
+        if self.torsion is not None:
+            t = self.torsion
+            out.update({k: getattr(t, k) for k in t.NAMES})
+            out["errors"] = {**dict(self.errors), **dict(t.errors)}
+            out["nu"] = t.nu
+            out["warping_unknowns"] = t.unknowns
         return out
 
     def relative_errors(self) -> dict[str, float]:
@@ -308,13 +326,20 @@ def _plastic(groups, n_dir, area, lo_hi: tuple[float, float], rules):
 
 
 # --- the result ---------------------------------------------------------------------------------
-def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
+def section_properties(figure: PlaneFigure | Section, *, warping: bool = True, nu: float = 0.0,
+                       rtol: float | None = None) -> SectionProperties:
     """All section properties of a plane figure, each with an error estimate.
 
     Parameters
     ----------
     figure : a :class:`Section` (points and signed radii) or a :class:`PlaneFigure` (from a DXF
         drawing or a planar STEP face, see :func:`propgeo_occ.load_figure`)
+    warping : also solve Saint-Venant torsion and flexure by boundary elements on the exact
+        boundary (:mod:`.torsion`): ``j``, ``gamma``, ``x_se``, ``y_se``, ``x_st``, ``y_st``,
+        ``a_sx``, ``a_sy`` in ``.torsion`` and as attributes. A figure of several separate regions
+        gets none (with a note).
+    nu : Poisson's ratio for the elastic shear centre and the shear areas
+    rtol : relative accuracy the torsion solve aims at (default ``torsion.DEFAULT_RTOL``)
 
     Returns
     -------
@@ -331,11 +356,24 @@ def section_properties(figure: PlaneFigure | Section) -> SectionProperties:
         raise SectionError("the figure has no boundary loops")
     k = unit_scale_exponent(np.concatenate([c.ctrl for c in figure.curves]))
     if k == 0:
-        return _checked(_section_properties(figure))
-    scaled = PlaneFigure(tuple(FigureLoop(tuple(NurbsCurve(c.degree, c.knots, np.ldexp(c.ctrl, k), c.weights)
-                                                for c in loop.curves), loop.labels, loop.depth)
-                               for loop in figure.loops), figure.units, figure.source, figure.frame)
-    return _checked(_rescaled(_section_properties(scaled), -k))
+        geometric = _checked(_section_properties(figure))
+    else:
+        scaled = PlaneFigure(tuple(FigureLoop(tuple(NurbsCurve(c.degree, c.knots, np.ldexp(c.ctrl, k), c.weights)
+                                                    for c in loop.curves), loop.labels, loop.depth)
+                                   for loop in figure.loops), figure.units, figure.source, figure.frame)
+        geometric = _checked(_rescaled(_section_properties(scaled), -k))
+    if not warping:
+        return geometric
+    from .torsion import DEFAULT_RTOL, check_options, torsion_properties
+
+    rtol = DEFAULT_RTOL if rtol is None else rtol
+    check_options(nu, rtol)  # bad options are the caller's error; a figure BEM cannot take is a note
+    try:
+        t = torsion_properties(figure, nu=nu, rtol=rtol, geometry=geometric)
+    except SectionError as exc:
+        note = "; ".join(x for x in (geometric.note, f"no torsion properties: {exc}") if x)
+        return dataclasses.replace(geometric, note=note)
+    return dataclasses.replace(geometric, torsion=t)
 
 
 _DIMENSION = {"area": 2, "qx": 3, "qy": 3, "phi": 0} | {k: 4 for k in ("ixx_g", "iyy_g", "ixy_g", "ixx_c", "iyy_c", "ixy_c",
@@ -476,7 +514,7 @@ def _section_properties(figure: PlaneFigure) -> SectionProperties:
             key = "pna_11" if name == "s11" else "pna_22"
             props[key], err[key] = s, max(err["cx"], err["cy"]) + 8 * EPS * size
     return SectionProperties(
-        **{k: float(props[k]) for k in SectionProperties.VALUE_NAMES},
+        **{k: float(props[k]) for k in SectionProperties.VALUE_NAMES},  # type: ignore[arg-type]  # the float fields
         principal_axes_defined=bool(defined),
         extreme_fibres=MappingProxyType(fibres),
         errors=MappingProxyType({k: float(err[k]) for k in SectionProperties.VALUE_NAMES}),

@@ -74,3 +74,25 @@ def annulus(outer: float, inner: float, center=(0.0, 0.0)) -> Section:
     cx, cy = center
     pts = [[cx + outer, cy], [cx - outer, cy], [cx + inner, cy], [cx - inner, cy]]
     return Section.from_table(pts, [[1, 2, outer], [2, 1, outer], [3, 4, inner], [4, 3, inner]])
+
+
+def i_section(d: float, b: float, t_f: float, t_w: float, r: float, *, units: str | None = None) -> Section:
+    """A doubly symmetric I-section with root fillets (sectionproperties' ``i_section`` with exact
+    arcs), its bottom-left corner at the origin."""
+    x0, x1 = (b - t_w) / 2, (b + t_w) / 2
+    v = [[0, 0], [b, 0], [b, t_f], [x1, t_f], [x1, d - t_f], [b, d - t_f], [b, d], [0, d], [0, d - t_f],
+         [x0, d - t_f], [x0, t_f], [0, t_f]]
+    radii = [0, 0, 0, r, r, 0, 0, 0, 0, r, r, 0]
+    return filleted_polygons([v], [radii], units=units)
+
+
+def channel_section(d: float, b: float, t_f: float, t_w: float, r: float, *, units: str | None = None) -> Section:
+    """A channel with root fillets, web on the left (sectionproperties' ``channel_section``)."""
+    v = [[0, 0], [b, 0], [b, t_f], [t_w, t_f], [t_w, d - t_f], [b, d - t_f], [b, d], [0, d]]
+    return filleted_polygons([v], [[0, 0, 0, r, r, 0, 0, 0]], units=units)
+
+
+def angle_section(d: float, b: float, t: float, r_r: float, r_t: float, *, units: str | None = None) -> Section:
+    """An angle with root and toe fillets (sectionproperties' ``angle_section``)."""
+    v = [[0, 0], [b, 0], [b, t], [t, t], [t, d], [0, d]]
+    return filleted_polygons([v], [[0, 0, r_t, r_r, r_t, 0]], units=units)

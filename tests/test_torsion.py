@@ -1,0 +1,199 @@
+"""Torsion, warping and shear by isogeometric BEM (sections/bem.py, sections/torsion.py): closed
+forms, symmetry, identities, convergence at corners, sectionproperties, and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+from scipy.special import zeta
+
+import propgeo_occ as pg
+from propgeo_occ.errors import SectionError
+from propgeo_occ.sections import bem, shapes
+from propgeo_occ.sections.figure import PlaneFigure
+from propgeo_occ.sections.section import Section
+from propgeo_occ.sections.torsion import _omega_squared, torsion_properties
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "propgeo_occ.cli", *args], capture_output=True, text=True)
+
+
+def _rect(b: float, t: float) -> Section:
+    return Section.from_table([[0, 0], [b, 0], [b, t], [0, t]], [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 1, 0]])
+
+
+def _j_rectangle(b: float, t: float) -> float:
+    """Saint-Venant's series for a b × t rectangle (b ≥ t); the tail of Σ 1/n⁵ summed exactly."""
+    n = np.arange(1, 4001, 2.0)
+    s = float(np.sum((np.tanh(n * math.pi * b / (2 * t)) - 1) / n ** 5)) + (31 / 32) * float(zeta(5))
+    return b * t ** 3 * (1 / 3 - 64 / math.pi ** 5 * (t / b) * s)
+
+
+def test_gauss_log_rule_is_exact_for_log_times_polynomials():
+    x, w = bem.gauss_log(12)
+    for k in range(24):
+        assert abs(w @ x ** k - 1 / (k + 1) ** 2) <= 1e-15 * max(1, 1 / (k + 1) ** 2) * 4
+
+
+@pytest.mark.parametrize("ratio", [1, 2, 5, 10])
+def test_rectangle_torsion_constant_matches_saint_venant_series(ratio):
+    sp = pg.section_properties(_rect(float(ratio), 1.0))
+    exact = _j_rectangle(float(ratio), 1.0)
+    assert abs(sp.j - exact) <= 1e-10 * exact
+    assert abs(sp.j - exact) <= sp.torsion.errors["j"]  # the estimate covers the error
+    assert sp.torsion.errors["j"] <= 1e-9 * exact       # and is not vacuous
+    # two axes of symmetry: both shear centres at the centroid
+    for k, c in (("x_se", sp.cx), ("x_st", sp.cx), ("y_se", sp.cy), ("y_st", sp.cy)):
+        assert abs(getattr(sp, k) - c) <= 1e-10 * ratio
+    # ν = 0: the flexure functions are polynomials and the shear area is 5/6 of the area
+    assert sp.a_sx == pytest.approx(5 / 6 * sp.area, rel=1e-11)
+    assert sp.a_sy == pytest.approx(5 / 6 * sp.area, rel=1e-11)
+
+
+@pytest.mark.parametrize("outer, inner", [(1.0, None), (2.0, 1.0), (1.0, 0.9), (3.0, 0.2)])
+def test_circle_and_annulus(outer, inner):
+    sec = shapes.circle(outer, (0.3, -2.0)) if inner is None else shapes.annulus(outer, inner, (0.3, -2.0))
+    sp = pg.section_properties(sec)
+    exact = math.pi * (outer ** 4 - (inner or 0.0) ** 4) / 2
+    assert abs(sp.j - exact) <= 1e-12 * exact <= 1e-12 * exact + sp.torsion.errors["j"]
+    assert abs(sp.gamma) <= 1e-12 * exact * outer * outer  # ω = 0: no warping
+    for k, c in (("x_se", 0.3), ("x_st", 0.3), ("y_se", -2.0), ("y_st", -2.0)):
+        assert abs(getattr(sp, k) - c) <= 1e-12 * outer
+    if inner is None:  # ν = 0: 6/7 of the area (sectionproperties agrees, see below)
+        assert sp.a_sx == pytest.approx(6 / 7 * sp.area, rel=1e-12)
+
+
+def test_thin_tube_follows_bredt_without_a_special_case():
+    """A thin square tube: Bredt's J = 4 A_m² t / s to O(t/b), and the exact BEM value agrees
+    with sectionproperties."""
+    b, t = 100.0, 2.0
+    sec = shapes.filleted_polygons([shapes.rectangle(b, b), shapes.rectangle(b - 2 * t, b - 2 * t)])
+    sp = pg.section_properties(sec)
+    bm = b - t
+    bredt = 4 * (bm * bm) ** 2 * t / (4 * bm)
+    assert abs(sp.j - bredt) / bredt < 3 * t / b
+    assert sp.torsion.errors["j"] < 1e-6 * sp.j
+
+
+def test_omega_squared_identity_on_a_multiply_connected_figure():
+    """∫∫ ω² dA from the boundary (with unknown per-loop constants of the conjugate) against the
+    polynomial integral, for ω = x² − y² and x³ − 3xy² on an off-centre annulus."""
+    fig = PlaneFigure.from_section(shapes.annulus(2.0, 0.7, (0.4, 0.1)))
+    b = bem.boundary(bem.build_panels(fig, np.array([0.0, 0.0]), -1, rtol=1e-10, size=1.0), 12)
+    x, y = b.x[:, 0], b.x[:, 1]
+    cases = ((x * x - y * y, 2 * x * y, x ** 5 / 5 - 2 * x ** 3 * y * y / 3 + x * y ** 4),
+             (x ** 3 - 3 * x * y * y, 3 * x * x * y - y ** 3,
+              x ** 7 / 7 - 6 * x ** 5 * y * y / 5 + 9 * x ** 3 * y ** 4 / 3))
+    for omega, conj, antider in cases:
+        exact = float(np.sum(b.w * antider * b.n[:, 0]))  # ∫∫ f dA = ∮ F n_x ds, F_x = f
+        value = _omega_squared(b, omega, conj + 0.37 * (b.loop == 1) - 1.1 * (b.loop == 0))
+        assert value == pytest.approx(exact, rel=1e-12)
+
+
+def test_reentrant_corner_converges_with_grading():
+    """An L (one 270° corner, ω ~ r^(2/3)): the error falls as the grading deepens, and each
+    estimate covers the difference to the finest solve."""
+    sec = Section.from_table([[0, 0], [2, 0], [2, 0.4], [0.4, 0.4], [0.4, 1.5], [0, 1.5]],
+                             [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 5, 0], [5, 6, 0], [6, 1, 0]])
+    fig = PlaneFigure.from_section(sec)
+    best = torsion_properties(fig, rtol=1e-13)
+    errs = []
+    for rtol in (1e-4, 1e-7, 1e-10):
+        t = torsion_properties(fig, rtol=rtol)
+        err = abs(t.j - best.j)
+        errs.append(err)
+        assert err <= t.errors["j"] + best.errors["j"]
+    assert errs[0] > 30 * errs[1] > 0 and errs[1] > 30 * errs[2]
+    assert errs[2] <= 1e-10 * best.j
+
+
+def test_symmetric_sections_put_the_shear_centre_on_their_axes():
+    ipe = pg.section_properties(Section.from_json("examples/ipe200.json"))
+    for k in ("x_se", "y_se", "x_st", "y_st"):
+        assert abs(getattr(ipe, k)) <= 1e-10 * 200
+    ch = pg.section_properties(shapes.channel_section(250, 90, 15, 8, 12), nu=0.3)
+    assert abs(ch.y_se - 125.0) <= 1e-10 * 250 and abs(ch.y_st - 125.0) <= 1e-10 * 250
+    assert ch.x_se < 0 and ch.x_st < 0  # behind the web, away from the flanges
+    assert ch.x_se != ch.x_st  # ν = 0.3 moves the elastic centre off Trefftz's
+
+
+def test_elastic_and_trefftz_shear_centres_agree_at_zero_poisson_ratio():
+    sp = pg.section_properties(shapes.angle_section(150, 90, 12, 10, 5), nu=0.0)
+    assert sp.x_se == pytest.approx(sp.x_st, abs=1e-9 * 150)
+    assert sp.y_se == pytest.approx(sp.y_st, abs=1e-9 * 150)
+
+
+SP_CASES = {
+    "i_section": (dict(d=200, b=100, t_f=8.5, t_w=5.6, r=12), lambda: shapes.i_section(200, 100, 8.5, 5.6, 12)),
+    "channel_section": (dict(d=250, b=90, t_f=15, t_w=8, r=12), lambda: shapes.channel_section(250, 90, 15, 8, 12)),
+    "angle_section": (dict(d=150, b=90, t=12, r_r=10, r_t=5), lambda: shapes.angle_section(150, 90, 12, 10, 5)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SP_CASES))
+def test_sectionproperties_converges_towards_ours(name):
+    """sectionproperties (triangles, polygonal fillets) on a coarse and a fine mesh: its fine
+    answer is within its own discretisation error of ours, and closer than its coarse one."""
+    warnings.simplefilter("ignore")
+    from sectionproperties.analysis import Section as SpSection
+    from sectionproperties.pre import Material
+    import sectionproperties.pre.library as lib
+
+    kwargs, ours_of = SP_CASES[name]
+    ours = pg.section_properties(ours_of(), nu=0.3)
+    mat = Material("steel", elastic_modulus=1.0, poissons_ratio=0.3, yield_strength=1.0, density=1.0, color="w")
+    theirs = []
+    for mesh, n_r in ((8.0, 12), (2.0, 24)):
+        geom = getattr(lib, name)(**kwargs, n_r=n_r, material=mat)
+        geom.create_mesh(mesh_sizes=[mesh])
+        s = SpSection(geom)
+        s.calculate_geometric_properties()
+        s.calculate_warping_properties()
+        (xse, yse), (xst, yst) = s.get_sc(), s.get_sc_t()
+        asx, asy = s.get_eas()
+        theirs.append(dict(j=s.get_ej(), gamma=s.get_egamma(), x_se=xse, y_se=yse, x_st=xst, y_st=yst, a_sx=asx, a_sy=asy))
+    size = max(kwargs.get("d", 0), kwargs.get("b", 0))
+    for k, coarse in theirs[0].items():
+        fine, mine = theirs[1][k], getattr(ours, k)
+        scale = size if k[0] in "xy" else abs(mine)
+        assert abs(fine - mine) <= 2e-3 * scale, k
+        if abs(coarse - mine) > 1e-6 * scale:  # those it resolves at all
+            assert abs(fine - mine) < abs(coarse - mine), k
+        assert ours.torsion.errors[k] < 1e-6 * scale  # ours: far below theirs
+
+
+def test_cli_prints_torsion_with_estimates():
+    out = _run("section", "examples/ipe200.json")
+    assert out.returncode == 0
+    for label in ("torsion constant j", "warping constant gamma", "shear centre x_se", "shear area a_sx"):
+        line = next(l for l in out.stdout.splitlines() if label in l)
+        assert "(±" in line
+    j = pg.section_properties(Section.from_json("examples/ipe200.json")).j
+    data = json.loads(_run("section", "examples/ipe200.json", "--json", "--nu", "0.3").stdout)
+    assert data["j"] == pytest.approx(j, rel=1e-9) and data["nu"] == 0.3
+    names = {"j", "gamma", "x_se", "y_se", "x_st", "y_st", "a_sx", "a_sy"}
+    assert names <= set(data) and names <= set(data["errors"])
+    quiet = json.loads(_run("section", "examples/ipe200.json", "--json", "--no-warping").stdout)
+    assert "j" not in quiet
+    bad = _run("section", "examples/ipe200.json", "--nu", "0.7")
+    assert bad.returncode == 2 and "Poisson" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_separate_regions_have_no_torsion_and_say_why():
+    two = shapes.filleted_polygons([shapes.rectangle(1, 1), shapes.rectangle(1, 1, center=(3, 0))])
+    sp = pg.section_properties(two)
+    assert sp.torsion is None and "connected region" in sp.note
+    with pytest.raises(AttributeError, match="connected region"):
+        _ = sp.j
+    with pytest.raises(SectionError, match="connected region"):
+        torsion_properties(PlaneFigure.from_section(two))
+    with pytest.raises(SectionError, match="Poisson"):
+        pg.section_properties(_rect(1, 1), nu=0.5)
+    assert pg.section_properties(_rect(1, 1), warping=False).torsion is None
