@@ -49,6 +49,7 @@ from propgeo_occ.properties.compare import relative_differences  # noqa: E402
 from propgeo_occ.io import dumps, write_atomic  # noqa: E402
 from bench_reading import bench_part21, part21_lines, part21_table  # noqa: E402
 from bench_command import bench_cad, bench_command, command_lines, command_table  # noqa: E402
+from bench_torsion import bench_torsion, convergence_plot, torsion_lines, torsion_table  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
 MESH_DEFLECTIONS = (1e-2, 1e-3)  # times the box diagonal (a coarse and a fine mesh)
@@ -556,7 +557,7 @@ def markdown(rows, lines, seconds) -> str:
                 c += " (not watertight)"
             cells.append(c)
         out.append(f"| {r['group']} | {r['name']} | {r['faces']} | " + " | ".join(cells) + " |")
-    return "\n".join(out + part21_table(rows) + command_table(rows)) + "\n"
+    return "\n".join(out + part21_table(rows) + command_table(rows) + torsion_table(rows)) + "\n"
 
 
 def plots(rows, out: Path) -> None:
@@ -643,12 +644,12 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="smaller scaling series, no corpus")
     ap.add_argument("--only", default=None,
-                    help="comma-separated groups: suite,section,corpus,scaling,part21,command,cad")
+                    help="comma-separated groups: suite,section,torsion,corpus,scaling,part21,command,cad")
     ap.add_argument("--big-mb", type=float, default=200.0,
                     help="part21: size of the big file made from the corpus's largest (0: none)")
     ap.add_argument("--cases", default=None, help="suite: comma-separated case names only")
     args = ap.parse_args(argv)
-    groups = set((args.only or "suite,section,corpus,scaling,part21,command,cad").split(","))
+    groups = set((args.only or "suite,section,torsion,corpus,scaling,part21,command,cad").split(","))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -659,6 +660,11 @@ def main(argv=None) -> int:
     if "section" in groups:
         print("section:", flush=True)
         rows += bench_section(args.repeat)
+    if "torsion" in groups:
+        print("torsion:", flush=True)
+        rows += bench_torsion()
+        rows.append({"group": "torsion_convergence", "name": "J error vs unknowns",
+                     "points": convergence_plot(out / "torsion_convergence.png")})
     corpus = Path(args.corpus)
     if "corpus" in groups and not args.quick and corpus.is_dir():
         print(f"corpus ({corpus}):", flush=True)
@@ -677,7 +683,7 @@ def main(argv=None) -> int:
         rows += bench_scaling(args.repeat, args.quick)
         rows += bench_trim_scaling(args.repeat, args.quick)
     seconds = time.perf_counter() - t0
-    lines = summary(rows) + part21_lines(rows) + command_lines(rows)
+    lines = summary(rows) + part21_lines(rows) + command_lines(rows) + torsion_lines(rows)
     print("\n".join(lines))
     write_atomic(out / "bench.json", dumps({"seconds": seconds, "summary": lines, "rows": rows}))
     write_atomic(out / "bench.md", markdown(rows, lines, seconds))

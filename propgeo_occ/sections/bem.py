@@ -430,11 +430,18 @@ def boundary(panels: Panels, order: int) -> Boundary:
 
 
 def _kernels(x: np.ndarray, y: np.ndarray, ny: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """G(x, y) and ∂G/∂n_y for targets x (..., 2) against sources y, ny (..., 2)."""
-    d = y - x
-    r2 = (d * d).sum(-1)
+    """G(x, y) and ∂G/∂n_y for targets x (..., 2) against sources y, ny (..., 2), broadcast."""
+    dx = y[..., 0] - x[..., 0]
+    dy = y[..., 1] - x[..., 1]
+    r2 = dx * dx + dy * dy
+    dot = dx * ny[..., 0]
+    dot += dy * ny[..., 1]
     with np.errstate(divide="ignore", invalid="ignore"):  # the diagonal (r = 0) is replaced by the caller
-        return -0.5 * INV_2PI * np.log(r2), -INV_2PI * (d * ny).sum(-1) / r2
+        k = dot / r2
+        k *= -INV_2PI
+        g = np.log(r2)
+        g *= -0.5 * INV_2PI
+    return g, k
 
 
 def operators(b: Boundary, data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
