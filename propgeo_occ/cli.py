@@ -252,7 +252,7 @@ def _validate_command(args) -> int:
         return _batch_command(args)
     suite = validate_builtin(None if args.no_report else Path(args.report), _batch_settings(args), tolerance=args.tolerance)
     if args.json:
-        print(dumps(suite.rows))
+        print(dumps(suite.rows + list(suite.sections)))
         return EXIT_OK if suite.ok else EXIT_FAIL
     cols = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
     print("worst relative error against the closed form, per engine (RIM: ours on the native NURBS solid; OCCT def/ad: "
@@ -266,10 +266,20 @@ def _validate_command(args) -> int:
         w = [max(r["errors"][k].values()) for k in cols]
         print(f"{r['name']:15s} {r['faces']:5d} {w[0]:8.1e} {w[1]:8.1e} {w[2]:8.1e} {w[3]:9.1e} {w[4]:8.1e} "
               f"{max(r['twin_agreement'].values()):8.1e}  {r['verdict']}")
+    print("plane sections, torsion and shear by boundary elements (worst relative error against the closed form):")
+    for r in suite.sections:
+        if "quantities" not in r:
+            print(f"  {r['name']:22s} error: {r.get('error', '')}")
+            continue
+        worst = max(r["quantities"].items(), key=lambda kv: kv[1]["relative_error"])
+        print(f"  {r['name']:22s} {worst[1]['relative_error']:8.1e} ({worst[0]})  {r['verdict']}")
     if suite.report_dir is not None:
         print(f"report: {suite.report_dir / 'report.html'} (and report.md, report.json, batch.*, step/)")
     print(f"{suite.passed} of {len(suite.rows)} cases pass: RIM within {args.tolerance:.0e} of the closed form with an "
           "estimate that holds, twins agree")
+    print(f"{suite.sections_passed} of {len(suite.sections)} sections pass: torsion and shear within "
+          f"{suite.sections[0]['tolerance'] if suite.sections and 'tolerance' in suite.sections[0] else 1e-10:.0e} "
+          "of the closed form with an estimate that holds")
     return EXIT_OK if suite.ok else EXIT_FAIL
 
 

@@ -197,3 +197,16 @@ def test_separate_regions_have_no_torsion_and_say_why():
     with pytest.raises(SectionError, match="Poisson"):
         pg.section_properties(_rect(1, 1), nu=0.5)
     assert pg.section_properties(_rect(1, 1), warping=False).torsion is None
+
+
+def test_builtin_section_suite_passes_and_catches_a_wrong_answer():
+    from dataclasses import replace
+
+    from propgeo_occ.suite.sections import run_section_case, section_cases, sections_markdown
+
+    cases = {c.name: c for c in section_cases()}
+    rows = [run_section_case(cases[n]) for n in ("circle", "rectangle_5", "channel_shear_centre")]
+    assert all(r["verdict"] == "pass" for r in rows)
+    assert "rectangle_5" in "\n".join(sections_markdown(rows))
+    wrong = replace(cases["rectangle_5"], exact=lambda: {"j": cases["rectangle_5"].exact()["j"] * (1 + 1e-9)})
+    assert run_section_case(wrong)["verdict"] == "differs"

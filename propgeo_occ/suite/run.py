@@ -132,9 +132,11 @@ def run_suite(
     cases: list[Case] | None = None,
     export_step: bool = True,
     progress: bool = False,
+    sections: list[dict] | None = None,
 ) -> list[dict]:
     """Run every case; write ``report.md``, ``report.json`` and ``step/`` into ``report_dir``.
-    ``progress``: cases done, the one running and an ETA on stderr when it is a terminal."""
+    ``progress``: cases done, the one running and an ETA on stderr when it is a terminal;
+    ``sections``: the plane-section rows (:func:`.sections.run_section_suite`) for the report."""
     from ..progress import Progress
 
     step_dir = Path(report_dir) / "step" if report_dir is not None and export_step else None
@@ -151,8 +153,11 @@ def run_suite(
             "versions": versions(), "eps": eps, "tolerance": tolerance, "twin_tolerance": TOL.twins,
             "engines": ENGINES,
         }
-        write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows})
-        write_atomic(Path(report_dir) / "report.md", markdown_report(rows, header))
+        from .sections import sections_markdown
+
+        write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows, "sections": sections or []})
+        md = markdown_report(rows, header)
+        write_atomic(Path(report_dir) / "report.md", md + ("\n" + "\n".join(sections_markdown(sections)) if sections else ""))
     return rows
 
 
@@ -165,14 +170,19 @@ class SuiteRun:
     tolerance: float
     report_dir: Path | None = None
     batch: object | None = None
+    sections: tuple[dict, ...] = ()
 
     @property
     def passed(self) -> int:
         return sum(r["verdict"] == Verdict.PASS for r in self.rows)
 
     @property
+    def sections_passed(self) -> int:
+        return sum(r["verdict"] == Verdict.PASS for r in self.sections)
+
+    @property
     def ok(self) -> bool:
-        return self.passed == len(self.rows)
+        return self.passed == len(self.rows) and self.sections_passed == len(self.sections)
 
 
 def validate_builtin(report_dir: Path | None, run=None, *, tolerance: float = TOL.suite) -> SuiteRun:
@@ -193,11 +203,14 @@ def validate_builtin(report_dir: Path | None, run=None, *, tolerance: float = TO
     from ..settings import BatchSettings
     from .report import suite_table
 
+    from .sections import run_section_suite
+
     run = run or BatchSettings()
-    rows = run_suite(report_dir, eps=run.eps, tolerance=tolerance, progress=run.progress)
+    sections = run_section_suite()
+    rows = run_suite(report_dir, eps=run.eps, tolerance=tolerance, progress=run.progress, sections=sections)
     batch = None
     if report_dir is not None:  # progress only where it is wanted (a terminal): the suite prints its table
         batch = run_batch([Path(report_dir) / "step"],
                           replace(run, progress=run.progress and progress_wanted(), force=False, scheduler=None, units=None),
                           report_dir=report_dir, preface=suite_table(rows), batch_name="batch")
-    return SuiteRun(rows, tolerance, Path(report_dir) if report_dir is not None else None, batch)
+    return SuiteRun(rows, tolerance, Path(report_dir) if report_dir is not None else None, batch, tuple(sections))
