@@ -210,3 +210,33 @@ def test_builtin_section_suite_passes_and_catches_a_wrong_answer():
     assert "rectangle_5" in "\n".join(sections_markdown(rows))
     wrong = replace(cases["rectangle_5"], exact=lambda: {"j": cases["rectangle_5"].exact()["j"] * (1 + 1e-9)})
     assert run_section_case(wrong)["verdict"] == "differs"
+
+
+def test_ellipse_closed_forms_and_the_warping_function_inside():
+    """An ellipse (smooth, no corners): J = πa³b³/(a² + b²) and ω = −k x y exactly, so
+    Γ = k² ∫∫ x²y² dA = k² π a³ b³ / 24, with k = (a² − b²)/(a² + b²)."""
+    from propgeo_occ.sections.torsion import warping_function
+
+    a, b = 3.0, 1.0
+    fig = shapes.ellipse(a, b, (2.0, 1.0))
+    sp = pg.section_properties(fig)
+    k = (a * a - b * b) / (a * a + b * b)
+    assert sp.j == pytest.approx(math.pi * a ** 3 * b ** 3 / (a * a + b * b), rel=1e-13)
+    assert sp.gamma == pytest.approx(k * k * math.pi * a ** 3 * b ** 3 / 24, rel=1e-12)
+    assert abs(sp.x_se - 2.0) < 1e-12 and abs(sp.y_se - 1.0) < 1e-12
+    pts = np.array([[2.5, 1.3], [0.8, 1.5], [4.0, 0.8], [2.0, 1.0]])
+    w = warping_function(fig, pts, geometry=sp)
+    assert w == pytest.approx(-k * (pts[:, 0] - 2.0) * (pts[:, 1] - 1.0), abs=1e-9)
+
+
+def test_plot_draws_the_warping_function_and_the_shear_centre(tmp_path):
+    from propgeo_occ.sections.plot import plot_section
+
+    sec = shapes.channel_section(250, 90, 15, 8, 12)
+    sp = pg.section_properties(sec)
+    out = plot_section(PlaneFigure.from_section(sec), sp, tmp_path / "c.png")
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(out)
+    assert img.shape[:2] == (600, 800)
+    assert img[..., :3].std(axis=(0, 1)).max() > 0.05  # a colour map, not one flat fill

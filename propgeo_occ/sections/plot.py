@@ -18,8 +18,29 @@ PLOT_SIZE_IN = (8.0, 6.0)
 PLOT_DPI = 100
 
 
+WARPING_GRID = 100  # points across the larger side for the warping colour map
+
+
+def _warping_map(ax, figure: PlaneFigure, props: SectionProperties, lo, hi, fig, region) -> None:
+    from .torsion import warping_function  # noqa: PLC0415
+
+    span = hi - lo
+    nx, ny = (np.maximum(8, np.round(WARPING_GRID * span / span.max()))).astype(int)
+    gx, gy = np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
+    xx, yy = np.meshgrid(gx, gy)
+    pts = np.column_stack([xx.ravel(), yy.ravel()])
+    inside = region.contains_points(pts)
+    w = np.full(len(pts), np.nan)
+    w[inside] = warping_function(figure, pts[inside], geometry=props)
+    w = w.reshape(xx.shape)
+    im = ax.imshow(w, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), cmap="coolwarm", interpolation="bilinear")
+    fig.colorbar(im, ax=ax, shrink=0.8, label="warping function ω (about the centroid)")
+
+
 def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path, *, title: str = "") -> Path:
-    """Write the picture to ``out`` (PNG, 800 × 600 px) atomically; returns the path."""
+    """Write the picture to ``out`` (PNG, 800 × 600 px) atomically; returns the path. With the
+    torsion properties, the warping function is drawn as a colour map and the shear centre
+    marked."""
     import matplotlib  # noqa: PLC0415  (plotting is optional at import time)
 
     matplotlib.use("Agg", force=False)
@@ -35,10 +56,14 @@ def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path,
         codes.extend([MPath.MOVETO] + [MPath.LINETO] * (len(poly) - 1) + [MPath.CLOSEPOLY])
     fig, ax = plt.subplots(figsize=PLOT_SIZE_IN, dpi=PLOT_DPI)
     try:
-        ax.add_patch(PathPatch(MPath(verts, codes), facecolor="#9ecae1", edgecolor="#08519c", lw=1.2))
         allpts = np.concatenate(polys)
         lo, hi = allpts.min(0), allpts.max(0)
         size = float(np.max(hi - lo))
+        if props.torsion is not None:  # the warping function as a colour map under the outline
+            _warping_map(ax, figure, props, lo, hi, fig, MPath(verts, codes))
+            ax.plot([props.x_se], [props.y_se], "x", ms=10, mew=2, color="#d94801", label="shear centre")
+        ax.add_patch(PathPatch(MPath(verts, codes), facecolor="none" if props.torsion is not None else "#9ecae1",
+                               edgecolor="#08519c", lw=1.2))
         c = np.array([props.cx, props.cy])
         reach = 0.6 * size
         ph = math.radians(props.phi)
@@ -70,6 +95,9 @@ def plot_section(figure: PlaneFigure, props: SectionProperties, out: str | Path,
         ax.plot([props.cx], [props.cy], "+", ms=14, mew=2, color="black", label="centroid")
         ax.set_aspect("equal")
         pad = 0.08 * size
+        if props.torsion is not None:  # the shear centre may lie outside the figure (a channel)
+            sc = np.array([props.x_se, props.y_se])
+            lo, hi = np.minimum(lo, sc), np.maximum(hi, sc)
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
         unit = f" [{props.units}]" if props.units else ""

@@ -69,6 +69,20 @@ def circle(radius: float, center=(0.0, 0.0), *, units: str | None = None) -> Sec
     return Section.from_table([[cx + radius, cy], [cx - radius, cy]], [[1, 2, radius], [2, 1, radius]], units=units)
 
 
+def ellipse(a: float, b: float, center=(0.0, 0.0)):
+    """An ellipse with semi-axes a (along x) and b, exactly (a circle's rational arcs scaled:
+    NURBS are affine invariant). A :class:`~.figure.PlaneFigure`, since sections hold circular
+    arcs only."""
+    from ..nurbs import NurbsCurve
+    from .figure import FigureLoop, PlaneFigure
+
+    base = PlaneFigure.from_section(circle(1.0))
+    scale, shift = np.array([a, b], float), np.asarray(center, float)
+    return PlaneFigure(tuple(FigureLoop(tuple(NurbsCurve(c.degree, c.knots, c.ctrl * scale + shift, c.weights)
+                                              for c in lp.curves), lp.labels, lp.depth) for lp in base.loops),
+                       source=f"ellipse {a:g} x {b:g}")
+
+
 def annulus(outer: float, inner: float, center=(0.0, 0.0)) -> Section:
     """A ring: outer circle and a circular hole."""
     cx, cy = center

@@ -285,3 +285,50 @@ def _winding(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     turn = np.diff(np.concatenate([ang, ang[:, :1]], axis=1), axis=1)
     turn = (turn + np.pi) % (2 * np.pi) - np.pi
     return turn.sum(axis=1) / (2 * math.pi)
+
+
+PLOT_SUBPANELS = 2  # a plot's interior values use each panel split into 2^2 (density interpolated)
+
+
+def warping_function(figure: PlaneFigure, points: np.ndarray, *, geometry=None, rtol: float = 1e-8) -> np.ndarray:
+    """The warping function ω about the centroid (mean over the area removed) at ``points``
+    (n, 2) inside the figure, by the representation formula ``ω(x) = ∫ G ∂ω/∂n ds − ∫ ω ∂G/∂n ds``
+    on the boundary solution. For pictures: accurate to the solve's tolerance except within a
+    sub-panel's length of the boundary, where values are held to the boundary's range (ω is
+    harmonic: its extremes are on the boundary). Points outside the figure get meaningless
+    values; mask them."""
+    from .bem import _kernels, _subdivided_rule, evaluate
+
+    if geometry is None:
+        from .properties import section_properties
+        geometry = section_properties(figure, warping=False)
+    g = geometry
+    ctrl = np.concatenate([c.ctrl for c in figure.curves])
+    e = -int(math.floor(math.log2(float(np.max(np.ptp(ctrl, axis=0))))))
+    origin = np.array([g.cx, g.cy])
+    b = boundary(build_panels(figure, origin, e, rtol=rtol, size=1.0), ORDER)
+    x, y = b.x[:, 0], b.x[:, 1]
+    q = y * b.n[:, 0] - x * b.n[:, 1]
+    D, single = operators(b, q[:, None])
+    D += np.outer(np.ones(b.size), b.w / b.w.sum())
+    D[np.diag_indices(b.size)] += 0.5
+    omega = np.linalg.solve(D, single)[:, 0]
+    i_w = float(np.sum(b.w * (omega * (x * b.n[:, 0] + y * b.n[:, 1]) / 2 - (x * x + y * y) / 4 * q)))
+    area = math.ldexp(g.area, 2 * e)
+    # the boundary on sub-panels, the density interpolated
+    p = b.order
+    u, w, interp = _subdivided_rule(p, PLOT_SUBPANELS)
+    ys, dys, _ = evaluate(b.panels.pw, u)
+    sp_ = np.hypot(dys[..., 0], dys[..., 1])
+    ny = np.stack([dys[..., 1], -dys[..., 0]], axis=-1) / sp_[..., None]
+    ws = (w * sp_).ravel()
+    om = np.einsum("gj,mj->mg", interp, omega.reshape(-1, p)).ravel()
+    qs = (ys[..., 1] * ny[..., 0] - ys[..., 0] * ny[..., 1]).ravel()
+    ys, ny = ys.reshape(-1, 2), ny.reshape(-1, 2)
+    pts = np.ldexp(np.asarray(points, float) - origin, e)
+    out = np.empty(len(pts))
+    for s0 in range(0, len(pts), 256):  # chunks of target points
+        gk, kk = _kernels(pts[s0:s0 + 256, None], ys[None], ny[None])
+        out[s0:s0 + 256] = gk @ (ws * qs) - kk @ (ws * om)
+    out = np.clip(out, omega.min(), omega.max())
+    return np.ldexp(out - i_w / area, -2 * e)

@@ -13,7 +13,8 @@ from ..analysis.reports import Verdict
 from ..errors import PropgeoError
 from ..sections import Section
 from ..sections.properties import section_properties
-from ..sections.shapes import annulus, channel_section, circle, i_section
+from ..sections.figure import PlaneFigure
+from ..sections.shapes import annulus, channel_section, circle, ellipse, i_section
 
 TORSION_TOLERANCE = 1e-10  # relative (positions: to the section's size)
 
@@ -36,7 +37,7 @@ def _rectangle(b: float, t: float) -> Section:
 class SectionCase:
     name: str
     description: str
-    section: Callable[[], Section]
+    section: Callable[[], Section | PlaneFigure]
     exact: Callable[[], dict[str, float]]  # quantity -> closed form
     size: float
 
@@ -50,6 +51,11 @@ def section_cases() -> list[SectionCase]:
                     lambda: annulus(3.0, 2.5),
                     lambda: {"j": math.pi * (81 - 2.5 ** 4) / 2, "gamma": 0.0, "x_se": 0.0, "y_se": 0.0}, 6.0),
     ]
+    k = (9.0 - 1.0) / (9.0 + 1.0)
+    cases.append(SectionCase(
+        "ellipse", "ellipse 3 × 1 at (2, 1): J = πa³b³/(a² + b²), ω = −kxy so Γ = k²πa³b³/24, k = (a² − b²)/(a² + b²)",
+        lambda: ellipse(3.0, 1.0, (2.0, 1.0)),
+        lambda: {"j": math.pi * 27 / 10, "gamma": k * k * math.pi * 27 / 24, "x_se": 2.0, "y_se": 1.0}, 6.0))
     for ratio in (1, 2, 5, 10):
         cases.append(SectionCase(
             f"rectangle_{ratio}", f"{ratio} × 1 rectangle: Saint-Venant's series, 5/6 shear area (ν = 0)",
