@@ -45,7 +45,7 @@ MAX_UNKNOWNS = 9000  # nodes of one solve (its dense matrix: 650 MB)
 MIN_ORDER = 8        # the fewest nodes a panel carries (the check solve's)
 GRADING = 0.25  # each graded panel is this fraction of the next (hp meshes: 0.15-0.25 is best)
 BALANCE = 4.0   # neighbouring panels differ in length by at most this factor
-SMOOTH_JOINT_EXPONENT = 5.0  # a joint where only the curvature jumps: graded as if the error fell like h^5
+SMOOTH_JOINT_EXPONENT = 8.0  # a joint where only the curvature jumps: graded as if the error fell like h^8
 
 
 # --- rules on [0, 1] ------------------------------------------------------------------------------
@@ -452,17 +452,9 @@ def operators(b: Boundary, data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if N > MAX_UNKNOWNS:
         raise SectionError(f"the boundary needs {N} boundary-element nodes, more than the {MAX_UNKNOWNS} "
                            "this solver holds in memory")
-    D = np.empty((N, N))
-    single = np.empty((N, data.shape[1]))
-    wdata = b.w[:, None] * data
-    for r0 in range(0, N, 1024):  # row chunks bound the memory of the temporaries
-        r1 = min(N, r0 + 1024)
-        g, k = _kernels(b.x[r0:r1, None], b.x[None], b.n[None])
-        rows = np.arange(r0, r1)
-        g[rows - r0, rows] = 0.0
-        k[rows - r0, rows] = -0.5 * INV_2PI * b.kappa[rows]
-        single[r0:r1] = g @ wdata
-        D[r0:r1] = k * b.w
+    wdata = np.ascontiguousarray(b.w[:, None] * data)
+    D, single = _far_numpy(b, wdata)  # (a numba form of it: 1.9 s against 2.1 s on the C-beam's first call in a
+    # process, warm cache; 3 s cold: not worth its load)
     M = pan.count
     blocks = lambda i: (i[:, None] * p + np.arange(p))  # noqa: E731  node indices of panels i
     xb = b.x.reshape(M, p, 2)
@@ -490,6 +482,23 @@ def operators(b: Boundary, data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for m in np.unique(levels):
         sel = levels == m
         replace(tp[sel], sq[sel], *_subdivided_blocks(b, tp[sel], sq[sel], int(m)))
+    return D, single
+
+
+def _far_numpy(b: Boundary, wdata: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair by the panels' Gauss rules: D (N, N) and the single layer of ``wdata`` (the
+    data times the weights) at the nodes, the diagonal by its limits (D: −κ/4π; S: left out)."""
+    N = b.size
+    D = np.empty((N, N))
+    single = np.empty((N, wdata.shape[1]))
+    for r0 in range(0, N, 1024):  # row chunks bound the memory of the temporaries
+        r1 = min(N, r0 + 1024)
+        g, k = _kernels(b.x[r0:r1, None], b.x[None], b.n[None])
+        rows = np.arange(r0, r1)
+        g[rows - r0, rows] = 0.0
+        k[rows - r0, rows] = -0.5 * INV_2PI * b.kappa[rows]
+        single[r0:r1] = g @ wdata
+        D[r0:r1] = k * b.w
     return D, single
 
 
