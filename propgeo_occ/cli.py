@@ -169,6 +169,7 @@ def _section_command(args) -> int:
         d["source"] = figure.source
         if figure.frame is not None:
             d["frame"] = {k: list(map(float, v)) for k, v in zip(("origin", "x_axis", "y_axis"), figure.frame)}
+            d["in_part"] = {k: v.tolist() for k, v in _in_part(figure, props).items()}
         if plot:
             d["plot"] = str(plot)
         print(dumps(d))
@@ -178,12 +179,15 @@ def _section_command(args) -> int:
     print(f"{figure.source}: {len(figure.loops)} loop(s), {holes} hole(s){unit}")
     if figure.frame is not None:
         o, ex, ey = (", ".join(f"{x:.6g}" for x in v) for v in figure.frame)
-        print(f"  plane frame: origin ({o}), x ({ex}), y ({ey})")
+        print(f"  plane frame (the coordinates below are in it): origin ({o}), x ({ex}), y ({ey})")
+        for name, v in _in_part(figure, props).items():
+            print(f"  {name.replace('_', ' ') + ' in the part':28s} ({', '.join(f'{x:.15g}' for x in v)})")
     for key, label in SECTION_ROWS:
         print(f"  {label:28s} {getattr(props, key): .15g}   (± {props.errors[key]:.1e})")
     if props.torsion is not None:
         t = props.torsion
-        print(f"  torsion and shear (boundary elements, {t.unknowns} nodes, nu = {t.nu:g}; positions global):")
+        frame = "the plane frame" if figure.frame is not None else "the figure's axes"
+        print(f"  torsion and shear (boundary elements, {t.unknowns} nodes, nu = {t.nu:g}; positions in {frame}):")
         for key, label in TORSION_ROWS:
             print(f"  {label:28s} {getattr(t, key): .15g}   (± {t.errors[key]:.1e})")
     if props.note:
@@ -191,6 +195,21 @@ def _section_command(args) -> int:
     if plot:
         print(f"  plot: {plot}")
     return EXIT_OK
+
+
+def _in_part(figure, props) -> dict:
+    """A planar STEP face's centroid, principal axes and shear centre in the part's 3D frame."""
+    import math
+
+    import numpy as np
+
+    ph = math.radians(props.phi)
+    out = {"centroid": figure.in_part(point=(props.cx, props.cy)),
+           "axis_1": figure.in_part(direction=(math.cos(ph), math.sin(ph))),
+           "axis_2": figure.in_part(direction=(-math.sin(ph), math.cos(ph)))}
+    if props.torsion is not None:
+        out["shear_centre"] = figure.in_part(point=(props.x_se, props.y_se))
+    return {k: np.asarray(v, float) for k, v in out.items()}
 
 
 def _batch_settings(args):
@@ -405,7 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
                 epilog="Exit codes: 0 done (validate: every file and case passes); 1 validate: something differs or "
                        "failed; 2 bad input (one line on stderr names it); 3 internal error.")
     p.add_argument("--version", action="version", version=f"propgeo {__version__}")
-    p.add_argument("--debug", action="store_true", help="show a traceback on internal errors")
+    p.add_argument("--debug", action="store_true", help="show a traceback on internal errors, and OCCT's console messages")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     units = ["mm", "cm", "m", "in"]
 
@@ -635,6 +654,8 @@ def main(argv: list[str] | None = None) -> int:
     word. Called with ``argv`` (tests, scripts), it runs in the caller's process."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.debug:  # OCCT's own console text too (occ/step_io.quiet_occt keeps it off otherwise)
+        os.environ["PROPGEO_DEBUG"] = "1"
     if argv is None and args.command in IN_PROCESS and hasattr(os, "fork") and not os.environ.get("PROPGEO_NO_FORK"):
         return _in_child(args)
     return _run(args)

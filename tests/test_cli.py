@@ -108,3 +108,30 @@ def test_extrude_writes_step(tmp_path):
     assert json.loads(res.stdout)["volume"] == pytest.approx(102.5106186954104, rel=1e-13)
     text = out.read_text()
     assert "geometric validation property" in text and "CONVERSION_BASED_UNIT('INCH'" in text
+
+
+def test_occt_console_is_kept_off_the_terminal_and_shown_with_debug(tmp_path, capfd, monkeypatch):
+    """OCCT's own console text (the STEP parser's coloured '**** ERR StepFile' lines) is
+    captured, its reason read back for our one line, and shown only with --debug."""
+    import os
+
+    from propgeo_occ.occ.step_io import quiet_occt
+
+    monkeypatch.delenv("PROPGEO_DEBUG", raising=False)
+    with quiet_occt() as console:
+        os.write(1, b"\x1b[31;1m**** ERR StepFile : Undefined Parsing: Line 7: Incorrect syntax ****\x1b[0m\n")
+        os.write(2, b"more on stderr\n")
+    out = capfd.readouterr()
+    assert "StepFile" not in out.out + out.err
+    assert console.reason() == "Undefined Parsing: Line 7: Incorrect syntax"
+    monkeypatch.setenv("PROPGEO_DEBUG", "1")
+    with quiet_occt():
+        os.write(1, b"**** ERR StepFile : x ****\n")
+    assert "OCCT said" in capfd.readouterr().err
+    # a syntax error: one line naming the entity, no OCCT text, no colour codes
+    bad = tmp_path / "bad.step"
+    bad.write_text("ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('x'),'2;1');\nENDSEC;\nDATA;\n"
+                   "#1=CARTESIAN_POINT('',(0.,0.,0.);\n#2=FOO(#1);\nENDSEC;\nEND-ISO-10303-21;\n")
+    r = _run("props", str(bad))
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and "#1" in r.stderr and "\x1b" not in r.stderr and "****" not in r.stderr

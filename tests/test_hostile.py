@@ -392,13 +392,14 @@ def test_the_area_estimate_holds_on_a_polygon_of_fifty_thousand_segments():
 
 
 def test_a_syntax_error_in_the_data_section_is_refused(tmp_path):
-    """A ';' inside an instance cuts it: what follows is no instance. OCCT's parser recovers
-    and reads on; we refuse the file, naming where (a number printed is a number computed)."""
+    """A ';' inside an instance cuts it, with its parameter list still open. OCCT's parser
+    recovers and reads on; we refuse the file, naming where (a number printed is a number
+    computed)."""
     text = BOX.read_text(encoding="latin-1")
     i = text.index("CARTESIAN_POINT(")
     bad = tmp_path / "syntax.step"
     bad.write_text(text[:i] + "CARTESIAN_POINT((( ,,;" + text[i + 16:], encoding="latin-1")
-    _one_line(_cli("props", bad), "syntax.step", "not an entity instance after entity #")
+    _one_line(_cli("props", bad), "syntax.step", "ends with a parameter list still open")
 
 
 def test_the_validate_summary_names_the_files_behind_each_failing_verdict(tmp_path, capsys):

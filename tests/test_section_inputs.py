@@ -180,7 +180,7 @@ def test_step_face_of_the_twin_is_the_c_beam_section(capsys):
     from pathlib import Path
 
     path = Path(__file__).parent.parent / "reference" / "c_beam_twin.step"
-    ref = section_properties(c_beam_section())
+    ref = section_properties(c_beam_section(), warping=False)
     found = []
     for n in range(1, 60):
         try:
@@ -190,7 +190,7 @@ def test_step_face_of_the_twin_is_the_c_beam_section(capsys):
                 break
             assert "not planar" in str(exc)
             continue
-        p = section_properties(fig)
+        p = section_properties(fig, warping=False)
         if abs(p.area - ref.area) < 1e-9 * ref.area:
             # the cap's plane frame is OCCT's, not the section's: compare what is frame-free
             for k in ("area", "perimeter", "ip_c", "i11_c", "i22_c", "s11", "s22", "r11_c", "r22_c"):
@@ -203,6 +203,13 @@ def test_step_face_of_the_twin_is_the_c_beam_section(capsys):
     assert main(["section", str(path), "--face", str(found[0]), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["area"] == pytest.approx(ref.area, rel=1e-13) and "frame" in out
+    # the principal axis is an axis: phi in (−90°, 90°], the same as the section's whatever the
+    # plane frame; the part's frame gives the section's own centroid and shear centre
+    assert -90 < out["phi"] <= 90 and out["phi"] == pytest.approx(ref.phi, abs=1e-9)
+    assert out["in_part"]["centroid"][:2] == pytest.approx([ref.cx, ref.cy], abs=1e-13)
+    twin = section_properties(c_beam_section())
+    assert out["j"] == pytest.approx(twin.j, rel=1e-9)  # frame-free
+    assert out["in_part"]["shear_centre"][:2] == pytest.approx([twin.x_se, twin.y_se], abs=1e-9)
 
 
 def test_non_planar_face_and_missing_face_number(capsys):
@@ -236,13 +243,19 @@ def test_plot_is_written_and_shows_the_section(tmp_path):
     out = tmp_path / "c.png"
     path = tmp_path / "c.json"
     path.write_text(json.dumps(c_beam_section().to_dict()))
-    assert main(["section", str(path), "--plot", str(out)]) == 0
+    assert main(["section", str(path), "--plot", str(out), "--no-warping"]) == 0
     img = np.asarray(Image.open(out).convert("RGB")).astype(float)
     assert img.shape == (int(PLOT_SIZE_IN[1] * PLOT_DPI), int(PLOT_SIZE_IN[0] * PLOT_DPI), 3)
     assert img.std() > 10  # not blank
     fill = np.all(np.abs(img - [0x9e, 0xca, 0xe1]) < 8, axis=2).mean()
     assert 0.05 < fill < 0.6  # the filled section covers part of the picture
     assert not list(tmp_path.glob(".*.tmp"))  # written atomically
+    # with the torsion solve: the warping function as a colour map in place of the fill
+    assert main(["section", str(path), "--plot", str(out)]) == 0
+    img = np.asarray(Image.open(out).convert("RGB")).astype(float)
+    colour = (img.max(axis=2) - img.min(axis=2)) > 40  # saturated pixels: the map (and its bar)
+    assert 0.05 < colour.mean() < 0.6
+    assert np.all(np.abs(img - [0x9e, 0xca, 0xe1]) < 8, axis=2).mean() < 0.01
 
 
 def test_cli_section_subprocess_table():

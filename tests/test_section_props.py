@@ -97,7 +97,7 @@ def _scale(name, exact, props):
 def test_every_property_matches_the_closed_form(name):
     section = SECTIONS[name]()
     exact = exact_properties(section)
-    props = section_properties(section)
+    props = section_properties(section, warping=False)
     for key, value in exact.items():
         err = abs(getattr(props, key) - value)
         assert err <= 1e-13 * _scale(key, exact, props), (name, key, getattr(props, key), value)
@@ -111,7 +111,7 @@ def test_principal_quantities_match_rotated_closed_form(name):
     """Principal moduli and plastic moduli: the closed form of the section rotated onto its
     own principal axes (so the exact extent and clipping are along x and y)."""
     section = SECTIONS[name]()
-    props = section_properties(section)
+    props = section_properties(section, warping=False)
     rot = section.moved(angle_deg=-props.phi, offset=(0.0, 0.0))
     exact = exact_properties(rot)
     pairs = dict(i11_c="ixx_c", i22_c="iyy_c", z11_plus="zxx_plus", z11_minus="zxx_minus",
@@ -122,19 +122,19 @@ def test_principal_quantities_match_rotated_closed_form(name):
 
 def test_textbook_formulas():
     b, h = 3.0, 2.0
-    r = section_properties(filleted_polygons([rectangle(b, h, center=(1.0, 0.5))]))
+    r = section_properties(filleted_polygons([rectangle(b, h, center=(1.0, 0.5))]), warping=False)
     assert r.ixx_c == pytest.approx(b * h**3 / 12, rel=1e-15) and r.iyy_c == pytest.approx(h * b**3 / 12, rel=1e-15)
     assert r.sxx == pytest.approx(b * h * h / 4, rel=1e-15) and r.syy == pytest.approx(h * b * b / 4, rel=1e-15)
     assert r.zxx_plus == pytest.approx(b * h * h / 6, rel=1e-15) and r.y_pc == pytest.approx(0.5, rel=1e-15)
-    c = section_properties(circle(2.0, (1.0, 0.5)))
+    c = section_properties(circle(2.0, (1.0, 0.5)), warping=False)
     assert c.area == pytest.approx(4 * math.pi, rel=1e-15) and c.perimeter == pytest.approx(4 * math.pi, rel=1e-15)
     assert c.ixx_c == pytest.approx(math.pi * 16 / 4, rel=1e-15) and c.zxx_plus == pytest.approx(math.pi * 8 / 4, rel=1e-15)
     assert c.sxx == pytest.approx(4.0**3 / 6, rel=1e-15) and c.ip_c == pytest.approx(math.pi * 16 / 2, rel=1e-15)
-    ring = section_properties(annulus(2.0, 1.6))
+    ring = section_properties(annulus(2.0, 1.6), warping=False)
     assert ring.sxx == pytest.approx((4.0**3 - 3.2**3) / 6, rel=1e-14)
     assert ring.perimeter == pytest.approx(4 * math.pi, rel=1e-15)
     assert ring.boundary_length == pytest.approx(2 * math.pi * 3.6, rel=1e-15)
-    t = section_properties(triangle_section())  # base 4, height 3
+    t = section_properties(triangle_section(), warping=False)  # base 4, height 3
     assert t.ixx_c == pytest.approx(4 * 27 / 36, rel=1e-14)
     assert t.cy == pytest.approx(-0.2 + 1.0, rel=1e-14)
     # plastic axis of a triangle: parallel to the base at h (1 - 1/√2) from it
@@ -144,7 +144,7 @@ def test_textbook_formulas():
 def test_c_beam_paper_values():
     """The corrected Table 1-2 section's closed form (shared/NOTES.md): area 10.25106186954104,
     centroid x -0.0623153007097526 (the issue's 10.25106..., -0.0623153...)."""
-    p = section_properties(c_beam_section())
+    p = section_properties(c_beam_section(), warping=False)
     assert p.area == pytest.approx(10.251061869541, rel=1e-12)
     assert p.cx == pytest.approx(-0.0623153007097, rel=1e-11)
 
@@ -152,7 +152,7 @@ def test_c_beam_paper_values():
 def test_ipe200_published_table():
     """ArcelorMittal / EN 10365 table: A 28.48 cm², Iy 1943 cm⁴, Wel,y 194.3 cm³, Wpl,y 220.6 cm³,
     Iz 142.4 cm⁴, Wel,z 28.47 cm³, Wpl,z 44.61 cm³, iy 8.26 cm, iz 2.24 cm (mm units here)."""
-    p = section_properties(ipe200_section())
+    p = section_properties(ipe200_section(), warping=False)
     table = dict(area=(28.48e2, 1e-2), ixx_c=(1943e4, 1e-2), zxx_plus=(194.3e3, 1e-3), sxx=(220.6e3, 1e-3),
                  iyy_c=(142.4e4, 1e-3), zyy_plus=(28.47e3, 1e-3), syy=(44.61e3, 1e-3), rx_c=(82.6, 1e-2), ry_c=(22.4, 1e-2))
     for key, (value, rounding) in table.items():
@@ -161,8 +161,8 @@ def test_ipe200_published_table():
 
 @pytest.mark.parametrize("angle", [30.0, 123.4, -71.0])
 def test_principal_values_invariant_under_rotation(angle):
-    base = section_properties(angle_section())
-    rot = section_properties(angle_section().moved(angle_deg=angle, offset=(2.0, -1.0)))
+    base = section_properties(angle_section(), warping=False)
+    rot = section_properties(angle_section().moved(angle_deg=angle, offset=(2.0, -1.0)), warping=False)
     for key in ("area", "perimeter", "ip_c", "i11_c", "i22_c", "s11", "s22", "r11_c", "r22_c"):
         assert getattr(rot, key) == pytest.approx(getattr(base, key), rel=1e-13), key
     # an axis and its opposite are the same principal axis: plus and minus may trade places
@@ -177,7 +177,7 @@ def test_principal_values_invariant_under_rotation(angle):
                                   lambda: filleted_polygons([rectangle(2.0, 2.0)]).moved(angle_deg=17.0)],
                          ids=["circle", "square", "rotated_square"])
 def test_equal_principal_moments_are_reported_not_noise(make):
-    p = section_properties(make())
+    p = section_properties(make(), warping=False)
     assert not p.principal_axes_defined
     assert p.phi == 0.0 and p.errors["phi"] == 0.0
     assert "equal" in p.note
@@ -186,7 +186,7 @@ def test_equal_principal_moments_are_reported_not_noise(make):
 
 
 def test_result_is_immutable_and_complete():
-    p = section_properties(c_beam_section())
+    p = section_properties(c_beam_section(), warping=False)
     with pytest.raises(AttributeError):
         p.area = 1.0
     names = set(SectionProperties.VALUE_NAMES)
@@ -209,7 +209,7 @@ def test_high_weight_spline_is_bisected_until_the_rules_agree():
     w = np.array([1.0, 60.0, 0.02, 60.0, 1.0])
     curve = NurbsCurve(2, [0, 0, 0, 0.3, 0.7, 1, 1, 1], ctrl, w)
     fig = PlaneFigure.from_loops([[curve]])
-    p = section_properties(fig)
+    p = section_properties(fig, warping=False)
     u = np.linspace(0, 1, 200001)
     xy = curve.points(u)
     poly_area = 0.5 * np.sum(xy[:-1, 0] * xy[1:, 1] - xy[1:, 0] * xy[:-1, 1])
@@ -250,7 +250,7 @@ def _sectionproperties(outer, holes):
 def test_sectionproperties_polygons_converge_to_the_exact_c_beam():
     pytest.importorskip("sectionproperties")
     section = c_beam_section()
-    ours = section_properties(section)
+    ours = section_properties(section, warping=False)
     keys = ("area", "cx", "ixx_c", "iyy_c", "sxx", "syy")
     history = []
     for n in (4, 16, 64):
@@ -261,7 +261,7 @@ def test_sectionproperties_polygons_converge_to_the_exact_c_beam():
         # the same polygon given to us agrees with sectionproperties: the gap is the polygon's
         m = len(outer)
         poly = Section.from_table(outer, [[i + 1, (i + 1) % m + 1, 0.0] for i in range(m)])
-        mine = section_properties(poly)
+        mine = section_properties(poly, warping=False)
         for k in keys:
             assert getattr(mine, k) == pytest.approx(sp[k], rel=1e-9), (n, k)
     for k in keys:  # second-order convergence of the chords: ~16× per 4× segments

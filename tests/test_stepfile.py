@@ -145,9 +145,9 @@ def test_bad_files(tmp_path, text, pattern):
 
 
 def test_strings_with_semicolons_and_comments(tmp_path):
-    body = "/* a comment; with a semicolon */\n#80=PRODUCT('a;b','it''s',' ',(#2));\n"
+    body = "/* a comment; with a semicolon ( */\n#80=PRODUCT('a;b(','it''s)',' ',(#2));\n"
     p21 = _file(tmp_path, body)
-    assert p21.get(80)["PRODUCT"][:2] == ("a;b", "it's")
+    assert p21.get(80)["PRODUCT"][:2] == ("a;b(", "it's)")  # parentheses in strings and comments do not count
 
 
 @pytest.mark.parametrize("body,pattern", [
@@ -160,6 +160,8 @@ def test_strings_with_semicolons_and_comments(tmp_path):
     ("#80=PRODUCT('a','b','',(#2));\nPRODUCT(#1);\n", r"not an entity instance after entity #80"),
     ("#99999999999=PRODUCT('a','b','',(#2));\n", r"entity #99999999999 has an id beyond 2\^31-1"),
     ("#5=PRODUCT('a','b','',(#2));\n", r"entity #5 is defined twice"),
+    ("#80=PRODUCT('a','b','',(#2);\n", r"entity #80 ends with a parameter list still open"),
+    ("#80=PRODUCT('a','b','',(#2)));\n", r"entity #80 closes a parameter list it never opened"),
 ])
 def test_malformed_statements_are_refused_naming_the_instance(tmp_path, body, pattern):
     with pytest.raises(Part21Error, match=pattern):

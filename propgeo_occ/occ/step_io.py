@@ -53,12 +53,53 @@ def unit_factor(unit: str) -> float:
         raise StepWriteError(f"unknown length unit {unit!r}; use one of {', '.join(UNIT_MM)}") from None
 
 
+class OcctConsole:
+    """What OCCT printed on its C stdout and stderr inside :func:`quiet_occt` (the STEP parser's
+    syntax errors, its fail messages), read back as plain text for our one-line errors."""
+
+    def __init__(self, fd: int):
+        self._fd = fd
+        self._kept: str | None = None  # the text, once the capture has ended
+
+    def text(self) -> str:
+        if self._kept is not None:
+            return self._kept
+        _flush_c_stdio()
+        os.lseek(self._fd, 0, os.SEEK_SET)
+        raw = b""
+        while chunk := os.read(self._fd, 65536):
+            raw += chunk
+        os.lseek(self._fd, 0, os.SEEK_END)
+        return raw.decode("utf-8", "replace")
+
+    def reason(self) -> str:
+        """OCCT's first error line without its colour codes and asterisks, or ''."""
+        import re
+
+        for line in self.text().splitlines():
+            line = re.sub(r"\x1b\[[0-9;]*m", "", line).strip(" *\t")
+            if "ERR" in line or "Fail" in line or "rror" in line:
+                return re.sub(r"^ERR\s*StepFile\s*:\s*", "", line).strip()
+        return ""
+
+
+def _flush_c_stdio() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)  # C stdio buffers still holding OCCT's text
+    except (ValueError, OSError, AttributeError):
+        pass
+
+
 @contextlib.contextmanager
 def quiet_occt():
-    """Silence OCCT's console messages (transfer banners) for the duration, and keep whatever
-    it still prints on its C stdout (the STEP parser's syntax errors) off our stdout: it goes to
-    stderr, so that machine-readable output on stdout stays clean."""
+    """Silence OCCT's console for the duration: its messenger down to failures, and whatever it
+    still prints on its C stdout or stderr (the STEP parser's coloured syntax errors) kept off
+    the terminal, in a temporary file the caller can read (``as console``: ``console.reason()``
+    for our one-line error). ``PROPGEO_DEBUG=1`` (the CLI's ``--debug``) shows it on stderr."""
     import sys
+    import tempfile
 
     from OCP.Message import Message, Message_Gravity
 
@@ -67,22 +108,28 @@ def quiet_occt():
     for p in printers:
         p.SetTraceLevel(Message_Gravity.Message_Fail)
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    log = tempfile.TemporaryFile()
+    console = OcctConsole(log.fileno())
     try:
-        os.dup2(2, 1)  # C-level writes to fd 1 land on stderr
-        yield
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        yield console
     finally:
-        try:
-            sys.stdout.flush()
-            import ctypes
-
-            ctypes.CDLL(None).fflush(None)  # C stdio buffers still holding OCCT's text
-        except (ValueError, OSError, AttributeError):
-            pass
-        os.dup2(saved, 1)
-        os.close(saved)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        _flush_c_stdio()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
         for p, lvl in zip(printers, levels):
             p.SetTraceLevel(lvl)
+        console._kept = console.text()
+        log.close()
+        if os.environ.get("PROPGEO_DEBUG") and console._kept:
+            sys.stderr.write(f"propgeo: debug: OCCT said:\n{console._kept}")
 
 
 @contextlib.contextmanager

@@ -295,7 +295,7 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
     path = Path(path)
     doc = TDocStd_Document(TCollection_ExtendedString("MDTV-XCAF"))
     XCAFApp_Application.GetApplication_s().InitDocument(doc)
-    with quiet_occt():
+    with quiet_occt() as console:
         reader = STEPCAFControl_Reader()
         reader.SetNameMode(True)
         reader.SetPropsMode(False)  # we read validation properties ourselves
@@ -304,7 +304,8 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
         except Exception as exc:
             raise StepReadError(f"{path}: OCCT cannot parse it ({exc})") from None
         if status != IFSelect_RetDone:
-            raise StepReadError(f"{path}: OCCT cannot read this file as STEP")
+            why = console.reason()
+            raise StepReadError(f"{path}: OCCT cannot read this file as STEP" + (f" ({why})" if why else ""))
         try:
             ok = reader.Transfer(doc)
         except Exception as exc:

@@ -289,11 +289,17 @@ def _turning(pw: np.ndarray) -> np.ndarray:
 
 def corner_levels(turn: np.ndarray, jump: np.ndarray, rtol: float) -> np.ndarray:
     """Grading levels at a joint that turns through ``turn``: the solution behaves like r^λ with
-    λ = π/α (α the interior angle), so the last panel's share of the error falls like h^(1+λ);
-    tangent joints where the curvature jumps get a few levels, joints without a jump none."""
+    λ = π/α (α the interior angle), so the last panel's share of the error falls like
+    (θ/π)·h^(1+λ) for a turn θ; tangent joints where the curvature jumps get a few levels,
+    joints without a jump none."""
     alpha = np.pi - turn
     lam = np.pi / np.clip(alpha, 1e-3, 2 * np.pi)
-    levels = np.ceil(math.log(1.0 / rtol) / ((1.0 + lam) * math.log(1.0 / GRADING)))
+    # the singular part's amplitude grows with the turn (none at θ = 0): a slight corner (a
+    # polygon's vertex on an arc) needs fewer levels
+    strength = np.minimum(1.0, np.abs(turn) / np.pi)
+    with np.errstate(divide="ignore"):
+        digits = np.maximum(math.log(1.0 / rtol) + np.log(strength), 0.0)
+    levels = np.maximum(1, np.ceil(digits / ((1.0 + lam) * math.log(1.0 / GRADING))))
     smooth_levels = max(2, math.ceil(math.log(1.0 / rtol) / (SMOOTH_JOINT_EXPONENT * math.log(1.0 / GRADING))))
     smooth = np.where(jump > 1e-9, smooth_levels, 0)
     return np.where(np.abs(turn) > 1e-9, levels, smooth).astype(int)

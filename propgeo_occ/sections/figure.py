@@ -49,6 +49,16 @@ class PlaneFigure:
     source: str = ""
     frame: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
+    def in_part(self, point=None, direction=None) -> np.ndarray:
+        """A point (or a direction) of the figure's plane coordinates in the part's 3D frame
+        (for a planar face of a solid; ``frame`` must be set)."""
+        if self.frame is None:
+            raise ValueError("the figure has no 3D frame")
+        o, ex, ey = (np.asarray(v, float) for v in self.frame)
+        if point is not None:
+            return o + point[0] * ex + point[1] * ey
+        return direction[0] * ex + direction[1] * ey
+
     @classmethod
     def from_section(cls, section: Section, source: str = "") -> "PlaneFigure":
         loops = tuple(

@@ -46,7 +46,7 @@ class SectionProperties:
 
     Global axes: ``qx = ∫y dA``, ``qy = ∫x dA``, ``ixx_g = ∫y² dA``, ``iyy_g = ∫x² dA``,
     ``ixy_g = ∫xy dA``; ``_c`` = about the centroid. Principal axis 1 carries the larger moment
-    ``i11_c``; ``phi`` is its angle from x in degrees. ``perimeter`` is the outer boundary's
+    ``i11_c``; ``phi`` is its angle from x in degrees, in (−90°, 90°]. ``perimeter`` is the outer boundary's
     length (as in sectionproperties), ``boundary_length`` includes the holes.
     Elastic moduli divide by the extreme fibre distance on the exact boundary; plastic moduli
     ``sxx`` ... are about the area-bisecting axes, whose positions are in ``x_pc``, ``y_pc``
@@ -465,6 +465,10 @@ def _section_properties(figure: PlaneFigure) -> SectionProperties:
     if defined:
         d_minus = -ixy * ixy / (half + delta) if half >= 0 else half - delta  # ixx − i11, stable
         phi = math.degrees(math.atan2(d_minus, ixy))
+        # an axis, not a direction: phi and phi ± 180° are the same axis; (−90°, 90°] always
+        # (a figure and its copy in another frame, or the same face read from STEP and from DXF,
+        # then agree)
+        phi = phi - 180.0 if phi > 90.0 else phi + 180.0 if phi <= -90.0 else phi
         err["phi"] = math.degrees(e_sec / (2 * delta))
         i11, i22 = mean + delta, mean - delta
     else:

@@ -485,15 +485,23 @@ def _where(blank: str, pos: int) -> str:
 
 def _check_nesting(path, blank: str, data: np.ndarray) -> None:
     """Refuse parameter lists nested deeper than MAX_DEPTH (OCCT's reader recurses on them and
-    overflows its stack: a segfault), naming the instance; the parentheses only, in chunks."""
+    overflows its stack: a segfault), a ')' without its '(' and a statement that ends (';')
+    with a list still open, naming the instance; the parentheses and ';' only, in chunks."""
     depth, chunk = 0, 1 << 24
     for a in range(0, len(data), chunk):
         d = data[a:a + chunk]
-        at = np.flatnonzero((d == 40) | (d == 41))
-        run = depth + np.cumsum(np.where(d[at] == 40, 1, -1), dtype=np.int64)
+        at = np.flatnonzero((d == 40) | (d == 41) | (d == 59))
+        step = np.where(d[at] == 40, 1, np.where(d[at] == 41, -1, 0))
+        run = depth + np.cumsum(step, dtype=np.int64)
         if len(run) and run.max() > MAX_DEPTH:
             pos = a + int(at[np.argmax(run > MAX_DEPTH)])
             raise Part21Error(f"{path}: {_where(blank, pos)} nests its parameters more than {MAX_DEPTH} deep")
+        bad = (run < 0) | ((d[at] == 59) & (run != 0))
+        if bad.any():
+            k = int(np.argmax(bad))
+            pos = a + int(at[k])
+            what = "closes a parameter list it never opened" if run[k] < 0 else "ends with a parameter list still open"
+            raise Part21Error(f"{path}: {_where(blank, pos)} {what}")
         depth = int(run[-1]) if len(run) else depth
 
 
