@@ -338,10 +338,12 @@ def build_panels(figure: PlaneFigure, origin: np.ndarray, scale_exp: int, *, rto
             break
         panels = _refined(panels, cut)
         _too_many(panels.pw)
-    for _ in range(MAX_REFINE_ROUNDS):
-        cut = _balance(panels) | _inadmissible(panels)
+    for _ in range(MAX_REFINE_ROUNDS):  # balance (cheap) to a fixed point, then admissibility
+        cut = _balance(panels)
         if not cut.any():
-            return panels
+            cut = _inadmissible(panels)
+            if not cut.any():
+                return panels
         panels = _refined(panels, cut)
         _too_many(panels.pw)
     raise SectionError("the section's boundary could not be resolved into boundary elements "
