@@ -29,14 +29,20 @@ def test_snapshot_stores_then_catches_a_1e_6_fillet_change(pytester, monkeypatch
     first.assert_outcomes(passed=1)
     (snap,) = (pytester.path / "__propgeo_snapshots__" / "test_part").glob("*.json")
     record = json.loads(snap.read_text())
-    assert record["propgeo"] and record["occt"].startswith("7.") and record["values"]["volume"][0] > 0
-    assert len(record["values"]["inertia"]) == 9
+    assert record["propgeo"] and record["occt"].startswith("7.") and record["values"]["volume"] > 0
+    assert set(record["values"]["inertia"]) == {a + b for a in "xyz" for b in "xyz"}
+    assert snap.read_text().count("\n") > 30  # one named number per line: readable in review
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)  # unchanged: passes
     monkeypatch.setenv("FILLET_RADIUS", repr(2.0 + 1e-6))
     moved = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     moved.assert_outcomes(failed=1)
     out = moved.stdout.str()
     assert "volume" in out and "moved" in out and "OCCT default off by" in out and "--propgeo-update" in out
+    # one clean table: full numbers, relative difference and what was allowed; no plugin source
+    assert "relative" in out and "allowed" in out and "centroid.x" in out and "inertia.zz" in out
+    assert "def check(" not in out and "plugin.py" not in out
+    table = [l for l in out.splitlines() if l.startswith("E ") and "<- moved" in l]
+    assert table and all(len(c.strip()) >= 17 for c in table[0].split("|")[1:3])  # 17 digits, not cut
     updated = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--propgeo-update")
     updated.assert_outcomes(passed=1)
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
@@ -54,7 +60,7 @@ def test_assert_mass_properties_passes_and_fails_with_a_table():
         assert_mass_properties(Cylinder(2, 10), volume=40 * math.pi * (1 + 1e-9), area=2 * math.pi * 2 * 12, rtol=1e-12)
     text = str(info.value)
     assert "volume" in text and "expected" in text and "estimate" in text and "OCCT default off by" in text
-    assert [r[0] for r in info.value.rows if not r[5]] == ["volume"]  # the area was right
+    assert [r.name for r in info.value.rows if not r.ok] == ["volume"]  # the area was right
     assert_same_properties(Cylinder(2, 10), Cylinder(2, 10))
     with pytest.raises(PropertiesMismatch, match="volume"):
         assert_same_properties(Cylinder(2, 10), Cylinder(2 + 1e-6, 10))
@@ -83,3 +89,30 @@ def test_shapes_straight_in():
     assert pg.integrate(Box(10, 20, 30), lambda x, y, z: x * x).value == pytest.approx(50000, rel=1e-13)
     with pytest.raises(pg.PropgeoError, match="is a path, not a shape .*pg.load_step"):
         pg.mass_properties("box.step")
+
+
+def test_per_quantity_tolerances_and_a_choice_of_quantities(pytester, monkeypatch):
+    """``quantities=`` snapshots only those; a per-quantity ``rtol`` lets a loose one pass while
+    a tight one still catches the change."""
+    pytester.makepyfile(test_q='''
+import os
+from build123d import Box
+
+W = float(os.environ.get("W", "20"))
+
+
+def test_vol(propgeo_snapshot):
+    propgeo_snapshot.check(Box(W, 10, 5), quantities=("volume", "area"), rtol={"volume": 1e-3, "area": 1e-3})
+
+
+def test_tight(propgeo_snapshot):
+    propgeo_snapshot.check(Box(W, 10, 5), rtol={"volume": 1e-3, "centroid": 1e-3})
+''')
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=2)
+    (snap,) = [p for p in (pytester.path / "__propgeo_snapshots__" / "test_q").glob("*.json") if "vol" in p.name]
+    assert set(json.loads(snap.read_text())["values"]) == {"volume", "area"}
+    monkeypatch.setenv("W", "20.00001")
+    res = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    res.assert_outcomes(passed=1, failed=1)  # volume within 1e-3; inertia (default 1e-9) moved
+    out = res.stdout.str()
+    assert "test_tight" in out and "inertia" in out and "<- moved" in out

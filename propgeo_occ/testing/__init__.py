@@ -2,11 +2,17 @@
 error estimates, a before/after comparison, and a pytest snapshot fixture (``propgeo_snapshot``,
 registered by the ``pytest11`` entry point; see :mod:`propgeo_occ.testing.plugin`).
 
-A failure prints a table: the quantity, expected, got, difference, our error estimate, and
-what OCCT's default rule (``part.volume`` in build123d and cadquery) is off by on the same
-shape, so a reader sees whether such a test could have caught the change at all."""
+A failure prints one table, a row per number (centroid x, y, z; inertia xx ... zz) in full:
+expected, got, the difference, it relative to the quantity, what was allowed (the tolerance
+plus our error estimates), the rows that moved marked, and what OCCT's default rule
+(``part.volume`` in build123d and cadquery) is off by on the same shape, so a reader sees whether
+such a test could have caught the change at all. Tolerances are numbers or mappings per
+quantity; pytest shows none of the helpers' own frames."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,11 +23,37 @@ from ..properties.compare import QUANTITIES
 
 
 class PropertiesMismatch(AssertionError):
-    """Raised by the helpers; ``rows`` holds (quantity, expected, got, difference, estimate)."""
+    """Raised by the helpers; ``rows`` holds one :class:`Row` per number compared."""
 
     def __init__(self, message: str, rows):
         super().__init__(message)
         self.rows = rows
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One number compared: ``quantity`` (volume, area, centroid, inertia) and ``component``
+    (x, y, z; xx ... zz; '' for scalars), the stored and the new value, their difference, it
+    over the quantity's scale, what was allowed (atol + rtol × scale + both error estimates) and
+    whether it is within (``estimate``: the error estimates' part of it)."""
+
+    quantity: str
+    component: str
+    expected: float
+    got: float
+    difference: float
+    relative: float
+    estimate: float
+    allowed: float
+    ok: bool
+
+    @property
+    def name(self) -> str:
+        return f"{self.quantity}.{self.component}" if self.component else self.quantity
+
+
+COMPONENTS = {"volume": ("",), "area": ("",), "centroid": ("x", "y", "z"),
+              "inertia": tuple(a + b for a in "xyz" for b in "xyz")}
 
 
 def _values(p: MassProperties) -> dict[str, np.ndarray]:
@@ -50,70 +82,109 @@ def occt_default_errors(x, ref: MassProperties) -> dict[str, float] | None:
     return {q: float(np.max(np.abs(ov[q] - rv[q]))) for q in QUANTITIES}
 
 
-def _fmt(v: np.ndarray) -> str:
-    return ", ".join(f"{x:.12g}" for x in np.ravel(v)) if np.size(v) > 1 else f"{float(np.ravel(v)[0]):.15g}"
-
-
-def _table(rows, occt: dict | None) -> str:
-    head = f"{'quantity':9s} | {'expected':>26s} | {'got':>26s} | {'difference':>10s} | {'estimate':>9s}"
-    if occt is not None:
-        head += " | OCCT default off by"
-    lines = [head, "-" * len(head)]
-    for q, exp, got, diff, est, ok in rows:
-        line = f"{q:9s} | {_fmt(exp)[:26]:>26s} | {_fmt(got)[:26]:>26s} | {diff:10.3g} | {est:9.2g}"
+def _table(rows: list[Row], occt: dict | None) -> str:
+    """One clean table, every component in full (17 significant digits: the stored values
+    round-trip), the relative difference, what was allowed, and the rows that moved marked."""
+    cols = ["quantity", "expected", "got", "difference", "relative", "estimate", "allowed"] + (
+        ["OCCT default off by"] if occt else [])
+    cells = []
+    for r in rows:
+        c = [r.name, f"{r.expected:.17g}", f"{r.got:.17g}", f"{r.difference:.3g}", f"{r.relative:.3g}", f"{r.estimate:.3g}",
+             f"{r.allowed:.3g}"]
         if occt is not None:
-            line += f" | {occt[q]:.3g}" + (" (would not have seen it)" if not ok and occt[q] >= diff else "")
-        lines.append(line + ("" if ok else "   <- moved"))
-    return "\n".join(lines)
+            c.append(f"{occt[r.quantity]:.3g}" + (" (would not have seen it)" if not r.ok and occt[r.quantity] >= r.difference
+                                                  else ""))
+        cells.append(c + (["<- moved"] if not r.ok else [""]))
+    width = [max(len(x) for x in col) for col in zip(cols + [""], *cells)]
+    line = lambda c: " | ".join(x.ljust(w) if i == 0 else x.rjust(w) for i, (x, w) in enumerate(zip(c, width))).rstrip()  # noqa: E731
+    head = line(cols + [""]).rstrip(" |")
+    return "\n".join([head, "-" * len(head)] + [line(c) for c in cells])
 
 
-def _check(got: MassProperties, expected: dict, rtol: float, atol: float, err_b: dict | None = None):
+def _per_quantity(value, name: str, quantities) -> dict[str, float]:
+    """A tolerance for each quantity: one number for all, or a mapping (missing ones: 0 for
+    atol, the default 1e-9 for rtol)."""
+    if isinstance(value, Mapping):
+        unknown = set(value) - set(QUANTITIES)
+        if unknown:
+            raise ValueError(f"{name}: unknown quantities {sorted(unknown)} (known: {', '.join(QUANTITIES)})")
+        default = DEFAULT_RTOL if name == "rtol" else 0.0
+        return {q: float(value.get(q, default)) for q in quantities}
+    return {q: float(value) for q in quantities}
+
+
+DEFAULT_RTOL = 1e-9
+
+
+def _selected(quantities) -> tuple[str, ...]:
+    qs = tuple(QUANTITIES if quantities is None else quantities)
+    unknown = [q for q in qs if q not in QUANTITIES]
+    if unknown or not qs:
+        raise ValueError(f"quantities: {unknown or 'none'} (choose from {', '.join(QUANTITIES)})")
+    return qs
+
+
+def _check(got: MassProperties, expected: dict, rtol, atol, err_b: dict | None = None, quantities=None):
+    """Rows for every component of the expected quantities, and the quantities that moved."""
+    qs = [q for q in _selected(quantities) if expected.get(q) is not None]
+    rt, at = _per_quantity(rtol, "rtol", qs), _per_quantity(atol, "atol", qs)
     gv, ge = _values(got), _errors(got)
-    rows, bad = [], []
-    for q in QUANTITIES:
-        if expected.get(q) is None:
-            continue
+    rows: list[Row] = []
+    bad: list[str] = []
+    for q in qs:
         exp = np.asarray(expected[q], float).reshape(-1)
         if exp.shape != gv[q].shape:
             raise ValueError(f"{q}: expected {gv[q].size} numbers, got {exp.size}")
-        est = ge[q] + (err_b[q] if err_b is not None else 0.0)
-        scale = np.max(np.abs(exp)) if q in ("centroid", "inertia") else np.abs(exp)
-        allowed = atol + rtol * scale + est
+        est = ge[q] + (np.asarray(err_b[q], float).reshape(-1) if err_b is not None and q in err_b else 0.0)
+        scale = np.full(exp.shape, np.max(np.abs(exp))) if q in ("centroid", "inertia") else np.abs(exp)
+        allowed = at[q] + rt[q] * scale + est
         diff = np.abs(gv[q] - exp)
-        ok = bool(np.all(diff <= allowed))
-        rows.append((q, exp, gv[q], float(diff.max()), float(est.max()), ok))
-        if not ok:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = np.where(scale > 0, diff / scale, np.where(diff > 0, np.inf, 0.0))
+        for k, comp in enumerate(COMPONENTS[q]):
+            rows.append(Row(q, comp, float(exp[k]), float(gv[q][k]), float(diff[k]), float(rel[k]),
+                            float(np.broadcast_to(est, exp.shape)[k]), float(allowed[k]), bool(diff[k] <= allowed[k])))
+        if not np.all(diff <= allowed):
             bad.append(q)
     return rows, bad
 
 
-def assert_mass_properties(shape, *, volume=None, area=None, centroid=None, inertia=None, rtol: float = 1e-9,
-                           atol: float = 0.0, density: float = 1.0) -> MassProperties:
+def _tolerances(rtol, atol) -> str:
+    f = lambda v: (", ".join(f"{k} {x:g}" for k, x in v.items()) if isinstance(v, Mapping) else f"{v:g}")  # noqa: E731
+    return f"rtol {f(rtol)}, atol {f(atol)}"
+
+
+def assert_mass_properties(shape, *, volume=None, area=None, centroid=None, inertia=None, rtol=DEFAULT_RTOL,
+                           atol=0.0, density: float = 1.0) -> MassProperties:
     """Assert the exact properties of ``shape`` (a build123d/cadquery/OCP shape or our Solid):
     each given quantity within ``atol + rtol × |expected| + our error estimate`` (centroid and
-    inertia: relative to their largest entry). Returns the properties.
+    inertia: relative to their largest entry). ``rtol`` and ``atol`` are numbers or mappings
+    per quantity (``rtol={"volume": 1e-12, "inertia": 1e-8}``). Returns the properties.
 
     Raises
     ------
-    PropertiesMismatch : with a table of expected, got, difference, our estimate and how far
-        OCCT's default rule is off on this shape
+    PropertiesMismatch : with a table of expected, got, difference, relative difference, what
+        was allowed and how far OCCT's default rule is off on this shape
     """
+    __tracebackhide__ = True
     got = mass_properties(shape, density)
     rows, bad = _check(got, {"volume": volume, "area": area, "centroid": centroid, "inertia": inertia}, rtol, atol)
     if bad:
-        raise PropertiesMismatch(f"{', '.join(bad)} not as expected (rtol {rtol:g}, atol {atol:g}):\n"
+        raise PropertiesMismatch(f"{', '.join(bad)} not as expected ({_tolerances(rtol, atol)}):\n"
                                  + _table(rows, occt_default_errors(shape, got)), rows)
     return got
 
 
-def assert_same_properties(a, b, *, rtol: float = 1e-9, atol: float = 0.0, density: float = 1.0) -> None:
+def assert_same_properties(a, b, *, rtol=DEFAULT_RTOL, atol=0.0, density: float = 1.0, quantities=None) -> None:
     """Assert that two shapes (say before and after a refactor of a CAD script) have the same
-    volume, area, centroid and inertia, within ``atol + rtol × |value|`` plus both estimates."""
+    volume, area, centroid and inertia (or the ``quantities`` chosen), within
+    ``atol + rtol × |value|`` plus both estimates; tolerances as in :func:`assert_mass_properties`."""
+    __tracebackhide__ = True
     pa, pb = mass_properties(a, density), mass_properties(b, density)
-    rows, bad = _check(pb, {q: v for q, v in _values(pa).items()}, rtol, atol, _errors(pa))
+    rows, bad = _check(pb, {q: v for q, v in _values(pa).items()}, rtol, atol, _errors(pa), quantities)
     if bad:
-        raise PropertiesMismatch(f"{', '.join(bad)} differ between the two shapes (rtol {rtol:g}, atol {atol:g}); "
+        raise PropertiesMismatch(f"{', '.join(bad)} differ between the two shapes ({_tolerances(rtol, atol)}); "
                                  "expected = the first:\n" + _table(rows, occt_default_errors(b, pb)), rows)
 
 
-__all__ = ["PropertiesMismatch", "assert_mass_properties", "assert_same_properties", "occt_default_errors"]
+__all__ = ["PropertiesMismatch", "Row", "assert_mass_properties", "assert_same_properties", "occt_default_errors"]

@@ -1,12 +1,15 @@
 """pytest plugin (``pytest11`` entry point ``propgeo``): the ``propgeo_snapshot`` fixture.
 
 ``propgeo_snapshot.check(part)`` stores the part's exact properties (volume, area, centroid,
-inertia, and our error estimate of each) as JSON beside the test, in
-``__propgeo_snapshots__/<module>/<test>[.<name>].json``, the first time (or with
+inertia, and our error estimate of each; or the ``quantities`` chosen) as JSON beside the test,
+in ``__propgeo_snapshots__/<module>/<test>[.<name>].json``, the first time (or with
 ``--propgeo-update``), and afterwards compares the part with them, within the two error
-estimates plus the tolerance given (``rtol``/``atol``, default 1e-9 relative). The file records
-the propgeo and OCCT versions. A failure names the quantity that moved, by how much, and how
-far OCCT's default rule is off on the same shape (would ``part.volume`` have seen it?)."""
+estimates plus the tolerance given (``rtol``/``atol``: numbers, or mappings per quantity;
+default 1e-9 relative). The file is written for review: one named number per line
+(``"centroid": {"x": ..., "y": ..., "z": ...}``), with the propgeo and OCCT versions. A failure
+is one table (see :mod:`propgeo_occ.testing`) naming what moved, by how much against what was
+allowed, and how far OCCT's default rule is off on the same shape (would ``part.volume`` have
+seen it?); pytest shows no plugin frames."""
 
 from __future__ import annotations
 
@@ -17,9 +20,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ..io import dumps, write_atomic
+from ..io import write_atomic
 from ..version import __version__
-from . import PropertiesMismatch, _check, _errors, _table, _values, mass_properties, occt_default_errors
+from . import (COMPONENTS, DEFAULT_RTOL, PropertiesMismatch, _check, _errors, _selected, _table, _tolerances, _values,
+               mass_properties, occt_default_errors)
 
 SNAPSHOT_DIR = "__propgeo_snapshots__"
 
@@ -51,28 +55,50 @@ class Snapshot:
         return self.folder / (f"{self.base}.{name}.json" if name else
                               f"{self.base}.json" if self.checked == 0 else f"{self.base}.{self.checked}.json")
 
-    def check(self, part, name: str | None = None, *, rtol: float = 1e-9, atol: float = 0.0, density: float = 1.0):
-        """Store or compare ``part``'s exact properties; returns them."""
+    def check(self, part, name: str | None = None, *, quantities=None, rtol=DEFAULT_RTOL, atol=0.0,
+              density: float = 1.0):
+        """Store or compare ``part``'s exact properties (``quantities``: a subset of volume,
+        area, centroid, inertia; ``rtol``/``atol``: numbers or mappings per quantity); returns
+        them."""
+        __tracebackhide__ = True
+        qs = _selected(quantities)
         path = self.path(name)
         self.checked += 1
         got = mass_properties(part, density)
+        values, estimates = _values(got), _errors(got)
         record = {"propgeo": __version__, "occt": _occt_version(), "density": density,
-                  "values": {q: v.tolist() for q, v in _values(got).items()},
-                  "estimates": {q: v.tolist() for q, v in _errors(got).items()}}
+                  "values": {q: _named(q, values[q]) for q in qs}, "estimates": {q: _named(q, estimates[q]) for q in qs}}
         if self.update or not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
-            write_atomic(path, dumps(record))
+            write_atomic(path, json.dumps(record, indent=2, allow_nan=False) + "\n")
             return got
         stored = json.loads(path.read_text())
-        expected = {q: np.asarray(v) for q, v in stored["values"].items()}
-        errs = {q: np.asarray(v) for q, v in stored.get("estimates", {}).items()} or None
-        rows, bad = _check(got, expected, rtol, atol, errs)
+        expected = {q: _unnamed(q, v) for q, v in stored["values"].items() if q in qs}
+        missing = [q for q in qs if q not in expected]
+        if missing:
+            raise PropertiesMismatch(f"the snapshot {path} holds no {', '.join(missing)}; rerun with --propgeo-update "
+                                     "to store them", [])
+        errs = {q: _unnamed(q, v) for q, v in stored.get("estimates", {}).items()} or None
+        rows, bad = _check(got, expected, rtol, atol, errs, qs)
         if bad:
             raise PropertiesMismatch(
                 f"{', '.join(bad)} moved against the snapshot {path} (stored by propgeo {stored.get('propgeo')}, "
-                f"OCCT {stored.get('occt')}; rtol {rtol:g}, atol {atol:g}; rerun with --propgeo-update to accept):\n"
-                + _table(rows, occt_default_errors(part, got)), rows)
+                f"OCCT {stored.get('occt')}; {_tolerances(rtol, atol)} plus both error estimates; rerun with "
+                f"--propgeo-update to accept):\n" + _table(rows, occt_default_errors(part, got)), rows)
         return got
+
+
+def _named(q: str, v: np.ndarray):
+    """A quantity as the snapshot file holds it: a number, or its components by name."""
+    names = COMPONENTS[q]
+    return float(v[0]) if names == ("",) else {n: float(x) for n, x in zip(names, v)}
+
+
+def _unnamed(q: str, v) -> np.ndarray:
+    """Back from the file (named components, or the plain lists earlier versions wrote)."""
+    if isinstance(v, dict):
+        return np.array([v[n] for n in COMPONENTS[q]], float)
+    return np.asarray(v, float).reshape(-1)
 
 
 @pytest.fixture
