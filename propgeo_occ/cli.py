@@ -220,20 +220,45 @@ def _batch_settings(args):
                          scheduler=args.scheduler, force=args.force, retry=not args.no_retry, progress=not args.quiet)
 
 
-NAMED = 10  # files named per verdict in the terminal summary before "and N more"
+NAMED = 5  # things named per verdict in the terminal summary before "and N more"
+
+
+def _what_differs(result: dict) -> str:
+    """The first thing behind a file's failing verdict: a body and its reason, a validation
+    property and its difference, or a compared pair and its first reason ('' when none)."""
+    result = result.get("report", result)  # a batch row holds the file's report under "report"
+    for b in result.get("solids", []):
+        if b.get("verdict") not in (None, "pass") and b.get("reason"):
+            return f"{b.get('name', 'a body')}: {b['reason']}"
+    for v in result.get("validation_properties", []):
+        if v.get("verdict") not in (None, "agrees", "pass") and not v.get("explained"):
+            diff = v.get("rim_rel_diff")
+            return (f"its {v.get('kind')} of {v.get('target') or v.get('attached_to')!r} {v.get('verdict')}"
+                    + (f": the file's value is {diff:.1e} off ours" if diff else ""))
+    for p in result.get("pairs", []):
+        if p.get("verdict") != "pass" and p.get("reasons"):
+            return f"{p.get('a')} / {p.get('b')}: {p['reasons'][0]['text']}"
+    return ""
 
 
 def _name_failures(rows) -> None:
-    """The files behind each verdict that is not a pass, by name (the report has them all)."""
+    """What is behind each verdict that is not a pass: the file and its first failing body or
+    quantity, up to NAMED, then how many more (the report has them all)."""
     from .analysis.reports import Verdict
 
     by: dict[str, list[str]] = {}
     for r in rows:
         if Verdict(r["verdict"]).is_failure or r["verdict"] == Verdict.BAD_INPUT:
-            by.setdefault(str(r["verdict"]), []).append(Path(str(r["path"])).name)
+            what = _what_differs(r.get("result") or {})
+            name = Path(str(r["path"])).name
+            by.setdefault(str(r["verdict"]), []).append(f"{name} ({_clip(what)})" if what else name)
     for verdict, names in sorted(by.items()):
         more = f" and {len(names) - NAMED} more (all in the report)" if len(names) > NAMED else ""
-        print(_safe(f"  {verdict}: {', '.join(names[:NAMED])}{more}"))
+        print(_safe(f"  {verdict}: {'; '.join(names[:NAMED])}{more}"))
+
+
+def _clip(text: str, n: int = 110) -> str:
+    return text if len(text) <= n else text[: n - 1] + "…"
 
 
 def _batch_command(args) -> int:
@@ -639,6 +664,7 @@ def _compare_collection(args) -> int:
         print(f"report: {report / 'compare.html'} (and compare.json, compare.csv)")
         print(f"{summary.files} pairs ({summary.computed} computed, {summary.reused} from the store), "
               f"{len(unpaired)} files without a partner: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
+        _name_failures(summary.rows)
     if any(r["status"] == "bad input" for r in summary.rows):
         return EXIT_BAD_INPUT
     return EXIT_FAIL if unpaired or any(r["verdict"] != Verdict.PASS for r in summary.rows) else EXIT_OK

@@ -409,3 +409,10 @@ def test_the_validate_summary_names_the_files_behind_each_failing_verdict(tmp_pa
     assert main(["validate", str(bad), str(BOX), str(junk), "--report", str(tmp_path / "r"), "--quiet"]) == 2
     out = capsys.readouterr().out
     assert "  file differs: vol0.step" in out and "  bad input: junk.step" in out and "box_twin" not in out.split("\n", 2)[2]
+    assert "vol0.step (its volume of 'c_beam (build123d twin)' differs" in out  # what differs, not only where
+    copies = [bad.parent / f"v{k}.step" for k in range(7)]
+    for c in copies:
+        c.write_bytes(bad.read_bytes() + f"/* copy {c.name} */\n".encode())
+    main(["validate", *map(str, copies), "--report", str(tmp_path / "r2"), "--quiet", "--no-mesh", "--no-thumbnails"])
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.startswith("  file differs:"))
+    assert line.count("(its volume") == 5 and line.endswith("and 2 more (all in the report)")
