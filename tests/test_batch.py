@@ -4,6 +4,7 @@ store (resume after kill -9, nothing recomputed), mutated files, Dask, the repor
 import base64
 import csv
 import io
+import html
 import json
 import os
 import random
@@ -270,6 +271,52 @@ def test_report_opens_in_a_headless_browser(tmp_path):
     img = np.asarray(Image.open(shot).convert("RGB"))
     blue = np.mean((img[..., 2] > img[..., 0] + 40) & (img[..., 2] > 120))  # plots' bars, shaded parts
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 100 and blue > 0.005
+
+
+PROBE = """<pre id='probe'></pre><script>
+const rows = [...document.querySelectorAll('#results tr')].slice(1);
+document.getElementById('probe').textContent = JSON.stringify({
+  width: document.documentElement.scrollWidth,
+  rows: rows.map(r => ({h: r.getBoundingClientRect().height,
+                        right: r.querySelector('td.v').getBoundingClientRect().right,
+                        verdict: r.querySelector('td.v b').innerText,
+                        reason: (r.querySelector('td.v span') || {innerText: ''}).innerText}))});
+</script>"""
+
+
+@pytest.mark.skipif(BROWSER is None, reason="no headless browser on this machine (.ci/run installs Debian's chromium)")
+def test_report_reads_at_1280_pixels(tmp_path):
+    """report.html in a 1280 px window: no horizontal scrolling, rows a few lines high (the
+    diagnostics folded), each verdict and its reason inside the window."""
+    import re
+
+    d = tmp_path / "in"
+    _copy(REF / "c_beam_twin.step", d / "c_beam.step")
+    beam = (Path(__file__).resolve().parent.parent / "examples" / "c_beam.step").read_text(encoding="latin-1")
+    (d / "vol0.step").write_text(re.sub(r"VOLUME_MEASURE\(\s*[-+0-9.Ee]+\s*\)", "VOLUME_MEASURE(0.)", beam, count=1),
+                                 encoding="latin-1")
+    run_batch([d], BatchSettings(workers=2, progress=False), report_dir=tmp_path / "rep")
+    page = (tmp_path / "rep" / "report.html").read_text()
+    probe = tmp_path / "probe.html"
+    probe.write_text(page.replace("</body>", PROBE + "</body>"))
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,1600"]
+    dom = subprocess.run([BROWSER, *flags, "--virtual-time-budget=3000", "--dump-dom", probe.as_uri()],
+                         capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-1000:]
+    found = re.search(r"<pre id=\"probe\">(.*?)</pre>", dom.stdout, re.S)
+    assert found, dom.stdout[-2000:]
+    info = json.loads(html.unescape(found.group(1)))
+    assert info["width"] <= 1280, info["width"]
+    assert len(info["rows"]) == 2
+    for r in info["rows"]:
+        assert r["right"] <= 1280 and r["h"] <= 160, r
+    differs = [r for r in info["rows"] if r["verdict"] != "pass"]
+    assert differs and "validation value" in differs[0]["reason"]
+    shot = tmp_path / "shot.png"
+    subprocess.run([BROWSER, *flags, f"--screenshot={shot}", (tmp_path / "rep" / "report.html").as_uri()],
+                   capture_output=True, text=True, timeout=120)
+    assert shot.exists()
 
 
 HOSTILE_FILE = "<img src=x onerror=alert(1)> & \"q\" 'é' ü"

@@ -74,7 +74,8 @@ def _file_rows(r: dict) -> list[dict]:
                 row["rim_vs_file"] = max(judged)
             if row["verdict"] == Verdict.PASS and any(v.get("verdict") == ValueVerdict.DIFFERS for v in mine):
                 row["verdict"] = str(Verdict.FILE_DIFFERS)
-                row["reason"] = "the file's own validation value disagrees with RIM and OCCT"
+                kinds = ", ".join(sorted({v["kind"] for v in mine if v.get("verdict") == ValueVerdict.DIFFERS}))
+                row["reason"] = f"the file's own validation value ({kinds}) disagrees with RIM and OCCT"
         for m in s.get("mesh", []) or []:
             if "deflection" in m:
                 tag = f"mesh_{m['deflection']:g}"
@@ -207,33 +208,81 @@ def _summary_items(summary, srows) -> list[tuple[str, str]]:
             ("computation time of the stored results", f"{sum(r['result'].get('seconds') or 0 for r in summary.rows):.1f} s")]
 
 
+PAGE_CSS = (
+    "body{font-family:sans-serif;margin:1em auto;max-width:1240px;padding:0 12px;color:#222}"
+    "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 5px;vertical-align:top}"
+    "th{background:#f0f0f0;text-align:left}#results{width:100%;table-layout:fixed}"
+    "#results td{overflow-wrap:anywhere}td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap;"
+    "overflow:hidden;text-overflow:ellipsis}td.n div{line-height:1.35}.k{color:#777;font-size:10px}"
+    "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v,tr.file-differs td.v{background:#fddbc7}"
+    "tr.crashed td.v,tr.timed-out td.v,tr.bad-input td.v,tr.failed td.v,tr.out-of-memory td.v{background:#f4a582}"
+    "td.v b{display:block}td.v span{font-size:11px}details{font-size:11px;margin-top:2px}summary{cursor:pointer;color:#555}"
+    "td.t img{width:56px;height:auto;display:block}.thumbs{display:flex;flex-wrap:wrap;gap:10px}"
+    ".thumb{border:1px solid #ccc;padding:4px;font-size:11px;width:210px}.thumb.bad{border:2px solid #b2182b}"
+    "#plots img{max-width:100%;height:auto}")
+
+# the page's table: a few columns a person reads at 1280 px; report.csv and report.md keep them all
+PAGE_COLUMNS = (("t", "", "3.5em"), ("part", "file · solid (faces)", "15%"), ("v", "verdict · reason", "24%"),
+                ("volume", "volume: RIM · OCCT def. · ad.", "15%"), ("area", "area: RIM · OCCT def. · ad.", "15%"),
+                ("delta", "Δ RIM vs OCCT ad.: vol · area · centroid · inertia", "12%"),
+                ("other", "Δ vs OCCT def. · file · meshes", "11%"))
+
+
+def _stack(r: dict, parts) -> str:
+    """Numbers one above the other in a cell, each with its small label."""
+    out = []
+    for key, label in parts:
+        text = _cell(r, key)
+        if text:
+            out.append(f"<div><span class='k'>{html.escape(label)}</span> {html.escape(text)}</div>")
+    return "".join(out)
+
+
+def _page_cells(r: dict, thumbs: dict) -> list[str]:
+    thumb = thumbs.get(r.get("path"))
+    img = f"<img alt='' src='data:image/png;base64,{thumb}'>" if thumb else ""
+    faces = f" ({r['faces']})" if r.get("faces") else ""
+    part = f"<b>{html.escape(str(r.get('file', '')))}</b><br>{html.escape(str(r.get('solid', '')))}{faces}"
+    verdict = f"<b>{html.escape(str(r.get('verdict', '')))}</b>"
+    if r.get("reason"):
+        verdict += f"<span>{html.escape(str(r['reason']))}</span>"
+    if r.get("diagnostics"):
+        verdict += f"<details><summary>diagnostics</summary>{html.escape(str(r['diagnostics']))}</details>"
+    if r.get("file_values"):
+        verdict += f"<details><summary>the file's validation values</summary>{html.escape(str(r['file_values']))}</details>"
+    vol = _stack(r, (("rim_volume", "RIM"), ("occt_default_volume", "def."), ("occt_adaptive_volume", "ad.")))
+    area = _stack(r, (("rim_area", "RIM"), ("occt_default_area", "def."), ("occt_adaptive_area", "ad.")))
+    delta = _stack(r, (("rim_vs_occt_adaptive_volume", "vol"), ("rim_vs_occt_adaptive_area", "area"),
+                       ("rim_vs_occt_adaptive_centroid", "centroid"), ("rim_vs_occt_adaptive_inertia", "inertia")))
+    other = _stack(r, (("rim_vs_occt_default_volume", "def. vol"), ("rim_vs_file", "file"),
+                       ("mesh_0.01_volume_diff", "mesh 1e-2"), ("mesh_0.001_volume_diff", "mesh 1e-3")))
+    closed = r.get("mesh_0.001_watertight")
+    if isinstance(closed, bool) and not closed:
+        other += "<div class='k' title='" + html.escape(_cell(r, "mesh_0.001_watertight")) + "'>OCCT mesh open (seams)</div>"
+    return [f"<td class='t'>{img}</td>", f"<td>{part}</td>", f"<td class='v'>{verdict}</td>",
+            f"<td class='n'>{vol}</td>", f"<td class='n'>{area}</td>", f"<td class='n'>{delta}</td>",
+            f"<td class='n'>{other}</td>"]
+
+
 def html_report(rows, srows, summary, pics, preface: str = "") -> str:
-    css = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px}"
-           "td,th{border:1px solid #ccc;padding:3px 6px;vertical-align:top}th{background:#f0f0f0}"
-           "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v,tr.file-differs td.v{background:#fddbc7}"
-           "tr.crashed td.v,tr.timed-out td.v,tr.bad-input td.v,tr.failed td.v,tr.out-of-memory td.v{background:#f4a582}"
-           ".thumbs{display:flex;flex-wrap:wrap;gap:10px}.thumb{border:1px solid #ccc;padding:4px;font-size:11px;width:210px}"
-           ".thumb.bad{border:2px solid #b2182b}")
-    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>propgeo validation report</title>",
-         f"<style>{css}</style></head><body><h1>propgeo validation report</h1>", "<h2>Summary</h2><table>"]
+    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='viewport' content='width=device-width'>"
+         "<title>propgeo validation report</title>",
+         f"<style>{PAGE_CSS}</style></head><body><h1>propgeo validation report</h1>", "<h2>Summary</h2><table>"]
     h += [f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in _summary_items(summary, srows)]
-    h.append("</table>" + preface + "<h2>Plots</h2><div class='thumbs'>")
+    h.append("</table>" + preface + "<h2>Plots</h2><div class='thumbs' id='plots'>")
     for key, data in pics.items():
         h.append(f"<img id='plot-{key}' alt='{key}' src='data:image/png;base64,{data}'>")
     h.append("</div><h2>Files and solids</h2><p>Δ: relative differences (volume and area to themselves, "
              "centroid to the part's bounding-box diagonal, inertia to its largest entry) of RIM against OCCT's "
-             "adaptive mode (OCCT ad.), its default rule (OCCT def.), the file's own validation values, and meshes "
-             "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size.</p><table id='results'><tr>"
-             + "".join(f"<th>{html.escape(t)}</th>" for _, t in COLUMNS) + "</tr>")
+             "adaptive mode (ad.), its default rule (def.), the file's own validation values, and meshes "
+             "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Values are shown to the digits that tell "
+             "the engines apart; report.csv has every column.</p><table id='results'><colgroup>"
+             + "".join(f"<col style='width:{w}'>" for _, _, w in PAGE_COLUMNS) + "</colgroup><tr>"
+             + "".join(f"<th>{html.escape(t)}</th>" for _, t, _ in PAGE_COLUMNS) + "</tr>")
+    thumbs = {r["result"].get("path", r["path"]): r["result"].get("thumbnail") for r in rows}
     for r in srows:
         cls = html.escape(str(r.get("verdict", "")).replace(" ", "-"))
-        cells = []
-        for k, _ in COLUMNS:
-            text = _cell(r, k)
-            if k == "reason":
-                text = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
-            cells.append(f"<td class='{'v' if k == 'verdict' else ''}'>{html.escape(text)}</td>")
-        h.append(f"<tr class='{cls}'>" + "".join(cells) + "</tr>")
+        h.append(f"<tr class='{cls}'>" + "".join(_page_cells(r, thumbs)) + "</tr>")
     h.append("</table><h2>Parts</h2><div class='thumbs'>")
     for r in rows:
         res = r["result"]
