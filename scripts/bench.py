@@ -168,8 +168,8 @@ def bench_section(repeat: int) -> list[dict]:
 
     section = c_beam_section()
     exact_area = closed_form.section_moment(section, 0, 0)
-    section_properties(section)
-    props, t = timed(lambda: section_properties(PlaneFigure.from_section(section)), max(repeat, 20))
+    section_properties(section, warping=False)  # the geometric properties (torsion: group torsion)
+    props, t = timed(lambda: section_properties(PlaneFigure.from_section(section), warping=False), max(repeat, 20))
     row = {"group": "section", "name": "c_beam (propgeo section)", "faces": len(section.loops),
            "engines": {"rim": {"seconds": t, "error": abs(props.area - exact_area) / exact_area,
                                "estimate": props.max_relative_error}}}

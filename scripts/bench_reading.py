@@ -129,9 +129,12 @@ def part21_lines(rows: list[dict]) -> list[str]:
              f"part21: worst file by ratio {worst['name']} ({worst['ours'] * 1e3:.1f} ms vs {worst['occt'] * 1e3:.1f} ms); "
              f"by time {slow['name']} ({slow['ours'] * 1e3:.0f} ms vs {slow['occt'] * 1e3:.0f} ms)"]
     for b in (r for r in rows if r["group"] == "part21_big"):
+        memory = (f"peak memory {b['ours_peak_mb']:.0f} MB vs OCCT's {b['occt_peak_mb']:.0f} MB = "
+                  f"{b['ours_peak_mb'] / b['occt_peak_mb']:.2f} (target <= 2)" if b["occt_peak_mb"] > 0 else
+                  "peak memory not measured this run (the processes' maximum resident size did not grow past "
+                  "their warm-up's)")
         lines.append(f"target part21: a {b['megabytes']:.0f} MB file ({b['name']}): our pass {b['ours']:.1f} s vs OCCT "
-                     f"ReadFile {b['occt']:.1f} s = {b['ours'] / b['occt']:.2f} (target <= 1); peak memory {b['ours_peak_mb']:.0f} "
-                     f"MB vs OCCT's {b['occt_peak_mb']:.0f} MB = {b['ours_peak_mb'] / b['occt_peak_mb']:.2f} (target <= 2)")
+                     f"ReadFile {b['occt']:.1f} s = {b['ours'] / b['occt']:.2f} (target <= 1); {memory}")
     return lines
 
 
