@@ -19,10 +19,10 @@ def _corpus() -> Path:
     if os.environ.get("PROPGEO_CORPUS"):
         return Path(os.environ["PROPGEO_CORPUS"]).expanduser().resolve()
     here = Path(__file__).resolve()
-    for base in (here.parents[2], here.parents[1]):
+    for base in (here.parents[3], here.parents[2]):
         if (base / "shared" / "corpus" / "manifest.json").exists():
             return base / "shared" / "corpus"
-    return here.parents[2] / "shared" / "corpus"
+    return here.parents[3] / "shared" / "corpus"
 
 
 CORPUS = _corpus()

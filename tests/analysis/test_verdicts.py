@@ -12,7 +12,7 @@ from propgeo_occ.analysis.reports import Verdict
 from propgeo_occ.batch.task import process_file
 from propgeo_occ.cli import main
 
-BEAM = Path(__file__).resolve().parent.parent / "examples" / "c_beam.step"
+BEAM = Path(__file__).resolve().parents[2] / "examples" / "c_beam.step"
 
 
 def _volume_changed(tmp_path, factor: float) -> Path:

@@ -27,7 +27,7 @@ from propgeo_occ.settings import BatchSettings
 from propgeo_occ.batch.store import Store
 from propgeo_occ.cli import main
 
-REF = Path(__file__).resolve().parent.parent / "reference"
+REF = Path(__file__).resolve().parents[2] / "reference"
 FAST = dict(mesh=False, thumbnails=False, progress=False)
 
 
@@ -292,7 +292,7 @@ def test_report_reads_at_1280_pixels(tmp_path):
 
     d = tmp_path / "in"
     _copy(REF / "c_beam_twin.step", d / "c_beam.step")
-    beam = (Path(__file__).resolve().parent.parent / "examples" / "c_beam.step").read_text(encoding="latin-1")
+    beam = (Path(__file__).resolve().parents[2] / "examples" / "c_beam.step").read_text(encoding="latin-1")
     (d / "vol0.step").write_text(re.sub(r"VOLUME_MEASURE\(\s*[-+0-9.Ee]+\s*\)", "VOLUME_MEASURE(0.)", beam, count=1),
                                  encoding="latin-1")
     run_batch([d], BatchSettings(workers=2, progress=False), report_dir=tmp_path / "rep")

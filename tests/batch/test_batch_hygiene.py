@@ -20,7 +20,7 @@ from propgeo_occ.batch.worker import EXIT_OVERTIME
 from propgeo_occ.cli import main
 from propgeo_occ.settings import BatchSettings
 
-REF = Path(__file__).resolve().parent.parent / "reference"
+REF = Path(__file__).resolve().parents[2] / "reference"
 FAST = dict(mesh=False, thumbnails=False, progress=False)
 
 
@@ -246,7 +246,7 @@ def test_out_of_memory_inside_the_kernel_is_named(tmp_path):
     assert by["crash_me"]["status"] == "crashed" and "SIGSEGV" in by["crash_me"]["result"]["error"]
 
 
-CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 
 
 @pytest.mark.skipif(not (CORPUS / "as1-oc-214.stp").exists(), reason="needs ../shared/corpus")

@@ -16,7 +16,7 @@ from propgeo_occ import Section, SectionError
 from propgeo_occ.sections.figure import chain_curves
 from propgeo_occ.nurbs import make_line
 
-STEP = Path(__file__).resolve().parent.parent / "reference" / "box_twin.step"  # a valid file to mutate
+STEP = Path(__file__).resolve().parents[2] / "reference" / "box_twin.step"  # a valid file to mutate
 SQUARE = {"points": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 1, 0]]}
 
 

@@ -17,7 +17,7 @@ import propgeo_occ as pg
 from propgeo_occ.cli import main
 from propgeo_occ.errors import PropgeoError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BOX = ROOT / "reference" / "box_twin.step"  # a small valid part
 BEAM = ROOT / "examples" / "c_beam.step"  # a part with validation properties
 

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bench.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "bench.py"
 
 
 def test_bench_runs_on_one_case(tmp_path):
@@ -29,7 +29,7 @@ def test_bench_part21_group_on_two_files(tmp_path):
     """Our Part 21 pass against OCCT's read, on a small corpus and a 1 MB file made from it."""
     corpus = tmp_path / "corpus"
     corpus.mkdir()
-    root = SCRIPT.parent.parent
+    root = SCRIPT.parents[1]
     for src in (root / "reference" / "box_twin.step", root / "examples" / "c_beam.step"):
         (corpus / src.name).write_bytes(src.read_bytes())
     r = subprocess.run([sys.executable, str(SCRIPT), "--only", "part21", "--corpus", str(corpus), "--big-mb", "1",
@@ -47,7 +47,7 @@ def test_bench_part21_group_on_two_files(tmp_path):
 def test_bench_command_and_cad_groups_on_one_file(tmp_path):
     corpus = tmp_path / "corpus"
     corpus.mkdir()
-    src = SCRIPT.parent.parent / "reference" / "box_twin.step"
+    src = SCRIPT.parents[1] / "reference" / "box_twin.step"
     (corpus / src.name).write_bytes(src.read_bytes())
     r = subprocess.run([sys.executable, str(SCRIPT), "--only", "command,cad", "--corpus", str(corpus),
                         "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=600)

@@ -5,7 +5,7 @@
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent.parent / "propgeo_occ"
+PACKAGE = Path(__file__).resolve().parents[2] / "propgeo_occ"
 
 # lowest first; a module may import from its own layer and any layer listed before it
 LAYERS = [

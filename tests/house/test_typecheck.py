@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PUBLIC = ["propgeo_occ/__init__.py", "propgeo_occ/brep", "propgeo_occ/errors.py", "propgeo_occ/settings.py",
           "propgeo_occ/io.py", "propgeo_occ/nurbs", "propgeo_occ/quadrature", "propgeo_occ/properties",
           "propgeo_occ/sections", "propgeo_occ/analysis", "propgeo_occ/occ/load.py"]

@@ -51,7 +51,7 @@ def test_the_engine_runs_without_numba(tmp_path):
     for flag in ("1", ""):
         env = dict(__import__("os").environ, PROPGEO_NO_NUMBA=flag)
         res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120,
-                             cwd=__import__("pathlib").Path(__file__).resolve().parent.parent)
+                             cwd=__import__("pathlib").Path(__file__).resolve().parents[2])
         assert res.returncode == 0, res.stderr
         out[flag] = json.loads(res.stdout)
     assert out["1"][0] is False

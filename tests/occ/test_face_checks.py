@@ -15,7 +15,7 @@ from propgeo_occ.occ.step_read import _bodies_of  # noqa: E402
 
 from occ_builders import square_with_a_pcurve_gap  # noqa: E402
 
-REF = Path(__file__).resolve().parent.parent / "reference"
+REF = Path(__file__).resolve().parents[2] / "reference"
 
 
 def _body(shape, name="part"):

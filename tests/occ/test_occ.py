@@ -21,7 +21,7 @@ from propgeo_occ.suite.reference import check_against_reference, load_reference
 from propgeo_occ.suite.run import run_case
 
 CASES = {c.name: c for c in builtin_cases()}
-REFERENCE = Path(__file__).resolve().parent.parent / "reference"
+REFERENCE = Path(__file__).resolve().parents[2] / "reference"
 
 
 def _size(case):

@@ -177,7 +177,7 @@ def test_dangling_reference_is_named_before_occt_sees_it(tmp_path):
     from propgeo_occ.occ.load import load_step
     from propgeo_occ.occ.step_io import StepReadError
 
-    text = (Path(__file__).parent.parent / "reference" / "box_twin.step").read_text()
+    text = (Path(__file__).parents[2] / "reference" / "box_twin.step").read_text()
     lines = text.splitlines(keepends=True)
     i = next(k for k, l in enumerate(lines) if l.startswith("#") and l.count("#") > 2)
     ident = lines[i].split("=")[0]

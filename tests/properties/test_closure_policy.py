@@ -13,7 +13,7 @@ from propgeo_occ.analysis.files import analyse_step
 from propgeo_occ.errors import NotClosedError
 from propgeo_occ.occ.gprop import occ_mass_properties
 
-REF = Path(__file__).resolve().parent.parent / "reference"
+REF = Path(__file__).resolve().parents[2] / "reference"
 BOX = {"volume": 30.0, "area": 2 * (3 * 2 + 3 * 5 + 2 * 5)}  # 3 × 2 × 5
 CYL = {"volume": math.pi * 4 * 5, "area": 2 * math.pi * 2 * 5 + 2 * math.pi * 4}  # r 2, h 5
 

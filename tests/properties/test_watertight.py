@@ -16,7 +16,7 @@ pytest.importorskip("OCP")
 import propgeo_occ as pg  # noqa: E402
 from occ_builders import leaky_box  # noqa: E402
 
-REF = Path(__file__).resolve().parent.parent / "reference"
+REF = Path(__file__).resolve().parents[2] / "reference"
 A, B, H = 40.0, 20.0, 10.0
 
 
@@ -217,7 +217,7 @@ def test_the_readme_part_fails_on_volume_for_a_1e_6_larger_fillet():
     assert p.error.volume <= 1e-12 * p.volume  # its faces meet within 3e-7: closed, not widened
     with pytest.raises(PropertiesMismatch) as info:
         assert_same_properties(part(3), part(3 + 1e-6))
-    assert "volume" in [r[0] for r in info.value.rows if not r[5]]
+    assert "volume" in [r.quantity for r in info.value.rows if not r.ok]
 
 
 def _checks_with(body, face_index, change):

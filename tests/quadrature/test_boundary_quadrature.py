@@ -14,7 +14,7 @@ from propgeo_occ.cli import main
 from propgeo_occ.errors import PropgeoError
 from propgeo_occ.properties.boundary import solid_angle_sum
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CORPUS = ROOT.parent / "shared" / "corpus"
 BEAM = ROOT / "examples" / "c_beam.step"
 

@@ -18,7 +18,7 @@ from propgeo_occ.batch.task import process_file
 from propgeo_occ.stepfile import read_part21
 from propgeo_occ.stepfile.aspects import face_ref
 
-BOX = Path(__file__).resolve().parent.parent / "reference" / "box.step"  # 3 × 2 × 5, x 3..6, y -2..0, z 0..5
+BOX = Path(__file__).resolve().parents[2] / "reference" / "box.step"  # 3 × 2 × 5, x 3..6, y -2..0, z 0..5
 TOP = (6.0, np.array([4.5, -1.0, 5.0]))  # z = 5 face: area, centroid
 SIDE = (15.0, np.array([4.5, 0.0, 2.5]))  # y = 0 face
 GROUP_AREA = TOP[0] + SIDE[0]

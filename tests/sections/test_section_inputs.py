@@ -179,7 +179,7 @@ def test_step_face_of_the_twin_is_the_c_beam_section(capsys):
     from propgeo_occ.occ.plane_face import step_face_figure
     from pathlib import Path
 
-    path = Path(__file__).parent.parent / "reference" / "c_beam_twin.step"
+    path = Path(__file__).parents[2] / "reference" / "c_beam_twin.step"
     ref = section_properties(c_beam_section(), warping=False)
     found = []
     for n in range(1, 60):
@@ -215,7 +215,7 @@ def test_step_face_of_the_twin_is_the_c_beam_section(capsys):
 def test_non_planar_face_and_missing_face_number(capsys):
     from pathlib import Path
 
-    path = str(Path(__file__).parent.parent / "reference" / "cylinder_twin.step")
+    path = str(Path(__file__).parents[2] / "reference" / "cylinder_twin.step")
     codes = [main(["section", path, "--face", str(n)]) for n in (1, 2, 3)]
     err = capsys.readouterr().err
     assert 2 in codes and "not planar" in err

@@ -12,8 +12,8 @@ import pytest
 from propgeo_occ.analysis.stamp import stamp_step
 from propgeo_occ.cli import main
 
-REF = Path(__file__).resolve().parent.parent / "reference"
-CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+REF = Path(__file__).resolve().parents[2] / "reference"
+CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 
 
 def occt_props(path: Path) -> list[tuple[float, float]]:

@@ -15,7 +15,7 @@ from propgeo_occ.cli import main
 from propgeo_occ.translation.pairs import PairVerdict, compare
 from propgeo_occ.settings import CompareSettings
 
-CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 FAST = CompareSettings(budget=30)
 
 
