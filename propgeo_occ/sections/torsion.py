@@ -230,7 +230,7 @@ def _omega_squared(b: Boundary, omega: np.ndarray, psi0: np.ndarray) -> float:
     for k in holes:
         on = b.loop == k
         e = np.sum(big * dz / (z - zk[k])) / (2j * math.pi)
-        big = big - e * on
+        big = big + e * on  # e = d_k − d_outer from Cauchy's theorem: the hole's constant made the outer one
     phibar = np.conj(big) + sum((np.conj(a[k]) * np.log(np.abs(z - zk[k]) ** 2) for k in holes), np.zeros_like(z))
     hh = np.sum(np.conj(z) * h * h * dz) / 2j
     habs = np.sum(h * phibar * dz) / 2j
@@ -258,9 +258,14 @@ def _loop_antiderivative(b: Boundary, f: np.ndarray) -> np.ndarray:
     return (within + start[:, None]).ravel()
 
 
+HOLE_CANDIDATES = 256  # points tried inside a hole
+
+
 def _inside_hole(b: Boundary, k: int) -> complex:
-    """A point inside hole k, as far from the boundary as the candidates allow (the hole's
-    boundary points moved inwards into the hole, and its centroid)."""
+    """A point inside hole k, as far from the boundary as the candidates allow, in units of the
+    nearest panel's length (the contour integrals about it use the panels' own Gauss rules):
+    the hole's centroid and its boundary points moved into the hole by three distances, a
+    strided sample of them."""
     on = b.loop == k
     pts = b.x[on]
     ln = b.w[on].sum()
@@ -268,13 +273,15 @@ def _inside_hole(b: Boundary, k: int) -> complex:
     for f in (0.3, 0.1, 0.03):
         cands.append(pts + f * ln / (2 * math.pi) * b.n[on])
     c = np.concatenate(cands)
-    wind = _winding(b.x[on], c)
-    ok = np.abs(wind + 1) < 0.5  # inside the hole (its loop runs clockwise)
-    if not ok.any():
+    c = c[np.unique(np.linspace(0, len(c) - 1, min(len(c), 4 * HOLE_CANDIDATES)).astype(int))]
+    wind = _winding(b.x[on][:: max(1, on.sum() // 2048)], c)  # the loop's polygon, at most 2048 points
+    c = c[np.abs(wind + 1) < 0.5]  # inside the hole (its loop runs clockwise)
+    if not len(c):
         raise SectionError("no point inside a hole was found for the warping integrals")
-    c = c[ok]
-    dmin = np.array([np.min(np.linalg.norm(b.x - p, axis=1)) for p in c[:256]])  # 256 candidates at most
-    best = c[int(np.argmax(dmin))]
+    c = c[np.unique(np.linspace(0, len(c) - 1, min(len(c), HOLE_CANDIDATES)).astype(int))]
+    panel_len = np.repeat(b.w.reshape(-1, b.order).sum(axis=1), b.order)
+    score = np.array([np.min(np.linalg.norm(b.x - p, axis=1) / panel_len) for p in c])
+    best = c[int(np.argmax(score))]
     return complex(best[0], best[1])
 
 

@@ -97,6 +97,48 @@ def test_omega_squared_identity_on_a_multiply_connected_figure():
         assert value == pytest.approx(exact, rel=1e-12)
 
 
+def test_omega_squared_with_a_period_around_the_hole():
+    """ω = Re 1/(z − z₀), z₀ inside the hole but off its centre: h has a nonzero period around the
+    hole, so the antiderivative needs its logarithm and the hole's constant; against polar
+    quadrature (Gauss in r, the periodic trapezoid in θ: both spectral here)."""
+    c, z0 = np.array([0.4, 0.1]), np.array([0.65, -0.05])
+    fig = PlaneFigure.from_section(shapes.annulus(2.0, 0.7, tuple(c)))
+    b = bem.boundary(bem.build_panels(fig, np.array([0.0, 0.0]), -1, rtol=1e-10, size=1.0), 12)
+    d = b.x - z0 / 2  # the panels are in units of 2^-1
+    r2 = (d * d).sum(axis=1)
+    value = _omega_squared(b, d[:, 0] / r2, -d[:, 1] / r2 + 0.3 * (b.loop == 1))
+    rg, wr = np.polynomial.legendre.leggauss(60)
+    r = 0.35 + 0.65 * (rg + 1) / 2  # radii in units of 2^-1: 0.7/2 .. 2/2
+    th = np.linspace(0, 2 * np.pi, 800, endpoint=False)
+    x = c[0] / 2 + r[:, None] * np.cos(th) - z0[0] / 2
+    y = c[1] / 2 + r[:, None] * np.sin(th) - z0[1] / 2
+    omega = x / (x * x + y * y)
+    exact = float(np.sum((wr * 0.65 / 2 * r)[:, None] * omega ** 2) * 2 * np.pi / len(th))
+    assert value == pytest.approx(exact, rel=1e-12)
+
+
+def test_gamma_of_a_section_with_two_unequal_holes_against_sectionproperties():
+    """No symmetry, two holes whose periods do not vanish: Γ (and J) against sectionproperties'
+    fine mesh."""
+    warnings.simplefilter("ignore")
+    from sectionproperties.analysis import Section as SpSection
+    from sectionproperties.pre.library import rectangular_section
+
+    outer = shapes.rectangle(100, 60)
+    holes = [shapes.rectangle(30, 40, center=(-25, 0))[::-1], shapes.rectangle(20, 20, center=(25, 10))[::-1]]
+    ours = pg.section_properties(shapes.filleted_polygons([outer] + holes))
+    geom = (rectangular_section(d=60, b=100).shift_section(-50, -30)
+            - rectangular_section(d=40, b=30).shift_section(-40, -20)
+            - rectangular_section(d=20, b=20).shift_section(15, 0))
+    geom.create_mesh(mesh_sizes=[2.0])
+    s = SpSection(geom)
+    s.calculate_geometric_properties()
+    s.calculate_warping_properties()
+    assert ours.gamma == pytest.approx(s.get_gamma(), rel=1e-3)
+    assert ours.j == pytest.approx(s.get_j(), rel=1e-3)
+    assert ours.torsion.errors["gamma"] < 1e-6 * ours.gamma
+
+
 def test_reentrant_corner_converges_with_grading():
     """An L (one 270° corner, ω ~ r^(2/3)): the error falls as the grading deepens, and each
     estimate covers the difference to the finest solve."""
