@@ -153,10 +153,9 @@ def convergence_plot(path: Path) -> dict:
 
 
 def _single_solve(figure, g, order: int, rtol: float) -> tuple[int, float]:
+    """One boundary-element solve (no check solve): its nodes and J."""
     import math
 
-    ctrl = np.concatenate([c.ctrl for c in figure.curves])
-    e = -int(math.floor(math.log2(float(np.max(np.ptp(ctrl, axis=0))))))
-    sec = tuple(math.ldexp(v, 4 * e) for v in (g.ixx_c, g.iyy_c, g.ixy_c)) + (math.ldexp(g.area, 2 * e),)
-    s = torsion_module._solve(figure, np.array([g.cx, g.cy]), e, sec, 0.0, order, rtol)
-    return s.unknowns, math.ldexp(s.values["j"], -4 * e)
+    frame = torsion_module._Frame.of(figure, g)
+    s = torsion_module._solve(figure, frame, 0.0, order, rtol)
+    return s.unknowns, math.ldexp(s.values["j"], -4 * frame.e)

@@ -197,7 +197,7 @@ class Panels:
     ``pw`` (M, p+1, 3) homogeneous control points; ``loop`` (M,) the loop of each panel;
     ``prev``/``next`` (M,) its neighbours along the loop; ``turn`` (M,) the signed angle the
     boundary turns through at the panel's start (0 at a smooth joint, > 0 at a convex corner);
-    ``jump`` (M,) the jump of the curvature there, times the panel's length.
+    ``jump`` (M,) the jump of the curvature there, times the panel's length; ``length`` (M,).
     """
 
     pw: np.ndarray
@@ -206,6 +206,7 @@ class Panels:
     next: np.ndarray
     turn: np.ndarray
     jump: np.ndarray
+    length: np.ndarray
 
     @property
     def count(self) -> int:
@@ -231,8 +232,8 @@ def _with(pw: np.ndarray, loop: np.ndarray) -> Panels:
     turn = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(1))
     k_end = (a[:, 0] * dd_end[:, 0, 1] - a[:, 1] * dd_end[:, 0, 0]) / np.hypot(*a.T) ** 3
     k_start = (b[:, 0] * dd_start[:, 0, 1] - b[:, 1] * dd_start[:, 0, 0]) / np.hypot(*b.T) ** 3
-    jump = np.abs(k_end - k_start) * _lengths(pw)
-    return Panels(pw, loop, prev, nxt, turn, jump)
+    length = _lengths(pw)
+    return Panels(pw, loop, prev, nxt, turn, np.abs(k_end - k_start) * length, length)
 
 
 def _refined(panels: Panels, cut: np.ndarray) -> Panels:
@@ -322,7 +323,7 @@ def build_panels(figure: PlaneFigure, origin: np.ndarray, scale_exp: int, *, rto
     panels = _with(_too_many(np.concatenate(pws)), np.concatenate(loops))
     # grade the pieces into each joint from both sides, then resolve
     lv = corner_levels(panels.turn, panels.jump, rtol)
-    ln = _lengths(panels.pw)
+    ln = panels.length
     shorter = np.minimum(ln, ln[panels.prev])  # both sides of a joint end at the same size
     extra = lambda side: np.round(np.log(side / shorter) / math.log(1.0 / GRADING))  # noqa: E731
     at_start = np.where(lv > 0, lv + extra(ln), 0).astype(int)
@@ -333,7 +334,7 @@ def build_panels(figure: PlaneFigure, origin: np.ndarray, scale_exp: int, *, rto
     for _ in range(MAX_REFINE_ROUNDS):
         counts = np.bincount(panels.loop)
         few = counts[panels.loop] < 4
-        cut = (_turning(panels.pw) > MAX_TURN) | (_lengths(panels.pw) > 0.25 * size) | few
+        cut = (_turning(panels.pw) > MAX_TURN) | (panels.length > 0.25 * size) | few
         if not cut.any():
             break
         panels = _refined(panels, cut)
@@ -361,7 +362,7 @@ def _too_many(pw: np.ndarray) -> np.ndarray:
 
 def _balance(panels: Panels) -> np.ndarray:
     """Panels more than twice as long as a neighbour."""
-    ln = _lengths(panels.pw)
+    ln = panels.length
     return (ln > BALANCE * ln[panels.prev]) | (ln > BALANCE * ln[panels.next])
 
 
@@ -374,7 +375,7 @@ def near_pairs(panels: Panels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     test first, then distances between sampled points."""
     u = np.linspace(0.0, 1.0, SAMPLES)
     pts, _, _ = evaluate(panels.pw, u)  # (M, S, 2)
-    ln = _lengths(panels.pw)
+    ln = panels.length
     centre = pts[:, SAMPLES // 2]
     radius = np.linalg.norm(pts - centre[:, None], axis=2).max(axis=1)
     gap = np.linalg.norm(centre[:, None] - centre[None], axis=2) - radius[:, None] - radius[None]
@@ -435,6 +436,14 @@ def boundary(panels: Panels, order: int) -> Boundary:
     flat = lambda a: a.reshape((-1,) + a.shape[2:])  # noqa: E731
     return Boundary(panels, order, flat(x), flat(t), flat(n), flat(speed * wq), flat(speed),
                     flat(kappa), np.repeat(panels.loop, order))
+
+
+def rule_points(pw: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (m, n, 2), speeds |dx/du| (m, n) and outward unit normals (m, n, 2) of panels at
+    the parameters u."""
+    y, dy, _ = evaluate(pw, u)
+    sp = np.hypot(dy[..., 0], dy[..., 1])
+    return y, sp, np.stack([dy[..., 1], -dy[..., 0]], axis=-1) / sp[..., None]
 
 
 def _kernels(x: np.ndarray, y: np.ndarray, ny: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -520,15 +529,20 @@ def _subdivided_rule(p: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def _subdivided_blocks(b: Boundary, tp: np.ndarray, sq: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """(K, p, p) single- and double-layer blocks of targets on panels tp against sources sq."""
+    return _rule_blocks(b, tp, sq, *_subdivided_rule(b.order, m))
+
+
+def _rule_blocks(b: Boundary, tp: np.ndarray, sq: np.ndarray, u: np.ndarray, w: np.ndarray,
+                 interp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, p, p) single- and double-layer blocks of the nodes of panels tp against panels sq,
+    integrated by the rule (u, w) on [0, 1] of each source, its density interpolated from the
+    source's nodes (``interp``: (len(u), p))."""
     p = b.order
-    u, w, interp = _subdivided_rule(p, m)
     out_s, out_d = [], []
     step = max(1, 2 ** 22 // (p * u.size))
     for s0 in range(0, tp.size, step):  # chunks bound the temporaries
         a, q = tp[s0:s0 + step], sq[s0:s0 + step]
-        y, dy, _ = evaluate(b.panels.pw[q], u)
-        sp = np.hypot(dy[..., 0], dy[..., 1])
-        ny = np.stack([dy[..., 1], -dy[..., 0]], axis=-1) / sp[..., None]
+        y, sp, ny = rule_points(b.panels.pw[q], u)
         x = b.x.reshape(-1, p, 2)[a][:, :, None]
         g, k = _kernels(x, y[:, None], ny[:, None])
         ws = (w * sp)[:, None, :]
@@ -569,12 +583,4 @@ def _neighbour_rule(p: int, towards_end: bool) -> tuple[np.ndarray, np.ndarray, 
 def _neighbour_blocks(b: Boundary, nb: np.ndarray, towards_end: bool) -> tuple[np.ndarray, np.ndarray]:
     """(M, p, p) single- and double-layer blocks of each panel's targets on neighbour ``nb[i]``,
     whose shared end is its start (``towards_end`` False) or its end."""
-    p, pan = b.order, b.panels
-    u, w, interp = _neighbour_rule(p, towards_end)
-    y, dy, _ = evaluate(pan.pw[nb], u)  # (M, G, 2)
-    sp = np.hypot(dy[..., 0], dy[..., 1])
-    ny = np.stack([dy[..., 1], -dy[..., 0]], axis=-1) / sp[..., None]
-    x = b.x.reshape(pan.count, p, 1, 2)
-    g, k = _kernels(x, y[:, None], ny[:, None])  # (M, p, G)
-    ws = (w * sp)[:, None, :]
-    return (np.einsum("mag,gj->maj", g * ws, interp), np.einsum("mag,gj->maj", k * ws, interp))
+    return _rule_blocks(b, np.arange(b.panels.count), nb, *_neighbour_rule(b.order, towards_end))

@@ -105,13 +105,10 @@ def torsion_properties(figure: PlaneFigure, *, nu: float = 0.0, rtol: float = DE
         from .properties import section_properties
         geometry = section_properties(figure)
     g = geometry
-    ctrl = np.concatenate([c.ctrl for c in figure.curves])
-    size = float(np.max(np.ptp(ctrl, axis=0)))
-    e = -int(math.floor(math.log2(size)))  # work at unit size (exact scaling by 2^e)
-    origin = np.array([g.cx, g.cy])
-    sec = tuple(float(np.ldexp(v, 4 * e)) for v in (g.ixx_c, g.iyy_c, g.ixy_c)) + (float(np.ldexp(g.area, 2 * e)),)
-    fine = _solve(figure, origin, e, sec, nu, ORDER, rtol)
-    coarse = _solve(figure, origin, e, sec, nu, COARSE_ORDER, min(1e-3, rtol * COARSE_RTOL_FACTOR))
+    frame = _Frame.of(figure, g)
+    e = frame.e
+    fine = _solve(figure, frame, nu, ORDER, rtol)
+    coarse = _solve(figure, frame, nu, COARSE_ORDER, min(1e-3, rtol * COARSE_RTOL_FACTOR))
     dim = TorsionProperties.DIMENSION
     values: dict[str, float] = {}
     errors: dict[str, float] = {}
@@ -138,16 +135,52 @@ def check_options(nu: float, rtol: float) -> None:
 
 
 @dataclass(frozen=True, slots=True)
+class _Frame:
+    """Where the solves work: coordinates about the centroid, scaled by 2^e to unit size (exact);
+    the centroidal second moments and the area in those units."""
+
+    origin: np.ndarray
+    e: int
+    ixx: float
+    iyy: float
+    ixy: float
+    area: float
+
+    @classmethod
+    def of(cls, figure: PlaneFigure, g) -> "_Frame":
+        ctrl = np.concatenate([c.ctrl for c in figure.curves])
+        e = -int(math.floor(math.log2(float(np.max(np.ptp(ctrl, axis=0))))))
+        ixx, iyy, ixy = (float(np.ldexp(v, 4 * e)) for v in (g.ixx_c, g.iyy_c, g.ixy_c))
+        return cls(np.array([g.cx, g.cy]), e, ixx, iyy, ixy, float(np.ldexp(g.area, 2 * e)))
+
+    def boundary(self, figure: PlaneFigure, order: int, rtol: float) -> Boundary:
+        return boundary(build_panels(figure, self.origin, self.e, rtol=rtol, size=1.0), order)
+
+
+def _neumann(b: Boundary, data: np.ndarray) -> np.ndarray:
+    """The harmonic functions (N, k) on the boundary with normal derivatives ``data`` (N, k),
+    each with ∮ u ds = 0 (the rank-one term fixes the free constant of the Neumann problem)."""
+    D, single = operators(b, data)
+    D += np.outer(np.ones(b.size), b.w / b.w.sum())
+    D[np.diag_indices(b.size)] += 0.5
+    return np.linalg.solve(D, single)
+
+
+def _green(b: Boundary, u: np.ndarray, dudn: np.ndarray, f: np.ndarray, dfdn: np.ndarray) -> float:
+    """∫∫ f Δu dA for a harmonic f, from the boundary: ∮ (f ∂u/∂n − u ∂f/∂n) ds."""
+    return float(np.sum(b.w * (f * dudn - u * dfdn)))
+
+
+@dataclass(frozen=True, slots=True)
 class _Solution:
     values: dict
     rounding: dict
     unknowns: int
 
 
-def _solve(figure, origin, e, sec, nu, order, rtol) -> _Solution:
-    ixx, iyy, ixy, area = sec
-    panels = build_panels(figure, origin, e, rtol=rtol, size=1.0)
-    b = boundary(panels, order)
+def _solve(figure: PlaneFigure, frame: _Frame, nu: float, order: int, rtol: float) -> _Solution:
+    ixx, iyy, ixy, area = frame.ixx, frame.iyy, frame.ixy, frame.area
+    b = frame.boundary(figure, order, rtol)
     x, y = b.x[:, 0], b.x[:, 1]
     nx, ny = b.n[:, 0], b.n[:, 1]
     w = b.w
@@ -159,18 +192,13 @@ def _solve(figure, origin, e, sec, nu, order, rtol) -> _Solution:
     phi_p = -(iyy * y ** 3 - ixy * x ** 3) / 3
     g_psi = 0.5 * nu * dn - (-ixx * x * x * nx + ixy * y * y * ny)
     g_phi = 0.5 * nu * hn - (ixy * x * x * nx - iyy * y * y * ny)
-    data = np.column_stack([q, g_psi, g_phi])
-    D, single = operators(b, data)
-    D += np.outer(np.ones(b.size), w / w.sum())  # fixes the free constant: ∮ u ds = 0
-    D[np.diag_indices(b.size)] += 0.5
-    sol = np.linalg.solve(D, single)
-    omega, psi_h, phi_h = sol.T
+    omega, psi_h, phi_h = _neumann(b, np.column_stack([q, g_psi, g_phi])).T
 
     def area_int(a: int, c: int) -> float:  # ∫∫ x^a y^c dA
         return float(np.sum(w * x ** (a + 1) * y ** c * nx) / (a + 1))
 
-    def green(u_vals, dudn, f, dfdn) -> float:  # ∫∫ f Δu dA for harmonic f
-        return float(np.sum(w * (f * dudn - u_vals * dfdn)))
+    def green(u_vals, dudn, f, dfdn) -> float:
+        return _green(b, u_vals, dudn, f, dfdn)
 
     j_def = float(np.sum(w * omega * q))
     ip = ixx + iyy
@@ -304,30 +332,22 @@ def warping_function(figure: PlaneFigure, points: np.ndarray, *, geometry=None, 
     sub-panel's length of the boundary, where values are held to the boundary's range (ω is
     harmonic: its extremes are on the boundary). Points outside the figure get meaningless
     values; mask them."""
-    from .bem import _kernels, _subdivided_rule, evaluate
+    from .bem import _kernels, _subdivided_rule, rule_points
 
     if geometry is None:
         from .properties import section_properties
         geometry = section_properties(figure, warping=False)
-    g = geometry
-    ctrl = np.concatenate([c.ctrl for c in figure.curves])
-    e = -int(math.floor(math.log2(float(np.max(np.ptp(ctrl, axis=0))))))
-    origin = np.array([g.cx, g.cy])
-    b = boundary(build_panels(figure, origin, e, rtol=rtol, size=1.0), ORDER)
+    frame = _Frame.of(figure, geometry)
+    e, origin = frame.e, frame.origin
+    b = frame.boundary(figure, ORDER, rtol)
     x, y = b.x[:, 0], b.x[:, 1]
     q = y * b.n[:, 0] - x * b.n[:, 1]
-    D, single = operators(b, q[:, None])
-    D += np.outer(np.ones(b.size), b.w / b.w.sum())
-    D[np.diag_indices(b.size)] += 0.5
-    omega = np.linalg.solve(D, single)[:, 0]
-    i_w = float(np.sum(b.w * (omega * (x * b.n[:, 0] + y * b.n[:, 1]) / 2 - (x * x + y * y) / 4 * q)))
-    area = math.ldexp(g.area, 2 * e)
+    omega = _neumann(b, q[:, None])[:, 0]
+    mean = _green(b, (x * x + y * y) / 4, (x * b.n[:, 0] + y * b.n[:, 1]) / 2, omega, q) / frame.area
     # the boundary on sub-panels, the density interpolated
     p = b.order
     u, w, interp = _subdivided_rule(p, PLOT_SUBPANELS)
-    ys, dys, _ = evaluate(b.panels.pw, u)
-    sp_ = np.hypot(dys[..., 0], dys[..., 1])
-    ny = np.stack([dys[..., 1], -dys[..., 0]], axis=-1) / sp_[..., None]
+    ys, sp_, ny = rule_points(b.panels.pw, u)
     ws = (w * sp_).ravel()
     om = np.einsum("gj,mj->mg", interp, omega.reshape(-1, p)).ravel()
     qs = (ys[..., 1] * ny[..., 0] - ys[..., 0] * ny[..., 1]).ravel()
@@ -338,4 +358,4 @@ def warping_function(figure: PlaneFigure, points: np.ndarray, *, geometry=None, 
         gk, kk = _kernels(pts[s0:s0 + 256, None], ys[None], ny[None])
         out[s0:s0 + 256] = gk @ (ws * qs) - kk @ (ws * om)
     out = np.clip(out, omega.min(), omega.max())
-    return np.ldexp(out - i_w / area, -2 * e)
+    return np.ldexp(out - mean, -2 * e)

@@ -11,7 +11,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.special import zeta
 
 import propgeo_occ as pg
 from propgeo_occ.errors import SectionError
@@ -19,6 +18,7 @@ from propgeo_occ.sections import bem, shapes
 from propgeo_occ.sections.figure import PlaneFigure
 from propgeo_occ.sections.section import Section
 from propgeo_occ.sections.torsion import _omega_squared, torsion_properties
+from propgeo_occ.suite.sections import saint_venant_rectangle  # Saint-Venant's series, its ζ(5) tail exact
 
 
 def _run(*args):
@@ -27,13 +27,6 @@ def _run(*args):
 
 def _rect(b: float, t: float) -> Section:
     return Section.from_table([[0, 0], [b, 0], [b, t], [0, t]], [[1, 2, 0], [2, 3, 0], [3, 4, 0], [4, 1, 0]])
-
-
-def _j_rectangle(b: float, t: float) -> float:
-    """Saint-Venant's series for a b × t rectangle (b ≥ t); the tail of Σ 1/n⁵ summed exactly."""
-    n = np.arange(1, 4001, 2.0)
-    s = float(np.sum((np.tanh(n * math.pi * b / (2 * t)) - 1) / n ** 5)) + (31 / 32) * float(zeta(5))
-    return b * t ** 3 * (1 / 3 - 64 / math.pi ** 5 * (t / b) * s)
 
 
 def test_gauss_log_rule_is_exact_for_log_times_polynomials():
@@ -45,7 +38,7 @@ def test_gauss_log_rule_is_exact_for_log_times_polynomials():
 @pytest.mark.parametrize("ratio", [1, 2, 5, 10])
 def test_rectangle_torsion_constant_matches_saint_venant_series(ratio):
     sp = pg.section_properties(_rect(float(ratio), 1.0))
-    exact = _j_rectangle(float(ratio), 1.0)
+    exact = saint_venant_rectangle(float(ratio), 1.0)
     assert abs(sp.j - exact) <= 1e-10 * exact
     assert abs(sp.j - exact) <= sp.torsion.errors["j"]  # the estimate covers the error
     assert sp.torsion.errors["j"] <= 1e-9 * exact       # and is not vacuous
@@ -62,7 +55,8 @@ def test_circle_and_annulus(outer, inner):
     sec = shapes.circle(outer, (0.3, -2.0)) if inner is None else shapes.annulus(outer, inner, (0.3, -2.0))
     sp = pg.section_properties(sec)
     exact = math.pi * (outer ** 4 - (inner or 0.0) ** 4) / 2
-    assert abs(sp.j - exact) <= 1e-12 * exact <= 1e-12 * exact + sp.torsion.errors["j"]
+    assert abs(sp.j - exact) <= 1e-12 * exact
+    assert abs(sp.j - exact) <= sp.torsion.errors["j"]
     assert abs(sp.gamma) <= 1e-12 * exact * outer * outer  # ω = 0: no warping
     for k, c in (("x_se", 0.3), ("x_st", 0.3), ("y_se", -2.0), ("y_st", -2.0)):
         assert abs(getattr(sp, k) - c) <= 1e-12 * outer
@@ -71,8 +65,8 @@ def test_circle_and_annulus(outer, inner):
 
 
 def test_thin_tube_follows_bredt_without_a_special_case():
-    """A thin square tube: Bredt's J = 4 A_m² t / s to O(t/b), and the exact BEM value agrees
-    with sectionproperties."""
+    """A thin square tube: Bredt's J = 4 A_m² t / s to O(t/b), with no special case for the
+    closed section."""
     b, t = 100.0, 2.0
     sec = shapes.filleted_polygons([shapes.rectangle(b, b), shapes.rectangle(b - 2 * t, b - 2 * t)])
     sp = pg.section_properties(sec)
