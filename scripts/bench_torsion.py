@@ -18,7 +18,6 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
 
 import propgeo_occ as pg
 from propgeo_occ.sections import shapes
@@ -79,7 +78,7 @@ def torsion_lines(rows: list[dict]) -> list[str]:
     if not rs:
         return []
     ratios = [r["ours_seconds"] / r["theirs_seconds"] for r in rs if r["theirs_seconds"]]
-    out = [f"target torsion: ours to 1e-8 / sectionproperties to 1e-4, time ratio: "
+    out = ["target torsion: ours to 1e-8 / sectionproperties to 1e-4, time ratio: "
            + ", ".join(f"{r['name']} {r['ours_seconds'] / r['theirs_seconds']:.2f}" if r["theirs_seconds"]
                        else f"{r['name']} (theirs never reached 1e-4)" for r in rs)
            + (f"; worst {max(ratios):.2f} (target <= 0.1)" if ratios else "")]

@@ -112,9 +112,8 @@ def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0,
 
     Returns the OCP solid (edges shared, geometry apart)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
-    from OCP.Geom import Geom_Plane
-    from OCP.Geom2d import Geom2d_Line, Geom2d_BSplineCurve
-    from OCP.gp import gp_Vec, gp_Trsf2d, gp_Pnt2d
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.gp import gp_Vec, gp_Pnt2d
     from OCP.TopAbs import TopAbs_FACE, TopAbs_WIRE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS

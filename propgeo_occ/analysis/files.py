@@ -4,12 +4,9 @@ with each other and with the validation properties the originating CAD system wr
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
@@ -40,7 +37,7 @@ def _negated(p: MassProperties) -> MassProperties:
                                principal_moments=-p.principal_moments[::-1])
 
 
-def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
+def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
     """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
     the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
     rep = _analyse_body(body, eps=eps, engines=engines, f=f)
@@ -51,7 +48,7 @@ def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces:
     return rep
 
 
-def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
+def _analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
     base = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
                 approximated_faces=body.approximated_faces)
     diagnostics = list(body.diagnostics)

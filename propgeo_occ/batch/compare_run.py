@@ -7,18 +7,16 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import html
 import io
 import time
 from pathlib import Path
 
 from ..analysis.reports import Verdict
 from ..errors import PropgeoError
-from ..io import dumps, write_atomic
 from ..progress import Progress
+from ..render.collection import write_collection_reports
 from ..settings import BatchSettings, CompareSettings
 from .discover import discover_all
-from .report import csv_cell
 from .run import BatchSummary, dispatch, opened_store, summarise, wanted
 from .store import code_fingerprint, file_hash, result_key
 
@@ -95,43 +93,3 @@ def run_compare_batch(pairs, unpaired, run: BatchSettings, cmp: CompareSettings,
     summary = summarise(rows, keys, computed, code, t0, report_dir)
     write_collection_reports(rows, unpaired, summary, report_dir)
     return summary
-
-
-def _row(r: dict) -> dict:
-    c = r["result"].get("comparison") or {}
-    pairs = c.get("pairs", [])
-    worst = max((d["relative"] for p in pairs for d in p["differences"].values()), default=None)
-    return {"pair": r["path"], "status": r["status"], "verdict": r["verdict"], "detail": c.get("verdict", r["result"].get("error", "")),
-            "bodies": len(pairs), "unmatched": len(c.get("unmatched", [])), "scale": c.get("scale"),
-            "worst_property_difference": worst,
-            "max_deviation": max((p["deviation"]["hausdorff"] for p in pairs), default=None),
-            "unit": c.get("unit", "")}
-
-
-def write_collection_reports(rows, unpaired, summary: BatchSummary, out: Path) -> None:
-    flat = [_row(r) for r in rows]
-    head = {"pairs": summary.files, "computed": summary.computed, "reused": summary.reused, "verdicts": summary.verdicts,
-            "code": summary.code, "unpaired": [str(u) for u in unpaired]}
-    write_atomic(out / "compare.json", dumps({"summary": head, "pairs": [dict(f, comparison=r["result"].get("comparison"))
-                                                                         for f, r in zip(flat, rows)]}))
-    buf = io.StringIO()
-    keys = list(_row({"path": "", "status": "", "verdict": "", "result": {}}))
-    w = csv.DictWriter(buf, fieldnames=keys)
-    w.writeheader()
-    for f in flat:
-        w.writerow({k: csv_cell(v) for k, v in f.items()})
-    write_atomic(out / "compare.csv", buf.getvalue())
-    e = html.escape
-    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>propgeo compare</title><style>"
-         "body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:12px}"
-         "td,th{border:1px solid #ccc;padding:3px 6px}th{background:#f0f0f0}.bad{background:#fddbc7}</style></head><body>",
-         "<h1>propgeo compare: collection</h1><p>" + e(", ".join(f"{k}: {v}" for k, v in head.items() if k != "unpaired"))
-         + "</p><table id='pairs'><tr>" + "".join(f"<th>{e(k)}</th>" for k in keys) + "</tr>"]
-    for f in flat:
-        bad = " class='bad'" if f["verdict"] != "pass" else ""
-        h.append(f"<tr{bad}>" + "".join(f"<td>{e('' if f[k] is None else str(f[k]))}</td>" for k in keys) + "</tr>")
-    h.append("</table>")
-    if unpaired:
-        h.append("<h2>Without a partner</h2><ul>" + "".join(f"<li>{e(str(u))}</li>" for u in unpaired) + "</ul>")
-    h.append("</body></html>")
-    write_atomic(out / "compare.html", "\n".join(h))

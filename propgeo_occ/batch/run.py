@@ -210,7 +210,7 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
             rows.append(r)
     summary = summarise(rows, [k for _, k in path_keys], computed, code, t0, report_dir)
     if reports:
-        from .report import write_reports
+        from ..render.validation import write_reports
 
         write_reports(rows, report_dir, summary, preface=preface, batch_name=batch_name)
     return summary

@@ -40,7 +40,7 @@ def process_task(task: dict) -> dict:
 def compare_pair(a: str, b: str, settings: dict) -> dict:
     """The result record of comparing A with B (``settings["compare"]``: CompareSettings fields)."""
     from ..translation.pairs import compare
-    from ..translation.report import comparison_dict
+    from ..render.comparison import comparison_dict
     from ..settings import CompareSettings
 
     c = compare(a, b, CompareSettings(**settings.get("compare", {})))

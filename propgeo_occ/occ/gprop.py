@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from ..properties.mass import MassErrors, MassProperties, _frozen, principal_frame
-from ..settings import TOL
 from .bounds import shape_diagonal
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PropgeoError, StepReadError, StepWriteError
+from ..errors import StepReadError, StepWriteError
 from ..io import atomic_path
 from ..settings import LENGTH_UNITS
 

@@ -21,7 +21,7 @@ from ..version import __version__
 from .cases import Case, builtin_cases
 from .compare import compare
 from .engines import ENGINES, run_engines
-from .report import markdown_report
+from ..render.suite import markdown_report, sections_markdown, suite_table
 
 
 COMPONENTS = ("volume", "area", "centroid_x", "centroid_y", "centroid_z", "Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz")
@@ -153,11 +153,11 @@ def run_suite(
             "versions": versions(), "eps": eps, "tolerance": tolerance, "twin_tolerance": TOL.twins,
             "engines": ENGINES,
         }
-        from .sections import sections_markdown
+        from .sections import TORSION_TOLERANCE
 
         write_json(Path(report_dir) / "report.json", {"header": header, "cases": rows, "sections": sections or []})
         md = markdown_report(rows, header)
-        write_atomic(Path(report_dir) / "report.md", md + ("\n" + "\n".join(sections_markdown(sections)) if sections else ""))
+        write_atomic(Path(report_dir) / "report.md", md + ("\n" + "\n".join(sections_markdown(sections, TORSION_TOLERANCE)) if sections else ""))
     return rows
 
 
@@ -201,7 +201,6 @@ def validate_builtin(report_dir: Path | None, run=None, *, tolerance: float = TO
     from ..batch.run import run_batch
     from ..progress import progress_wanted
     from ..settings import BatchSettings
-    from .report import suite_table
 
     from .sections import run_section_suite
 

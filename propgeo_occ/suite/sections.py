@@ -95,19 +95,3 @@ def run_section_case(case: SectionCase, tolerance: float = TORSION_TOLERANCE) ->
 
 def run_section_suite(tolerance: float = TORSION_TOLERANCE) -> list[dict]:
     return [run_section_case(c, tolerance) for c in section_cases()]
-
-
-def sections_markdown(rows: list[dict]) -> list[str]:
-    out = ["## Plane sections: torsion and shear (boundary elements) against closed forms", "",
-           f"Relative error (positions: to the section's size; gamma: to the polar moment); the estimate must cover "
-           f"the error and the error be within {TORSION_TOLERANCE:.0e}.", "",
-           "| case | quantity | closed form | ours | error | estimate | holds | verdict |", "|---|---|---:|---:|---:|---:|---|---|"]
-    for r in rows:
-        if "quantities" not in r:
-            out.append(f"| {r['name']} | | | | | | | ERROR: {r.get('error', '')} |")
-            continue
-        for i, (q, v) in enumerate(r["quantities"].items()):
-            out.append(f"| {r['name'] if i == 0 else ''} | {q} | {v['exact']:.15g} | {v['value']:.15g} | "
-                       f"{v['relative_error']:.1e} | {v['estimate']:.1e} | {'yes' if v['estimate_holds'] else 'NO'} | "
-                       f"{('**' + r['verdict'] + '**') if i == 0 else ''} |")
-    return out + [""]

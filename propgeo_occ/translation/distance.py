@@ -114,7 +114,7 @@ class Trim:
             return
         from matplotlib.path import Path as Polygon  # compiled point-in-polygon
 
-        polys, verts, owner, params = [], [], [], []
+        polys, owner, params = [], [], []
         for k in range(len(face.loops)):
             pts = []
             for i, c in enumerate(self.curves):

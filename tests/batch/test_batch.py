@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from propgeo_occ.batch.discover import discover
-from propgeo_occ.batch.report import solid_rows
+from propgeo_occ.render.validation import solid_rows
 from propgeo_occ.batch.run import run_batch
 from propgeo_occ.settings import BatchSettings
 from propgeo_occ.batch.store import Store
@@ -415,7 +415,8 @@ def test_hard_memory_ulimit_below_max_memory_is_named(tmp_path):
 def test_report_cells_show_the_digits_where_engines_differ():
     """Volumes of 1.46e7 by three engines: the report prints them to the digits that tell
     them apart (plus two), not as 1.464e+07 three times."""
-    from propgeo_occ.batch.report import _cell, shared_digits
+    from propgeo_occ.render.cells import shared_digits
+    from propgeo_occ.render.validation import _cell
 
     row = {"rim_volume": 14640000.123456, "occt_default_volume": 14640003.9, "occt_adaptive_volume": 14640000.1234}
     cells = [_cell(row, k) for k in ("rim_volume", "occt_default_volume", "occt_adaptive_volume")]

@@ -4,7 +4,6 @@ one row each, runs sharing a store split the work, odd folder entries get rows, 
 
 import json
 import os
-import signal
 import sqlite3
 import subprocess
 import sys
@@ -275,5 +274,5 @@ def test_suite_shows_progress_per_case(capsys, monkeypatch):
     cases = builtin_cases()[:2]
     run_suite(None, cases=cases, progress=True)
     err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("[") and f"0/2 cases" in err[0] and f"now {cases[0].name}" in err[0]
+    assert err[0].startswith("[") and "0/2 cases" in err[0] and f"now {cases[0].name}" in err[0]
     assert "2/2 cases" in err[-1]

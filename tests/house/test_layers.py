@@ -20,6 +20,7 @@ LAYERS = [
     {"occ"},
     {"analysis"},
     {"translation"},
+    {"render"},
     {"batch"},
     {"suite"},
     {"testing"},

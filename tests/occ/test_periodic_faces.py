@@ -14,7 +14,7 @@ pytest.importorskip("OCP")
 
 from OCP.BRepGProp import BRepGProp  # noqa: E402
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeRevol  # noqa: E402
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire  # noqa: E402
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge  # noqa: E402
 from OCP.BRepTools import BRepTools  # noqa: E402
 from OCP.Geom import (Geom_BezierCurve, Geom_ConicalSurface, Geom_CylindricalSurface, Geom_SphericalSurface,  # noqa: E402
                       Geom_SurfaceOfRevolution, Geom_ToroidalSurface)

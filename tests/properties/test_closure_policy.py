@@ -3,7 +3,6 @@ that cannot be closed gets area only and says why (gaps that can be closed are c
 test_watertight.py), and ``props`` applies the same policy as the API."""
 
 import math
-import re
 from pathlib import Path
 
 import pytest
@@ -11,7 +10,6 @@ import pytest
 import propgeo_occ as pg
 from propgeo_occ.analysis.files import analyse_step
 from propgeo_occ.errors import NotClosedError
-from propgeo_occ.occ.gprop import occ_mass_properties
 
 REF = Path(__file__).resolve().parents[2] / "reference"
 BOX = {"volume": 30.0, "area": 2 * (3 * 2 + 3 * 5 + 2 * 5)}  # 3 × 2 × 5

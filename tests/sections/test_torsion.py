@@ -238,12 +238,13 @@ def test_separate_regions_have_no_torsion_and_say_why():
 def test_builtin_section_suite_passes_and_catches_a_wrong_answer():
     from dataclasses import replace
 
-    from propgeo_occ.suite.sections import run_section_case, section_cases, sections_markdown
+    from propgeo_occ.render.suite import sections_markdown
+    from propgeo_occ.suite.sections import TORSION_TOLERANCE, run_section_case, section_cases
 
     cases = {c.name: c for c in section_cases()}
     rows = [run_section_case(cases[n]) for n in ("circle", "rectangle_5", "channel_shear_centre")]
     assert all(r["verdict"] == "pass" for r in rows)
-    assert "rectangle_5" in "\n".join(sections_markdown(rows))
+    assert "rectangle_5" in "\n".join(sections_markdown(rows, TORSION_TOLERANCE))
     wrong = replace(cases["rectangle_5"], exact=lambda: {"j": cases["rectangle_5"].exact()["j"] * (1 + 1e-9)})
     assert run_section_case(wrong)["verdict"] == "differs"
 

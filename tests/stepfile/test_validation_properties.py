@@ -7,7 +7,6 @@ one."""
 
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -205,7 +205,7 @@ def test_as1_pe_matched_through_its_unit_and_placement():
         assert _diff(p, "volume").relative < 1e-6 and _diff(p, "inertia").relative > 0.1
 
 
-def test_split_and_merged_faces(tmp_path):
+def test_split_faces_counted_by_type(tmp_path):
     """A box against the same box fused from two halves (OCCT keeps the four side faces split):
     four faces of A are split in B, and the other way round four faces of B merge two of A's."""
     from build123d import Box, Pos, Shape, export_step
@@ -318,7 +318,7 @@ def test_within_the_files_precision_is_never_differs(parts):
 def test_text_never_cuts_a_list_silently(parts):
     import dataclasses
 
-    from propgeo_occ.translation.report import comparison_text
+    from propgeo_occ.render.comparison import comparison_text
 
     c = compare(parts["a"], parts["a"], FAST)
     (p,) = c.pairs

@@ -10,7 +10,7 @@ import pytest
 
 from propgeo_occ.settings import CompareSettings
 from propgeo_occ.translation.pairs import compare
-from propgeo_occ.translation.report import write_comparison
+from propgeo_occ.render.comparison import write_comparison
 
 BROWSER = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome", "chrome") if shutil.which(b)), None)
 WIDTH, HEIGHT = 1280, 1400

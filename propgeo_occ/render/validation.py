@@ -5,18 +5,16 @@ row per solid). Every file is written atomically."""
 from __future__ import annotations
 
 import base64
-import csv
-import html
 import io
-import json
 import math
 from pathlib import Path
 
 from ..analysis.reports import ValueVerdict, Verdict
 from ..io import dumps, write_atomic
-from ..stepfile.validation import format_value
 from ..properties.compare import QUANTITIES
-
+from ..stepfile.validation import format_value
+from .cells import csv_text, fmt, md_escape, shared_digits
+from .html import esc, facts, page, png, table, verdict_class
 
 
 def solid_rows(rows: list[dict]) -> list[dict]:
@@ -92,20 +90,6 @@ def _file_rows(r: dict) -> list[dict]:
 ENGINES = ("rim", "occt_default", "occt_adaptive")  # columns of one quantity by several engines
 
 
-def shared_digits(values) -> int:
-    """Significant digits enough to tell the values apart: those the closest two share, plus
-    two (6 to 17). Values equal to the last bit get 17."""
-    vals = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)]
-    if len(vals) < 2 or any(v == 0 for v in vals):
-        return 10
-    ref = max(abs(v) for v in vals)
-    gaps = [abs(a - b) for i, a in enumerate(vals) for b in vals[i + 1:] if a != b]
-    if not gaps:
-        return 17
-    first = max(1, int(math.floor(-math.log10(min(gaps) / ref))) + 1)  # where the closest two first differ
-    return max(6, min(17, first + 2))
-
-
 def _cell(r: dict, k: str):
     """A row's value for column k, with the engines' values of one quantity shown to the digits
     that tell them apart (where RIM and the OCCT rules differ, and two more)."""
@@ -115,21 +99,7 @@ def _cell(r: dict, k: str):
     for q in ("volume", "area"):
         if k in (f"{e}_{q}" for e in ENGINES) and isinstance(v, float):
             return f"{v:.{shared_digits([r.get(f'{e}_{q}') for e in ENGINES])}g}"
-    return _fmt(v, relative="_vs_" in k or "diff" in k)
-
-
-def _fmt(v, relative: bool = False) -> str:
-    if v is None or v == "":
-        return ""
-    if isinstance(v, bool):
-        return "yes" if v else "NO"
-    if isinstance(v, float):
-        if relative:
-            return f"{v:.2e}"
-        return f"{v:.3e}" if (v != 0 and abs(v) < 1e-3) else f"{v:.10g}"
-    if isinstance(v, list):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
-    return str(v)
+    return fmt(v, relative="_vs_" in k or "diff" in k)
 
 
 def _png(fig) -> str:
@@ -209,9 +179,7 @@ def _summary_items(summary, srows) -> list[tuple[str, str]]:
 
 
 PAGE_CSS = (
-    "body{font-family:sans-serif;margin:1em auto;max-width:1240px;padding:0 12px;color:#222}"
-    "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 5px;vertical-align:top}"
-    "th{background:#f0f0f0;text-align:left}#results{width:100%;table-layout:fixed}"
+    "td,th{padding:3px 5px}#results{width:100%;table-layout:fixed}"
     "#results td{overflow-wrap:anywhere}td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap;"
     "overflow:hidden;text-overflow:ellipsis}td.n div{line-height:1.35}.k{color:#777;font-size:10px}"
     "tr.pass td.v{background:#d9f0d3}tr.differs td.v,tr.error td.v,tr.file-differs td.v{background:#fddbc7}"
@@ -234,22 +202,21 @@ def _stack(r: dict, parts) -> str:
     for key, label in parts:
         text = _cell(r, key)
         if text:
-            out.append(f"<div><span class='k'>{html.escape(label)}</span> {html.escape(text)}</div>")
+            out.append(f"<div><span class='k'>{esc(label)}</span> {esc(text)}</div>")
     return "".join(out)
 
 
 def _page_cells(r: dict, thumbs: dict) -> list[str]:
     thumb = thumbs.get(r.get("path"))
-    img = f"<img alt='' src='data:image/png;base64,{thumb}'>" if thumb else ""
     faces = f" ({r['faces']})" if r.get("faces") else ""
-    part = f"<b>{html.escape(str(r.get('file', '')))}</b><br>{html.escape(str(r.get('solid', '')))}{faces}"
-    verdict = f"<b>{html.escape(str(r.get('verdict', '')))}</b>"
+    part = f"<b>{esc(r.get('file', ''))}</b><br>{esc(r.get('solid', ''))}{faces}"
+    verdict = f"<b>{esc(r.get('verdict', ''))}</b>"
     if r.get("reason"):
-        verdict += f"<span>{html.escape(str(r['reason']))}</span>"
+        verdict += f"<span>{esc(r['reason'])}</span>"
     if r.get("diagnostics"):
-        verdict += f"<details><summary>diagnostics</summary>{html.escape(str(r['diagnostics']))}</details>"
+        verdict += f"<details><summary>diagnostics</summary>{esc(r['diagnostics'])}</details>"
     if r.get("file_values"):
-        verdict += f"<details><summary>the file's validation values</summary>{html.escape(str(r['file_values']))}</details>"
+        verdict += f"<details><summary>the file's validation values</summary>{esc(r['file_values'])}</details>"
     vol = _stack(r, (("rim_volume", "RIM"), ("occt_default_volume", "def."), ("occt_adaptive_volume", "ad.")))
     area = _stack(r, (("rim_area", "RIM"), ("occt_default_area", "def."), ("occt_adaptive_area", "ad.")))
     delta = _stack(r, (("rim_vs_occt_adaptive_volume", "vol"), ("rim_vs_occt_adaptive_area", "area"),
@@ -258,41 +225,32 @@ def _page_cells(r: dict, thumbs: dict) -> list[str]:
                        ("mesh_0.01_volume_diff", "mesh 1e-2"), ("mesh_0.001_volume_diff", "mesh 1e-3")))
     closed = r.get("mesh_0.001_watertight")
     if isinstance(closed, bool) and not closed:
-        other += "<div class='k' title='" + html.escape(_cell(r, "mesh_0.001_watertight")) + "'>OCCT mesh open (seams)</div>"
-    return [f"<td class='t'>{img}</td>", f"<td>{part}</td>", f"<td class='v'>{verdict}</td>",
-            f"<td class='n'>{vol}</td>", f"<td class='n'>{area}</td>", f"<td class='n'>{delta}</td>",
-            f"<td class='n'>{other}</td>"]
+        other += f"<div class='k' title='{esc(_cell(r, 'mesh_0.001_watertight'))}'>OCCT mesh open (seams)</div>"
+    return [png(thumb, "") if thumb else "", part, verdict, vol, area, delta, other]
 
 
 def html_report(rows, srows, summary, pics, preface: str = "") -> str:
-    h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='viewport' content='width=device-width'>"
-         "<title>propgeo validation report</title>",
-         f"<style>{PAGE_CSS}</style></head><body><h1>propgeo validation report</h1>", "<h2>Summary</h2><table>"]
-    h += [f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in _summary_items(summary, srows)]
-    h.append("</table>" + preface + "<h2>Plots</h2><div class='thumbs' id='plots'>")
-    for key, data in pics.items():
-        h.append(f"<img id='plot-{key}' alt='{key}' src='data:image/png;base64,{data}'>")
-    h.append("</div><h2>Files and solids</h2><p>Δ: relative differences (volume and area to themselves, "
-             "centroid to the part's bounding-box diagonal, inertia to its largest entry) of RIM against OCCT's "
-             "adaptive mode (ad.), its default rule (def.), the file's own validation values, and meshes "
-             "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Values are shown to the digits that tell "
-             "the engines apart; report.csv has every column.</p><table id='results'><colgroup>"
-             + "".join(f"<col style='width:{w}'>" for _, _, w in PAGE_COLUMNS) + "</colgroup><tr>"
-             + "".join(f"<th>{html.escape(t)}</th>" for _, t, _ in PAGE_COLUMNS) + "</tr>")
     thumbs = {r["result"].get("path", r["path"]): r["result"].get("thumbnail") for r in rows}
-    for r in srows:
-        cls = html.escape(str(r.get("verdict", "")).replace(" ", "-"))
-        h.append(f"<tr class='{cls}'>" + "".join(_page_cells(r, thumbs)) + "</tr>")
-    h.append("</table><h2>Parts</h2><div class='thumbs'>")
+    results = table([t for _, t, _ in PAGE_COLUMNS], [_page_cells(r, thumbs) for r in srows], id="results",
+                    row_classes=[verdict_class(r.get("verdict")) for r in srows], widths=[w for _, _, w in PAGE_COLUMNS],
+                    column_classes=("t", "", "v", "n", "n", "n", "n"), escape=False)
+    parts = []
     for r in rows:
         res = r["result"]
         bad = r["verdict"] not in (Verdict.PASS, Verdict.AREA_ONLY)
-        name = html.escape(Path(res.get("path", r["path"])).name)
-        img = (f"<img alt='{name}' src='data:image/png;base64,{res['thumbnail']}'>" if res.get("thumbnail")
-               else "<div>(no picture)</div>")
-        h.append(f"<div class='thumb{' bad' if bad else ''}'>{img}<br><b>{name}</b><br>{html.escape(r['verdict'])}</div>")
-    h.append("</div></body></html>")
-    return "\n".join(h)
+        name = Path(res.get("path", r["path"])).name
+        img = png(res["thumbnail"], name) if res.get("thumbnail") else "<div>(no picture)</div>"
+        parts.append(f"<div class='thumb{' bad' if bad else ''}'>{img}<br><b>{esc(name)}</b><br>{esc(r['verdict'])}</div>")
+    body = ["<h2>Summary</h2>" + facts(_summary_items(summary, srows)) + preface,
+            "<h2>Plots</h2><div class='thumbs' id='plots'>" + "".join(png(data, key, id=f"plot-{key}") for key, data in pics.items())
+            + "</div>",
+            "<h2>Files and solids</h2><p>Δ: relative differences (volume and area to themselves, "
+            "centroid to the part's bounding-box diagonal, inertia to its largest entry) of RIM against OCCT's "
+            "adaptive mode (ad.), its default rule (def.), the file's own validation values, and meshes "
+            "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Values are shown to the digits that tell "
+            "the engines apart; report.csv has every column.</p>" + results,
+            "<h2>Parts</h2><div class='thumbs'>" + "".join(parts) + "</div>"]
+    return page("propgeo validation report", body, PAGE_CSS)
 
 
 def markdown_report(srows, summary) -> str:
@@ -309,27 +267,6 @@ def markdown_report(srows, summary) -> str:
     return "\n".join(lines) + "\n"
 
 
-_MD_SPECIAL = str.maketrans({c: "\\" + c for c in "\\`*_[]|~!#"})
-
-
-def md_escape(text: str) -> str:
-    """A table cell that Markdown renders as the text it is: HTML escaped (no tag from a file or
-    product name reaches the page), Markdown punctuation backslash-escaped, one line."""
-    one_line = " ".join(str(text).split())
-    return html.escape(one_line, quote=False).translate(_MD_SPECIAL)
-
-
-_CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
-
-
-def csv_cell(v):
-    """OWASP's CSV-injection rule: a text cell that a spreadsheet would read as a formula
-    (starting with = + - @ tab or CR) gets a leading apostrophe. Numbers stay numbers."""
-    if isinstance(v, str) and v.startswith(_CSV_FORMULA):
-        return "'" + v
-    return v
-
-
 def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", batch_name: str = "report") -> None:
     """``batch_name``: the stem of the Markdown, JSON and CSV files (the suite keeps its own
     report.md and report.json and names the batch part batch.*); the page is report.html."""
@@ -340,10 +277,6 @@ def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", ba
     slim = [{k: v for k, v in r.items() if k != "result"} | {"result": {k: v for k, v in r["result"].items() if k != "thumbnail"}}
             for r in rows]
     write_atomic(out / f"{batch_name}.json", dumps({"summary": dict(_summary_items(summary, srows)), "files": slim}))
-    buf = io.StringIO()
     keys = list(dict.fromkeys(k for r in srows for k in r))
-    w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore")
-    w.writeheader()
-    for r in srows:
-        w.writerow({k: csv_cell(dumps(v, indent=None) if isinstance(v, list) else v) for k, v in r.items()})
-    write_atomic(out / f"{batch_name}.csv", buf.getvalue())
+    flat = [{k: dumps(v, indent=None) if isinstance(v, list) else v for k, v in r.items()} for r in srows]
+    write_atomic(out / f"{batch_name}.csv", csv_text(flat, keys))

@@ -1,19 +1,15 @@
 """A :class:`~propgeo_occ.translation.pairs.Comparison` as text, strict JSON and a self-contained
-HTML page (the batch report's escaping and atomic writes; the two parts side by side, and A
+HTML page (built with the one HTML helper, written atomically; the two parts side by side, and A
 coloured by its deviation from B)."""
 
 from __future__ import annotations
 
-import html
-import math
 from pathlib import Path
 
 from ..io import dumps, write_atomic
-from .pairs import Comparison, PairReport, PairVerdict
-
-
-def _g(x: float) -> str:
-    return f"{x:.3g}" if math.isfinite(x) else "—"
+from ..translation.pairs import Comparison, PairReport, PairVerdict
+from .cells import g3 as _g
+from .html import esc, page, png, table
 
 
 SHOWN = 20  # items of a list printed before "and N more" (compare.json has them all)
@@ -124,6 +120,9 @@ def comparison_dict(c: Comparison) -> dict:
             "pairs": pairs, "unmatched": [{"side": x.side, "name": x.name, "why": x.why} for x in c.unmatched]}
 
 
+PAGE_CSS = ("body{max-width:1220px}table{font-size:13px;width:100%;table-layout:fixed}td,th{overflow-wrap:anywhere}"
+            ".differs{background:#fddbc7}.undecided{background:#fff3bf}.verdict{font-size:1.1em}.why li{margin:.15em 0}"
+            "img.where{width:100%;max-width:1180px;height:auto;border:1px solid #ddd}.small{font-size:12px;color:#555}")
 PICTURES = 6  # pairs drawn: those that do not pass first, then the largest deviations
 
 
@@ -131,59 +130,46 @@ def comparison_html(c: Comparison, pictures: bool = True) -> str:
     """A page a CAD engineer reads at 1280 px: the verdict and why, a table of the pairs, and for
     the pairs that matter a picture of where (A coloured by deviation, B by face findings, the
     worst point marked, three views to scale), with the face findings listed under it."""
-    from .picture import deviation_picture
+    from ..translation.picture import deviation_picture
 
-    e = html.escape
-    h = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>propgeo compare</title>"
-         "<meta name='viewport' content='width=device-width, initial-scale=1'><style>"
-         "body{font-family:system-ui,sans-serif;margin:1.2em auto;max-width:1220px;padding:0 12px;color:#222}"
-         "h1{font-size:1.5em;margin:.2em 0}h2{font-size:1.15em;margin:1.2em 0 .3em}"
-         "table{border-collapse:collapse;font-size:13px;width:100%;table-layout:fixed}"
-         "td,th{border:1px solid #ccc;padding:3px 6px;overflow-wrap:anywhere;vertical-align:top}"
-         "th{background:#f0f0f0;text-align:left}.differs{background:#fddbc7}.undecided{background:#fff3bf}"
-         ".verdict{font-size:1.1em}.why li{margin:.15em 0}img.where{width:100%;max-width:1180px;height:auto;"
-         "border:1px solid #ddd}.small{font-size:12px;color:#555}</style></head><body><h1>propgeo compare</h1>",
-         f"<p>A: {e(c.path_a)}<br>B: {e(c.path_b)}</p>",
-         f"<p class='verdict'>verdict: <b id='verdict'>{e(str(c.verdict))}</b> — {len(c.pairs)} bodies matched by "
+    e = esc
+    h = [f"<p>A: {e(c.path_a)}<br>B: {e(c.path_b)}</p>",
+         f"<p class='verdict'>verdict: <b id='verdict'>{e(c.verdict)}</b> — {len(c.pairs)} bodies matched by "
          f"{e(c.matched_by)}, {sum(x.side == 'A' for x in c.unmatched)} only in A, "
          f"{sum(x.side == 'B' for x in c.unmatched)} only in B; lengths in {e(c.unit)}; {c.seconds:.1f} s</p>"]
     h += [f"<p>note: {e(n)}</p>" for n in c.notes]
     if c.unmatched:
         h.append("<h2>Bodies without a partner</h2><ul class='why'>" + "".join(
             f"<li>only in {e(x.side)}: {e(x.name)}: {e(x.why)}</li>" for x in c.unmatched) + "</ul>")
-    h.append("<h2>Pairs</h2><table id='pairs'><colgroup><col style='width:18%'><col style='width:18%'>"
-             "<col style='width:12%'><col style='width:8%'><col style='width:8%'><col style='width:8%'>"
-             "<col style='width:8%'><col style='width:10%'><col style='width:10%'></colgroup>"
-             f"<tr><th>A</th><th>B</th><th>verdict</th><th>Δ volume</th><th>Δ area</th><th>Δ centroid</th>"
-             f"<th>Δ inertia</th><th>max deviation ({e(c.unit)})</th><th>RMS A→B ({e(c.unit)})</th></tr>")
+    rows, classes = [], []
     for p in c.pairs:
         d = {x.quantity: x for x in p.differences}
-        cls = {PairVerdict.DIFFERS: "differs", PairVerdict.UNDECIDED: "undecided"}.get(p.verdict, "")
-        h.append(f"<tr class='{cls}'><td>{e(p.a)}</td><td>{e(p.b)}</td><td>{e(str(p.verdict))}</td>"
-                 + "".join(f"<td>{_g(d[q].relative)}</td>" for q in ("volume", "area", "centroid", "inertia"))
-                 + f"<td>{_g(p.hausdorff)}</td><td>{_g(p.deviation_ab.rms)}</td></tr>")
-    h.append("</table>")
+        classes.append({PairVerdict.DIFFERS: "differs", PairVerdict.UNDECIDED: "undecided"}.get(p.verdict, ""))
+        rows.append([p.a, p.b, str(p.verdict)] + [_g(d[q].relative) for q in ("volume", "area", "centroid", "inertia")]
+                    + [_g(p.hausdorff), _g(p.deviation_ab.rms)])
+    h.append("<h2>Pairs</h2>" + table(
+        ["A", "B", "verdict", "Δ volume", "Δ area", "Δ centroid", "Δ inertia", f"max deviation ({c.unit})",
+         f"RMS A→B ({c.unit})"], rows, id="pairs", row_classes=classes,
+        widths=("18%", "18%", "12%", "8%", "8%", "8%", "8%", "10%", "10%")))
     order = sorted(range(len(c.pairs)), key=lambda k: (not c.pairs[k].verdict.is_failure, -c.pairs[k].hausdorff))
     shown = order[:PICTURES]
     for k in order:
         p = c.pairs[k]
-        h.append(f"<h2>{e(p.a)} ↔ {e(p.b)}: {e(str(p.verdict))}</h2><ul class='why'>"
+        h.append(f"<h2>{e(p.a)} ↔ {e(p.b)}: {e(p.verdict)}</h2><ul class='why'>"
                  + "".join(f"<li>{e(r.text)}</li>" for r in p.reasons) + "</ul>")
         placed = c.shapes.get("pairs", [])
         if pictures and k in shown and k < len(placed):
             sa, pa, sb, pb = placed[k]
-            png = deviation_picture(p, sa, sb, c.unit, pa, pb)
-            if png:
-                h.append(f"<img class='where' alt='where {e(p.a)} and {e(p.b)} differ' "
-                         f"src='data:image/png;base64,{png}'>")
+            picture = deviation_picture(p, sa, sb, c.unit, pa, pb)
+            if picture:
+                h.append(png(picture, f"where {p.a} and {p.b} differ", cls="where"))
         lines = _face_lines(p)
         if lines:
             h.append("<ul class='small'>" + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>")
     if pictures and len(order) > PICTURES:
         h.append(f"<p class='small'>pictures of {PICTURES} of {len(order)} pairs (those that do not pass, then the "
                  "largest deviations); every pair's findings are above and in compare.json</p>")
-    h.append("</body></html>")
-    return "\n".join(h)
+    return page("propgeo compare", h, PAGE_CSS)
 
 
 def write_comparison(c: Comparison, out: Path, pictures: bool = True) -> None:

@@ -1,8 +1,9 @@
-"""The Markdown form of a run of the built-in suite, and its table on the HTML report."""
+"""The Markdown form of a run of the built-in suite (solids and plane sections), and its table
+on the HTML report."""
 
 from __future__ import annotations
 
-import html
+from .html import table
 
 
 SHORT = {
@@ -70,19 +71,38 @@ def markdown_report(rows: list[dict], header: dict) -> str:
     return "\n".join(lines)
 
 
+def sections_markdown(rows: list[dict], tolerance: float) -> list[str]:
+    """The plane-section cases of the suite (rows of ``run_section_case``) as Markdown lines."""
+    out = ["## Plane sections: torsion and shear (boundary elements) against closed forms", "",
+           f"Relative error (positions: to the section's size; gamma: to the polar moment); the estimate must cover "
+           f"the error and the error be within {tolerance:.0e}.", "",
+           "| case | quantity | closed form | ours | error | estimate | holds | verdict |", "|---|---|---:|---:|---:|---:|---|---|"]
+    for r in rows:
+        if "quantities" not in r:
+            out.append(f"| {r['name']} | | | | | | | ERROR: {r.get('error', '')} |")
+            continue
+        for i, (q, v) in enumerate(r["quantities"].items()):
+            out.append(f"| {r['name'] if i == 0 else ''} | {q} | {v['exact']:.15g} | {v['value']:.15g} | "
+                       f"{v['relative_error']:.1e} | {v['estimate']:.1e} | {'yes' if v['estimate_holds'] else 'NO'} | "
+                       f"{('**' + r['verdict'] + '**') if i == 0 else ''} |")
+    return out + [""]
+
+
 def suite_table(cases: list[dict]) -> str:
     """The built-in suite's closed-form comparison (rows of ``run_suite``) as an HTML table."""
     engines = ("rim", "occt_default", "occt_adaptive", "occt_nurbs_default", "occt_nurbs_adaptive")
-    h = ["<h2>Built-in suite: worst relative error against the closed form</h2><table id='suite'><tr><th>case</th>"
-         "<th>faces</th>" + "".join(f"<th>{e}</th>" for e in engines) + "<th>verdict</th></tr>"]
+    rows, classes = [], []
     for r in cases:
         if "errors" not in r:
-            h.append(f"<tr class='error'><td>{html.escape(r['name'])}</td><td colspan='7'>{html.escape(str(r.get('error', '')))}</td></tr>")
+            rows.append([r["name"], "", *[""] * len(engines), f"error: {r.get('error', '')}"])
+            classes.append("error")
             continue
-        cells = "".join(f"<td>{max(r['errors'][e].values()):.1e}</td>" for e in engines)
-        h.append(f"<tr class='{html.escape(r['verdict'])}'><td>{html.escape(r['name'])}</td><td>{r['faces']}</td>{cells}"
-                 f"<td class='v'>{html.escape(r['verdict'])}</td></tr>")
-    h.append("</table><p>Columns: rim, ours on the native NURBS solid; occt_default / occt_adaptive, OCCT's "
+        rows.append([r["name"], str(r["faces"]), *[f"{max(r['errors'][e].values()):.1e}" for e in engines], r["verdict"]])
+        classes.append(r["verdict"])
+    h = ["<h2>Built-in suite: worst relative error against the closed form</h2>"
+         + table(["case", "faces", *engines, "verdict"], rows, id="suite", row_classes=classes,
+                 column_classes=("", "", *[""] * len(engines), "v"))]
+    h.append("<p>Columns: rim, ours on the native NURBS solid; occt_default / occt_adaptive, OCCT's "
              "BRepGProp default rule and adaptive mode on the analytic build123d twin; occt_nurbs_default / "
              "occt_nurbs_adaptive, the same on our NURBS solid handed to OCCT; each cell the worst relative error over "
              "volume, area, centroid and inertia against the closed form.</p><p>Below: the suite's exported STEP files "
