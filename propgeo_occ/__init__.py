@@ -10,8 +10,8 @@ from __future__ import annotations
 from os import PathLike
 from typing import TYPE_CHECKING
 
-from .analysis.figures import load_figure
-from .analysis.inputs import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface, mass_properties,
+from .api.figures import load_figure
+from .api.cad import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface, mass_properties,
                               section_properties, solids_of)
 from .brep import Solid, TrimmedFace
 from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,

@@ -72,7 +72,7 @@ def _solid_command(args) -> int:
 
 
 def _list_faces(args) -> int:
-    from .analysis.figures import STEP_SUFFIXES
+    from .api.figures import STEP_SUFFIXES
     from .errors import SectionError
 
     if Path(args.file).suffix.lower() not in STEP_SUFFIXES:
@@ -95,7 +95,7 @@ def _list_faces(args) -> int:
 
 
 def _section_command(args) -> int:
-    from .analysis.figures import load_figure
+    from .api.figures import load_figure
     from .sections.properties import section_properties
 
     if args.list_faces:
@@ -394,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _quadrature_command(args) -> int:
     import numpy as np
 
-    from .analysis.inputs import boundary_quadrature
+    from .api.cad import boundary_quadrature
     from .errors import PropgeoError
     from .occ.load import load_step
 

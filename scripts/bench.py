@@ -601,7 +601,7 @@ def leaky_box_plot(path: Path) -> None:
 
     sys.path.insert(0, str(ROOT / "tests"))
     from occ_builders import leaky_box
-    from propgeo_occ.analysis.inputs import solids_of
+    from propgeo_occ.api.cad import solids_of
     from propgeo_occ.quadrature.moments import moment_terms
     from propgeo_occ.quadrature.solid import integrate_faces
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
@@ -14,9 +13,6 @@ from ..properties import MassProperties, combined, mass_properties, scaled, surf
 from ..settings import TOL
 from .matching import match_validation
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport
-
-if TYPE_CHECKING:
-    from ..occ.step_read import Body
 
 
 def _occ_volume(shape, eps: float) -> tuple[MassProperties, MassProperties, tuple[float, float]]:
@@ -37,7 +33,7 @@ def _negated(p: MassProperties) -> MassProperties:
                                principal_moments=-p.principal_moments[::-1])
 
 
-def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
+def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
     """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
     the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
     rep = _analyse_body(body, eps=eps, engines=engines, f=f)
@@ -48,7 +44,7 @@ def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, 
     return rep
 
 
-def _analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
+def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
     base = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
                 approximated_faces=body.approximated_faces)
     diagnostics = list(body.diagnostics)

@@ -1,6 +1,6 @@
 """Plane figures from drawing files, by suffix: a section JSON (points + signed radii) or a DXF
 drawing (the DXF reader is imported only when asked for, so the core keeps to numpy). A planar
-face of a STEP file is read through OCCT: :func:`propgeo_occ.analysis.figures.load_figure`
+face of a STEP file is read through OCCT: :func:`propgeo_occ.api.figures.load_figure`
 dispatches to it."""
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.inputs import mass_properties
+from ..api.cad import mass_properties
 from ..properties import MassProperties
 from ..properties.compare import QUANTITIES
 

@@ -18,6 +18,7 @@ LAYERS = [
     {"properties"},
     {"stepfile"},
     {"occ"},
+    {"api"},
     {"analysis"},
     {"translation"},
     {"render"},

@@ -10,7 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PUBLIC = ["propgeo_occ/__init__.py", "propgeo_occ/brep", "propgeo_occ/errors.py", "propgeo_occ/settings.py",
           "propgeo_occ/io.py", "propgeo_occ/nurbs", "propgeo_occ/quadrature", "propgeo_occ/properties",
-          "propgeo_occ/sections", "propgeo_occ/analysis", "propgeo_occ/occ/load.py"]
+          "propgeo_occ/sections", "propgeo_occ/analysis", "propgeo_occ/api", "propgeo_occ/render", "propgeo_occ/occ/load.py"]
 
 
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="mypy is not installed (pip install '.[test]')")
