@@ -5,82 +5,78 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
-from ..properties import MassProperties, combined, mass_properties, scaled, surface_properties
+from ..brep import Solid
+from ..properties import combined, mass_properties, scaled, surface_properties
+from ..properties.mass import open_faces_volume
 from ..settings import TOL
 from .matching import match_validation
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport
 
-
-def _occ_volume(shape, eps: float) -> tuple[MassProperties, MassProperties, tuple[float, float]]:
-    from ..occ.gprop import occ_mass_properties
-
-    t0 = time.perf_counter()
-    default = occ_mass_properties(shape)
-    t1 = time.perf_counter()
-    adaptive = occ_mass_properties(shape, eps=eps)
-    t2 = time.perf_counter()
-    if default.volume < 0:  # OCCT sums reversed solids as negative
-        default, adaptive = _negated(default), _negated(adaptive)
-    return default, adaptive, (t1 - t0, t2 - t1)
+if TYPE_CHECKING:
+    from ..occ.body_facts import BodyFacts
+    from ..occ.step_read import Body
 
 
-def _negated(p: MassProperties) -> MassProperties:
-    return dataclasses.replace(p, volume=-p.volume, mass=-p.mass, inertia=-p.inertia, inertia_origin=-p.inertia_origin,
-                               principal_moments=-p.principal_moments[::-1])
+@dataclass(frozen=True)
+class _Loaded:
+    """A body as the load stage leaves it: the file's body, our solid in the report's unit (or
+    why it has none), and what OCCT found (None: a body with no face)."""
+
+    body: Body
+    solid: Solid | str
+    facts: BodyFacts | None
 
 
-def analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
-    """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
-    the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
-    rep = _analyse_body(body, eps=eps, engines=engines, f=f)
-    if faces and body.faces and not body.diagnostics and "rim" in engines:
-        from .faces import face_checks
+def _load(bodies, *, eps: float, engines: tuple[str, ...], f: float) -> list[_Loaded]:
+    """The load stage after the file: our solids, then OCCT's findings, for every body at once."""
+    from ..occ.body_facts import bodies_facts
+    from ..occ.load import body_solids
 
-        rep = dataclasses.replace(rep, face_checks=tuple(c.scaled(f) for c in face_checks(body)))
-    return rep
+    solids: list[Solid | str] = body_solids(bodies, f) if "rim" in engines else ["not asked"] * len(bodies)
+    facts = bodies_facts(bodies, f=f, eps=eps, engines=engines)
+    return [_Loaded(b, s, x) for b, s, x in zip(bodies, solids, facts)]
 
 
-def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> BodyReport:
-    base = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
-                approximated_faces=body.approximated_faces)
+def _analyse_loaded(x: _Loaded, *, engines: tuple[str, ...], f: float) -> BodyReport:
+    """One body's report from what the load stage gave (numpy only: RIM, and OCCT's numbers
+    weighed, not re-run)."""
+    body, facts = x.body, x.facts
+    base: dict[str, Any] = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
+                                approximated_faces=body.approximated_faces)
     diagnostics = list(body.diagnostics)
-    if not body.faces:
+    if facts is None:
         diagnostics.append("no B-rep face could be read (tessellated-only or unsupported geometry)")
         return BodyReport(status=BodyStatus.UNREADABLE, diagnostics=tuple(diagnostics), **base)
-    from ..occ.checks import shape_checks
-
-    checks, size = shape_checks(body.shape, TOL.tolerance_dominated)
-    diagnostics += checks
-    base["size"] = size * f
+    if facts.error:
+        raise PropgeoError(facts.error)
+    diagnostics += facts.checks
+    base["size"] = facts.size
     if body.diagnostics:
         diagnostics.append("faces are missing, so no volume or area is given (it would be wrong)")
         return BodyReport(status=BodyStatus.INCOMPLETE, diagnostics=tuple(diagnostics), **base)
     kind = BodyKind(body.kind)
-    rim = occ_default = occ_adaptive = open_volume = None
+    rim = open_volume = None
     open_allowance = 0.0
-    status, rim_seconds, occ_seconds, reoriented = BodyStatus.OK, 0.0, (0.0, 0.0), False
+    status, rim_seconds, reoriented = BodyStatus.OK, 0.0, False
     if kind.has_volume:
         if "rim" in engines:
             t0 = time.perf_counter()
-            from ..occ.load import body_solid
-
             try:  # the one closure and orientation policy of mass_properties, as for API callers
-                solid = body_solid(body, f)  # in the report's unit, as StepModel.solids() gives it
+                solid = x.solid
                 if isinstance(solid, str):  # cannot be: the body bounds a volume and was read whole
                     raise PropgeoError(f"{body.name}: {solid}")
                 rim = mass_properties(solid)
                 rim_seconds = time.perf_counter() - t0
-                if rim.closing_area > 0 and "occt" in engines:
+                if rim.closing_area > 0 and facts.apex is not None:
                     # OCCT integrates the faces as they are, about its vertex barycentre: what the
                     # open faces give there is what it should agree with
-                    from ..occ.gprop import occt_apex
-                    from ..properties.mass import open_faces_volume
-
-                    open_volume, open_allowance = open_faces_volume(solid, f * occt_apex(body.shape))
+                    open_volume, open_allowance = open_faces_volume(solid, facts.apex)
             except NotClosedError as exc:
                 status = BodyStatus.NOT_CLOSED
                 diagnostics.append(str(exc))
@@ -94,24 +90,36 @@ def _analyse_body(body, *, eps: float, engines: tuple[str, ...], f: float) -> Bo
                         "what OCCT's volume is compared with"
                         + (f" (its open loops can move it by {open_allowance / abs(rim.volume):.1e} more)"
                            if open_allowance > 1e-12 * abs(rim.volume) else ""))
-        if "occt" in engines:
-            occ_default, occ_adaptive, occ_seconds = _occ_volume(body.shape, eps)
-            occ_default, occ_adaptive = scaled(occ_default, f), scaled(occ_adaptive, f)
         if rim is not None or "rim" not in engines:
-            return BodyReport(status=status, diagnostics=tuple(diagnostics), rim=rim, occt_default=occ_default,
-                              occt_adaptive=occ_adaptive, reversed=reoriented, rim_seconds=rim_seconds,
-                              occt_seconds=occ_seconds, occt_open_volume=open_volume,
+            return BodyReport(status=status, diagnostics=tuple(diagnostics), rim=rim, occt_default=facts.default,
+                              occt_adaptive=facts.adaptive, reversed=reoriented, rim_seconds=rim_seconds,
+                              occt_seconds=facts.seconds, occt_open_volume=open_volume,
                               occt_open_allowance=open_allowance, **base)
     surface = scaled(surface_properties(body.faces), f) if "rim" in engines else None
-    occ_surface = None
-    if "occt" in engines and not kind.has_volume:
-        from ..occ.checks import occ_surface_properties
-
-        area, c = occ_surface_properties(body.shape, eps)
-        occ_surface = (area * f * f, tuple(x * f for x in c))
     note = "open: area and area centroid only, no volume exists" if not kind.has_volume else ""
-    return BodyReport(status=status, diagnostics=tuple(diagnostics), rim_surface=surface, occt_default=occ_default,
-                      occt_adaptive=occ_adaptive, occt_surface=occ_surface, note=note, **base)
+    return BodyReport(status=status, diagnostics=tuple(diagnostics), rim_surface=surface, occt_default=facts.default,
+                      occt_adaptive=facts.adaptive, occt_surface=facts.surface, note=note, **base)
+
+
+def _failed(body: Body, exc: PropgeoError) -> BodyReport:
+    return BodyReport(body.name, body.product, BodyKind(body.kind), BodyStatus.ERROR, faces=len(body.faces),
+                      diagnostics=(str(exc),))
+
+
+def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
+    """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
+    the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
+    (x,) = _load([body], eps=eps, engines=engines, f=f)
+    rep = _analyse_loaded(x, engines=engines, f=f)
+    return _with_face_checks(rep, body, engines, f) if faces else rep
+
+
+def _with_face_checks(rep: BodyReport, body: Body, engines: tuple[str, ...], f: float) -> BodyReport:
+    if body.faces and not body.diagnostics and "rim" in engines:
+        from .faces import face_checks
+
+        rep = dataclasses.replace(rep, face_checks=tuple(c.scaled(f) for c in face_checks(body)))
+    return rep
 
 
 def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "all",
@@ -138,15 +146,20 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     engines = ("rim", "occt") if engine == "all" else (engine,)
     model = model or load_step(path, units)
     f = 1.0 / model.unit[1]
+    # the stages in order, none visited twice: load (the file, then OCCT's findings on each
+    # body), analyse (RIM, numpy only), judge (the file's own values, then the verdicts)
+    loaded = _load(model.bodies, eps=eps, engines=engines, f=f)
     rows = []
     bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1)
-    for body in model.bodies:
+    for x in loaded:
+        body = x.body
         bar.begin(f"{body.name} ({len(body.faces)} faces)")
         try:
-            rep = analyse_body(body, eps=eps, engines=engines, f=f, faces=faces)
+            rep = _analyse_loaded(x, engines=engines, f=f)
         except PropgeoError as exc:
-            rep = BodyReport(body.name, body.product, BodyKind(body.kind), BodyStatus.ERROR, faces=len(body.faces),
-                             diagnostics=(str(exc),))
+            rep = _failed(body, exc)
+        if faces:
+            rep = _with_face_checks(rep, body, engines, f)
         rows.append((body, rep))
         bar.update(rep.status != BodyStatus.ERROR)
     solids = [r.mass for _, r in rows if r.mass is not None]

@@ -54,6 +54,11 @@ def body_solid(body: Body, f: float = 1.0) -> Solid | str:
     return s if f == 1.0 else s.transformed(f * np.eye(3))
 
 
+def body_solids(bodies, f: float = 1.0) -> list[Solid | str]:
+    """:func:`body_solid` of every body."""
+    return [body_solid(b, f) for b in bodies]
+
+
 def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     """Read ``path``: its bodies (every face converted to a trimmed NURBS face), its length unit
     and its geometric validation properties. ``units`` (mm, cm, m, in) is the unit of the

@@ -1,0 +1,85 @@
+"""What OCCT says about one body of a file, gathered in one visit: BRepCheck's validity and the
+tolerances (with the box diagonal), the point its volume integrals are taken about, and its own
+properties by the default rule and the adaptive mode (or the surface's, for an open body). The
+analysis then weighs our numbers against these without coming back to OCCT."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..properties import MassProperties, scaled
+from ..settings import TOL
+from .checks import occ_surface_properties, shape_checks
+from .gprop import occ_mass_properties, occt_apex
+
+
+@dataclass(frozen=True)
+class BodyFacts:
+    """OCCT's findings on a body, lengths in the report's unit.
+
+    checks : BRepCheck and tolerance diagnostics
+    size : the box diagonal
+    apex : OCCT's vertex barycentre (what it integrates a volume about; None when not needed)
+    default, adaptive : its mass properties by the default rule and the adaptive mode (volumes
+        positive: a reversed solid's are negated), or None when OCCT was not asked
+    seconds : (default, adaptive) wall times
+    surface : (area, area centroid) of an open body by the adaptive mode, or None
+    """
+
+    checks: tuple[str, ...]
+    size: float
+    apex: np.ndarray | None = None
+    default: MassProperties | None = None
+    adaptive: MassProperties | None = None
+    seconds: tuple[float, float] = (0.0, 0.0)
+    surface: tuple[float, tuple[float, ...]] | None = None
+    error: str = ""  # what stopped OCCT on this body (then the rest is empty)
+
+
+def _negated(p: MassProperties) -> MassProperties:
+    return dataclasses.replace(p, volume=-p.volume, mass=-p.mass, inertia=-p.inertia, inertia_origin=-p.inertia_origin,
+                               principal_moments=-p.principal_moments[::-1])
+
+
+def body_facts(shape, *, f: float, eps: float, occt: bool, has_volume: bool, apex: bool) -> BodyFacts:
+    """OCCT's findings on ``shape`` in the unit ``f`` (units per mm) converts to. ``occt``: run
+    its properties (adaptive at ``eps``); ``apex``: find its vertex barycentre."""
+    checks, size = shape_checks(shape, TOL.tolerance_dominated)
+    facts = BodyFacts(tuple(checks), size * f, apex=f * occt_apex(shape) if apex else None)
+    if not occt:
+        return facts
+    if not has_volume:
+        area, c = occ_surface_properties(shape, eps)
+        return dataclasses.replace(facts, surface=(area * f * f, tuple(x * f for x in c)))
+    t0 = time.perf_counter()
+    default = occ_mass_properties(shape)
+    t1 = time.perf_counter()
+    adaptive = occ_mass_properties(shape, eps=eps)
+    t2 = time.perf_counter()
+    if default.volume < 0:  # OCCT sums reversed solids as negative
+        default, adaptive = _negated(default), _negated(adaptive)
+    return dataclasses.replace(facts, default=scaled(default, f), adaptive=scaled(adaptive, f), seconds=(t1 - t0, t2 - t1))
+
+
+def bodies_facts(bodies, *, f: float, eps: float, engines: tuple[str, ...]) -> list[BodyFacts | None]:
+    """OCCT's findings on every body of a file (None: a body with no face read), one visit for
+    them all. A body read in part gets its checks only; the vertex barycentre is found when both
+    engines run (RIM's open faces are weighed at it)."""
+    from ..errors import PropgeoError
+
+    out: list[BodyFacts | None] = []
+    for body in bodies:
+        if not body.faces:
+            out.append(None)
+            continue
+        complete = not body.diagnostics
+        try:
+            out.append(body_facts(body.shape, f=f, eps=eps, occt="occt" in engines and complete,
+                                  has_volume=body.has_volume, apex=complete and body.has_volume and set(engines) == {"rim", "occt"}))
+        except PropgeoError as exc:
+            out.append(BodyFacts((), 0.0, error=str(exc)))
+    return out
