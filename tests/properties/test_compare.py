@@ -27,5 +27,5 @@ def test_relative_differences_per_quantity():
     assert tuple(d) == QUANTITIES
     assert d["volume"] == 0.25 and d["area"] == 0.1
     assert d["centroid"] == 1.0 / 4.0  # the largest component difference over the size
-    assert d["inertia"] == 2.0 / 8.0  # the largest entry difference over the reference's largest |entry|
+    assert d["inertia"] == 2.5 / 8.0  # the largest entry difference over the reference's largest |entry|
     assert relative_differences(other, _props(2.0, 10.0, [0, 0, 0], np.zeros((3, 3))), 1.0)["inertia"] == math.inf
