@@ -9,11 +9,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..errors import NotClosedError, PropgeoError
 from ..progress import Progress
 from ..brep import Solid
-from ..properties import combined, mass_properties, scaled, surface_properties
-from ..properties.mass import open_faces_volume
+from ..properties import MassProperties, combined, mass_properties, scaled, surface_properties
+from ..properties.mass import moved, open_faces_volume, placement_between
 from ..settings import TOL
 from .matching import match_validation
 from .reports import BodyKind, BodyReport, BodyStatus, FileReport
@@ -43,9 +45,28 @@ def _load(bodies, *, eps: float, engines: tuple[str, ...], f: float) -> list[_Lo
     return [_Loaded(b, s, x) for b, s, x in zip(bodies, solids, facts)]
 
 
-def _analyse_loaded(x: _Loaded, *, engines: tuple[str, ...], f: float) -> BodyReport:
+def _rim(x: _Loaded, solid: Solid, f: float, instances: dict | None) -> tuple[MassProperties, Solid, np.ndarray]:
+    """RIM of a body; a repeated instance of a part integrated before is that result moved.
+    Also the solid whose integrals stand for it, and the motion (4 × 4) from this body to that
+    solid's frame (points about which the faces' open volume is wanted go through it)."""
+    body = x.body
+    first = instances.get(body.definition) if instances is not None and body.definition else None
+    if first is not None:
+        props, placement, ref = first
+        m = placement_between(placement, body.placement)
+        m[:3, 3] *= f
+        back = placement_between(m, None)
+        return moved(props, m[:3, :3], m[:3, 3]), ref, back
+    props = mass_properties(solid)
+    if instances is not None and body.definition:
+        instances[body.definition] = (props, body.placement, solid)
+    return props, solid, np.eye(4)
+
+
+def _analyse_loaded(x: _Loaded, *, engines: tuple[str, ...], f: float, instances: dict | None = None) -> BodyReport:
     """One body's report from what the load stage gave (numpy only: RIM, and OCCT's numbers
-    weighed, not re-run)."""
+    weighed, not re-run); ``instances``: RIM results by shape definition, for the repeated
+    instances of an assembly's parts."""
     body, facts = x.body, x.facts
     base: dict[str, Any] = dict(name=body.name, product=body.product, kind=BodyKind(body.kind), faces=len(body.faces),
                                 approximated_faces=body.approximated_faces)
@@ -71,12 +92,14 @@ def _analyse_loaded(x: _Loaded, *, engines: tuple[str, ...], f: float) -> BodyRe
                 solid = x.solid
                 if isinstance(solid, str):  # cannot be: the body bounds a volume and was read whole
                     raise PropgeoError(f"{body.name}: {solid}")
-                rim = mass_properties(solid)
+                rim, ref, back = _rim(x, solid, f, instances)
                 rim_seconds = time.perf_counter() - t0
                 if rim.closing_area > 0 and facts.apex is not None:
                     # OCCT integrates the faces as they are, about its vertex barycentre: what the
-                    # open faces give there is what it should agree with
-                    open_volume, open_allowance = open_faces_volume(solid, facts.apex)
+                    # open faces give there is what it should agree with (a volume does not move
+                    # with the body: the instance's about its apex is the part's about that point
+                    # taken back)
+                    open_volume, open_allowance = open_faces_volume(ref, back[:3, :3] @ facts.apex + back[:3, 3])
             except NotClosedError as exc:
                 status = BodyStatus.NOT_CLOSED
                 diagnostics.append(str(exc))
@@ -149,13 +172,14 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     # the stages in order, none visited twice: load (the file, then OCCT's findings on each
     # body), analyse (RIM, numpy only), judge (the file's own values, then the verdicts)
     loaded = _load(model.bodies, eps=eps, engines=engines, f=f)
+    instances: dict = {}  # a part placed several times is integrated once
     rows = []
     bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1)
     for x in loaded:
         body = x.body
         bar.begin(f"{body.name} ({len(body.faces)} faces)")
         try:
-            rep = _analyse_loaded(x, engines=engines, f=f)
+            rep = _analyse_loaded(x, engines=engines, f=f, instances=instances)
         except PropgeoError as exc:
             rep = _failed(body, exc)
         if faces:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..properties import MassProperties, scaled
+from ..properties.mass import moved, placement_between
 from ..settings import TOL
 from .checks import occ_surface_properties, shape_checks
 from .gprop import occ_mass_properties, occt_apex
@@ -72,14 +73,34 @@ def bodies_facts(bodies, *, f: float, eps: float, engines: tuple[str, ...]) -> l
     from ..errors import PropgeoError
 
     out: list[BodyFacts | None] = []
+    seen: dict[str, tuple[BodyFacts, np.ndarray | None]] = {}  # by shape definition: one OCCT visit per part
     for body in bodies:
         if not body.faces:
             out.append(None)
             continue
         complete = not body.diagnostics
+        first = seen.get(body.definition) if body.definition else None
+        if first is not None:
+            out.append(_moved(first[0], placement_between(first[1], body.placement), f))
+            continue
         try:
-            out.append(body_facts(body.shape, f=f, eps=eps, occt="occt" in engines and complete,
-                                  has_volume=body.has_volume, apex=complete and body.has_volume and set(engines) == {"rim", "occt"}))
+            facts = body_facts(body.shape, f=f, eps=eps, occt="occt" in engines and complete,
+                               has_volume=body.has_volume, apex=complete and body.has_volume and set(engines) == {"rim", "occt"})
         except PropgeoError as exc:
-            out.append(BodyFacts((), 0.0, error=str(exc)))
+            facts = BodyFacts((), 0.0, error=str(exc))
+        out.append(facts)
+        if body.definition and not facts.error:
+            seen[body.definition] = (facts, body.placement)
     return out
+
+
+def _moved(facts: BodyFacts, m: np.ndarray, f: float) -> BodyFacts:
+    """A repeated instance's findings: its part's, moved by the rigid motion ``m`` (mm; ``f``
+    converts to the report's unit). BRepCheck's verdict and the sizes do not move; OCCT's own
+    properties move as the body does (it did not run again: seconds 0)."""
+    R, t = m[:3, :3], f * m[:3, 3]
+    return dataclasses.replace(
+        facts, apex=None if facts.apex is None else R @ facts.apex + t,
+        default=None if facts.default is None else moved(facts.default, R, t),
+        adaptive=None if facts.adaptive is None else moved(facts.adaptive, R, t), seconds=(0.0, 0.0),
+        surface=None if facts.surface is None else (facts.surface[0], tuple(R @ np.asarray(facts.surface[1]) + t)))

@@ -5,6 +5,7 @@ length unit and its validation properties."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +15,7 @@ import numpy as np
 
 
 from ..errors import PropgeoError
-from ..brep import TrimmedFace
+from ..brep import Solid, TrimmedFace
 from .face_convert import face_as_trimmed
 from .bounds import shape_diagonal
 from .step_io import StepReadError, quiet_occt
@@ -50,6 +51,9 @@ class Body:
     frames: tuple[np.ndarray, ...] = ()
     occurrence_names: tuple[str, ...] = ()  # the root product's name, then each usage's (as OCCT names them)
     occurrence_ordinals: tuple[int, ...] = ()  # per usage: how many same-named siblings come before it
+    # the shape definition and part this body instances ("" when converted on its own): bodies
+    # with one definition are one body moved by their placements
+    definition: str = ""
 
     @property
     def has_volume(self) -> bool:
@@ -114,7 +118,9 @@ def edge_keys(shape):
     return lambda edge: base + emap.FindIndex(edge)
 
 
-def _convert_faces(shape, body_name: str, size: float):
+def _convert_faces(shape, body_name: str, size: float, numbered: bool = False):
+    """The faces of ``shape`` converted (``numbered``: as (explorer number, face) pairs) and the
+    problems met."""
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
@@ -127,7 +133,8 @@ def _convert_faces(shape, body_name: str, size: float):
         k += 1
         where = f"face {k} of {body_name}"
         try:
-            faces.append(face_as_trimmed(TopoDS.Face_s(exp.Current()), name=where, size=size, edge_key=key))
+            face = face_as_trimmed(TopoDS.Face_s(exp.Current()), name=where, size=size, edge_key=key)
+            faces.append((k, face) if numbered else face)
         except PropgeoError as exc:
             problems.append(str(exc))
         except Exception as exc:  # OCCT raises Standard_Failure subclasses
@@ -197,23 +204,72 @@ def _explore(shape, what, avoid=None) -> list:
     return out
 
 
+@dataclass
+class _Definition:
+    """One shape definition of an assembly converted once, in its own frame: per part (in
+    :func:`_parts` order) the converted faces with their explorer numbers, the problems, and the
+    name they were converted under (every instance renames them to its own)."""
+
+    size: float
+    parts: list[tuple[tuple[tuple[int, TrimmedFace], ...], tuple[str, ...], str]]
+
+
+def _convert_numbered(shape, body_name: str, size: float):
+    faces, problems = _convert_faces(shape, body_name, size, numbered=True)
+    return faces, problems, body_name
+
+
+def _instance_faces(part, name: str, matrix: np.ndarray | None) -> tuple[tuple[TrimmedFace, ...], tuple[str, ...]]:
+    """A definition's converted part as one instance has it: moved by its placement (exact, on
+    control points), named after the instance, its edges keyed apart from every other instance."""
+    numbered, problems, first = part
+    faces = tuple(f for _, f in numbered)
+    if matrix is not None and faces:
+        faces = Solid(faces, name).transformed(matrix[:3, :3], matrix[:3, 3]).faces
+    base = next(_EDGE_KEYS) << 32
+    faces = tuple(dataclasses.replace(f, name=f"face {k} of {name}",
+                                      coedges=tuple(dataclasses.replace(c, edge=base + (c.edge & 0xFFFFFFFF)) for c in f.coedges))
+                  for (k, _), f in zip(numbered, faces))
+    return faces, tuple(x.replace(first, name) for x in problems)
+
+
 def _bodies_of(shape, product: str, out: list, placement: np.ndarray | None = None, index: EntityIndex | None = None,
-               origin=None, occurrences: tuple = (), frames: tuple = (), names: tuple = (), ordinals: tuple = ()) -> None:
-    size = shape_diagonal(shape)
+               origin=None, occurrences: tuple = (), frames: tuple = (), names: tuple = (), ordinals: tuple = (),
+               definitions: dict | None = None, key: str | None = None) -> None:
+    """The bodies of ``shape`` (``origin``: the same shape without the assembly placement). With
+    ``definitions`` and ``key``, a definition met before is not converted again: its faces are
+    moved to this instance (a rigid placement; any other converts afresh)."""
+    rigid = placement is None or (np.allclose(placement[:3, :3] @ placement[:3, :3].T, np.eye(3), atol=1e-12)
+                                  and np.linalg.det(placement[:3, :3]) > 0)
+    reuse = definitions is not None and key is not None and origin is not None and rigid
+    definition = definitions.get(key) if reuse else None
+    size = definition.size if definition is not None else shape_diagonal(shape)
     parts = _parts(shape)
     count = {}
     local = _located_parts(origin, len(parts)) if index is not None and origin is not None else [None] * len(parts)
-    for (kind, sub), here in zip(parts, local):
+    if reuse and definition is None:
+        own = _parts(origin)
+        if len(own) == len(parts):
+            counted: dict[str, int] = {}
+            converted = []
+            for kind, sub in own:
+                counted[kind] = counted.get(kind, 0) + 1
+                converted.append(_convert_numbered(sub, f"{product or 'unnamed'} {kind} {counted[kind]}", size))
+            definition = definitions[key] = _Definition(size, converted)
+    for j, ((kind, sub), here) in enumerate(zip(parts, local)):
         count[kind] = count.get(kind, 0) + 1
         name = f"{product or 'unnamed'} {kind} {count[kind]}"
-        faces, problems = _convert_faces(sub, name, size)
+        if definition is not None:
+            faces, problems = _instance_faces(definition.parts[j], name, placement)
+        else:
+            faces, problems = _convert_faces(sub, name, size)
         approx = sum(1 for f in faces if f.approximated > 0)
         entity, face_ids = None, ()
         if here is not None:  # a compound of free faces is ours, not the file's: no entity
             entity = index.of(here) if kind != "free faces" else None
             face_ids = tuple(index.of(f) for f in _faces(here))
         out.append(Body(name, product, kind, faces, sub, problems, approx, placement, entity, face_ids,
-                        occurrences, frames, names, ordinals))
+                        occurrences, frames, names, ordinals, f"{key}#{j}" if definition is not None else ""))
 
 
 def _faces(shape) -> list:
@@ -231,7 +287,7 @@ def _located_parts(shape, n: int) -> list:
 
 def _walk(tool, label, loc, path: list[str], out: list, index: EntityIndex | None = None,
           occurrences: tuple = (), frames: tuple = (), children: dict | None = None, depth: int = 0,
-          names: tuple = (), ordinals: tuple = (), decoded: dict | None = None) -> None:
+          names: tuple = (), ordinals: tuple = (), decoded: dict | None = None, definitions: dict | None = None) -> None:
     from OCP.TDF import TDF_Label, TDF_LabelSequence
     from OCP.XCAFDoc import XCAFDoc_ShapeTool
 
@@ -255,13 +311,19 @@ def _walk(tool, label, loc, path: list[str], out: list, index: EntityIndex | Non
             child_loc = loc.Multiplied(XCAFDoc_ShapeTool.GetLocation_s(comp))
             nauo = index.of(XCAFDoc_ShapeTool.GetShape_s(comp)) if index is not None else None
             _walk(tool, ref, child_loc, path + [cname or name], out, index, occurrences + (nauo,),
-                  frames, children, depth + 1, names + (cname,), ordinals + (seen[cname],), decoded)
+                  frames, children, depth + 1, names + (cname,), ordinals + (seen[cname],), decoded, definitions)
         return
     shape = XCAFDoc_ShapeTool.GetShape_s(label)
     if shape.IsNull():
         return
     product = "/".join(p for p in path[1:] + [name] if p) or name
-    _bodies_of(shape.Moved(loc), product, out, _matrix(loc), index, shape, occurrences, frames, names, ordinals)
+    from OCP.TCollection import TCollection_AsciiString
+    from OCP.TDF import TDF_Tool
+
+    entry = TCollection_AsciiString()
+    TDF_Tool.Entry_s(label, entry)
+    _bodies_of(shape.Moved(loc), product, out, _matrix(loc), index, shape, occurrences, frames, names, ordinals,
+               definitions, entry.ToCString())
 
 
 def _matrix(loc) -> np.ndarray | None:
@@ -318,6 +380,8 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
     out: list[Body] = []
     index = EntityIndex(reader.Reader(), ids) if ids is not None else None
     decoded = decoded_names(reader.Reader(), ids, strings)
+    definitions: dict[str, _Definition] = {}  # one conversion per shape definition, whatever its instances
     for i in range(1, labels.Length() + 1):
-        _walk(tool, labels.Value(i), TopLoc_Location(), [], out, index, (), (), children, decoded=decoded)
+        _walk(tool, labels.Value(i), TopLoc_Location(), [], out, index, (), (), children, decoded=decoded,
+              definitions=definitions)
     return out

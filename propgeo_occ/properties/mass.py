@@ -408,6 +408,39 @@ def scaled(props, factor: float):
     return map_lengths(props, lambda v, d: v * f**d)
 
 
+def placement_between(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray:
+    """The rigid motion (4 × 4) taking a body placed by ``a`` to the same body placed by ``b``
+    (rigid 4 × 4 placements; None: the identity)."""
+    a = np.eye(4) if a is None else np.asarray(a, dtype=float)
+    b = np.eye(4) if b is None else np.asarray(b, dtype=float)
+    inv = np.eye(4)
+    inv[:3, :3] = a[:3, :3].T
+    inv[:3, 3] = -a[:3, :3].T @ a[:3, 3]
+    return b @ inv
+
+
+def moved(props: MassProperties, rotation, offset) -> MassProperties:
+    """The same body's properties after the rigid motion ``x → R x + t`` (``R`` a rotation): a
+    repeated instance of an assembly's part, integrated once. The centroid moves, the inertia
+    turns (R I Rᵀ), the principal moments stay; the estimates turn by |R| (a component's bound
+    mixes into the others) and gain the round-off of the motion itself."""
+    R, t = np.asarray(rotation, dtype=float), np.asarray(offset, dtype=float)
+    if not (np.allclose(R @ R.T, np.eye(3), rtol=0, atol=1e-12) and np.linalg.det(R) > 0):
+        raise GeometryError("moved() takes a rotation (orthonormal, determinant +1)")
+    eps = np.finfo(float).eps
+    A = np.abs(R)
+    c = R @ props.centroid + t
+    inertia = R @ props.inertia @ R.T
+    inertia = 0.5 * (inertia + inertia.T)
+    e = props.error
+    c_err = A @ e.centroid + 4 * eps * (A @ np.abs(props.centroid) + np.abs(t))
+    i_err = A @ e.inertia @ A.T + 4 * eps * (A @ np.abs(props.inertia) @ A.T)
+    err = dataclasses.replace(e, centroid=_frozen(c_err), inertia=_frozen(i_err))
+    shift = props.mass * (c @ c * np.eye(3) - np.outer(c, c))
+    return dataclasses.replace(props, centroid=_frozen(c), inertia=_frozen(inertia), inertia_origin=_frozen(inertia + shift),
+                               principal_axes=_frozen(props.principal_axes @ R.T), error=err)
+
+
 def combined(parts: list[MassProperties]) -> MassProperties:
     """Properties of several bodies taken together (volumes add; the inertia about the common
     centroid by the parallel-axis theorem). Errors add, the relative closure figures take the

@@ -45,16 +45,22 @@ def _api_agrees_with_props(model, rep):
     ``propgeo props`` reports for the same body: one closure and orientation policy."""
     from propgeo_occ import mass_properties
 
-    rows = [r for b, r in zip(model.bodies, rep["solids"]) if b.has_volume and b.faces and not b.diagnostics]
+    kept = [(b, r) for b, r in zip(model.bodies, rep["solids"]) if b.has_volume and b.faces and not b.diagnostics]
     solids = model.solids()
-    assert len(rows) == len(solids)
-    for s, row in zip(solids, rows):
+    assert len(kept) == len(solids)
+    seen = set()
+    for s, (body, row) in zip(solids, kept):
         p = mass_properties(s)
         rim = row["rim"]
         assert p.volume == pytest.approx(rim["volume"], rel=1e-12), s.name
         assert p.area == pytest.approx(rim["area"], rel=1e-12), s.name
-        # the estimates' round-off parts see the unit change (file unit here, mm there)
-        assert 0.5 <= p.error.volume / rim["error"]["volume"] <= 2, s.name
+        if body.definition in seen:  # props moved its part's result: the two agree within both estimates
+            assert abs(p.volume - rim["volume"]) <= p.error.volume + rim["error"]["volume"], s.name
+            assert np.all(np.abs(p.centroid - rim["centroid"]) <= p.error.centroid + rim["error"]["centroid"]), s.name
+        else:  # the estimates' round-off parts see the unit change (file unit here, mm there)
+            assert 0.5 <= p.error.volume / rim["error"]["volume"] <= 2, s.name
+        if body.definition:
+            seen.add(body.definition)
 
 
 def _valid_solid(s) -> bool:

@@ -202,3 +202,38 @@ def test_our_writer_is_not_changed_by_what_build123d_left_in_occts_settings(tmp_
         assert Interface_Static.IVal_s("write.surfacecurve.mode") == 0  # and restored as found
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)
+
+
+def test_repeated_instances_are_converted_and_integrated_once(tmp_path):
+    """One part (curved faces, a hole) placed four times, three of them rotated: the four bodies
+    share one definition; each one's faces, RIM result and OCCT numbers are the part's moved, and
+    agree with integrating that instance directly (RIM) and with OCCT run on it."""
+    import cadquery as cq
+
+    from propgeo_occ import Solid, mass_properties
+    from propgeo_occ.occ.gprop import occ_mass_properties
+    from propgeo_occ.occ.load import load_step
+
+    part = cq.Workplane("XY").box(6, 4, 3).edges("|Z").fillet(0.8).faces(">Z").workplane().hole(1.5)
+    asm = cq.Assembly(name="top")
+    for k, (pos, axis, angle) in enumerate([((0, 0, 0), (0, 0, 1), 0), ((20, 0, 0), (0, 0, 1), 90),
+                                            ((0, 30, 5), (1, 1, 0), 37), ((-8, 2, 40), (0.3, -0.5, 0.8), 121)]):
+        asm.add(part, name=f"p{k}", loc=cq.Location(cq.Vector(*pos), cq.Vector(*axis), angle))
+    path = tmp_path / "instances.step"
+    asm.save(str(path))
+    bodies = [b for b in load_step(path).bodies if b.kind == "solid"]
+    assert len(bodies) == 4 and len({b.definition for b in bodies}) == 1 and bodies[0].definition
+    report = analyse_step(path)
+    for b, rep in zip(bodies, [r for r in report.bodies if r.kind == "solid"]):
+        direct = mass_properties(Solid(b.faces, "direct"))
+        assert rep.rim.volume == pytest.approx(direct.volume, rel=1e-13)
+        assert np.all(np.abs(rep.rim.centroid - direct.centroid) <= rep.rim.error.centroid + direct.error.centroid)
+        assert np.all(np.abs(rep.rim.inertia - direct.inertia) <= rep.rim.error.inertia + direct.error.inertia)
+        occ = occ_mass_properties(b.shape, eps=1e-9)
+        assert rep.occt_adaptive.volume == pytest.approx(occ.volume, rel=1e-12)
+        np.testing.assert_allclose(rep.occt_adaptive.centroid, occ.centroid, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(rep.occt_adaptive.inertia, occ.inertia, rtol=0, atol=1e-9 * np.abs(occ.inertia).max())
+        assert rep.verdict is not None and not rep.verdict.is_failure
+    # the faces of an instance are the part's own, not shared: edge keys apart from the others'
+    keys = [{c.edge for f in b.faces for c in f.coedges} for b in bodies]
+    assert all(not (keys[i] & keys[j]) for i in range(4) for j in range(i + 1, 4))
