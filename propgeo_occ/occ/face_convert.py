@@ -193,7 +193,7 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
     parameter map or None, whether the curve keeps the edge's parametrisation). Lines,
     B-splines and Bézier curves keep it; circles and ellipses become our exact arcs with their
     angle map; other curves are converted (or approximated) by OCCT without a known map."""
-    from OCP.Geom2d import Geom2d_Circle, Geom2d_Ellipse, Geom2d_TrimmedCurve
+    from OCP.Geom2d import Geom2d_BezierCurve, Geom2d_BSplineCurve, Geom2d_Circle, Geom2d_Ellipse, Geom2d_Line, Geom2d_TrimmedCurve
     from OCP.Geom2dConvert import Geom2dConvert, Geom2dConvert_ApproxCurve
     from OCP.GeomAbs import GeomAbs_C2
 
@@ -219,7 +219,12 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
         bs, kept = approx.Curve(), False
     c = nurbs_from_bspline_curve(bs, 2)
     a, b = c.domain
-    if kept:  # the parametrisation is kept where the domain is the edge's and a point agrees
+    # lines, B-splines and Bezier curves are converted by restricting their own parametrisation
+    # (a segment of the same curve): only the domain needs checking; other curves also a point
+    same_curve = isinstance(basis, (Geom2d_Line, Geom2d_BSplineCurve, Geom2d_BezierCurve))
+    if kept and same_curve:
+        kept = abs(a - first) <= 1e-12 * max(1.0, abs(first)) and abs(b - last) <= 1e-12 * max(1.0, abs(last))
+    elif kept:  # the parametrisation is kept where the domain is the edge's and a point agrees
         mid = 0.5 * (first + last)
         p = curve2d.Value(mid)
         scale = max(float(np.abs(c.ctrl).max()), 1e-300)
