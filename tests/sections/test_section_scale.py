@@ -46,3 +46,35 @@ def test_beyond_float64_a_figure_is_refused_naming_the_quantity(channel, k, patt
     m = re.match(pattern, str(info.value))
     assert m, str(info.value)
     assert m.group(1) in SectionProperties.VALUE_NAMES
+
+
+def test_as_dict_carries_every_value_its_estimates_and_the_extreme_fibres(channel):
+    p = section_properties(channel, warping=False)
+    d = p.as_dict()
+    assert all(d[k] == getattr(p, k) for k in SectionProperties.VALUE_NAMES)
+    assert d["errors"] == dict(p.errors) and d["units"] == p.units and d["note"] == p.note
+    assert d["principal_axes_defined"] is p.principal_axes_defined
+    assert d["max_relative_error"] == p.max_relative_error
+    for k, ((lo, hi), (at_lo, at_hi)) in p.extreme_fibres.items():
+        assert d["extreme_fibres"][k] == {"min": lo, "max": hi, "at_min": list(at_lo), "at_max": list(at_hi)}
+    assert "j" not in d and "nu" not in d
+    t = section_properties(channel, warping=True, nu=0.25)
+    dt = t.as_dict()
+    assert dt["j"] == t.j and dt["gamma"] == t.gamma and dt["x_se"] == t.x_se and dt["nu"] == 0.25
+    assert dt["warping_unknowns"] == t.torsion.unknowns and dt["errors"]["j"] == t.torsion.errors["j"]
+    assert dt["errors"]["area"] == t.errors["area"]
+
+
+def test_relative_errors_are_over_each_quantitys_natural_scale(channel):
+    p = section_properties(channel, warping=False)
+    r = p.relative_errors()
+    size = p.area ** 0.5
+    assert "phi" not in r and set(r) == set(SectionProperties.VALUE_NAMES) - {"phi"}
+    assert r["area"] == p.errors["area"] / p.area
+    assert r["ixx_c"] == p.errors["ixx_c"] / abs(p.ixx_c)
+    # quantities that may vanish by symmetry: over the section's size (positions), A·√A (first
+    # moments) or the polar moment (products)
+    assert r["cy"] == p.errors["cy"] / max(abs(p.cy), size)
+    assert r["qx"] == p.errors["qx"] / max(abs(p.qx), p.area * size)
+    assert r["ixy_c"] == p.errors["ixy_c"] / max(abs(p.ixy_c), p.ip_c)
+    assert p.max_relative_error == max(r.values()) and p.max_relative_error < 1e-12
