@@ -117,3 +117,27 @@ def test_the_vtu_export_reads_back_exactly(pair, tmp_path):
     assert tuple(d["face_names"]) == q.face_names
     with pytest.raises(PropgeoError, match=r"rule\.csv: the output must end in \.npz or \.vtu"):
         q.save(tmp_path / "rule.csv")
+
+
+def test_a_sphere_rule_has_unit_outward_normals_and_no_point_at_its_poles():
+    """The revolved sphere (r = 3 about the origin): its poles have a vanishing area element;
+    the rule carries no point there, positive weights, unit normals along the radius, and the
+    solid angle it subtends is 4π inside and 0 outside."""
+    from propgeo_occ.properties.boundary import double_layer, solid_angle_sum
+    from propgeo_occ.suite.cases import builtin_cases
+
+    sphere = {c.name: c for c in builtin_cases()}["sphere"].solid()
+    q = boundary_quadrature_of([sphere])
+    r = np.linalg.norm(q.points, axis=1)
+    np.testing.assert_allclose(r, 3.0, rtol=1e-14)
+    assert np.all(q.weights > 0)
+    np.testing.assert_allclose(np.linalg.norm(q.normals, axis=1), 1.0, rtol=1e-15)
+    np.testing.assert_allclose(q.normals, q.points / r[:, None], atol=1e-13)
+    assert np.abs(q.points[:, 1]).max() < 3.0  # the poles (0, ±3, 0) are not among the points
+    assert q.weights.sum() == pytest.approx(4 * math.pi * 9.0, rel=1e-13)
+    inside = solid_angle_sum(q, (0.5, -0.3, 1.0))
+    assert abs(inside.value - 4 * math.pi) <= max(inside.error, 1e-12)
+    outside = solid_angle_sum(q, (7.0, 1.0, 0.0))
+    assert abs(outside.value) <= max(outside.error, 1e-12)
+    f = double_layer((1.0, 2.0, 3.0))(np.array([[2.0, 2.0, 3.0], [1.0, 0.0, 3.0]]))
+    np.testing.assert_allclose(f, [[1.0, 0.0, 0.0], [0.0, -0.25, 0.0]], rtol=1e-15)
