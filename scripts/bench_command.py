@@ -40,6 +40,77 @@ print(json.dumps({"occt": occt, "ours": ours, "again": again, "volume": v, "rim"
 """
 
 
+_CONVERT = """
+import json, sys, time
+from pathlib import Path
+import propgeo_occ.occ.step_read as sr
+spent = [0.0, 0]
+inner = sr.face_as_trimmed
+def timed(*a, **k):
+    t = time.perf_counter()
+    try:
+        return inner(*a, **k)
+    finally:
+        spent[0] += time.perf_counter() - t
+        spent[1] += 1
+sr.face_as_trimmed = timed
+out = []
+for f in sys.argv[1:]:
+    spent[:] = [0.0, 0]
+    try:
+        bodies = sr.read_bodies(f)
+    except Exception as exc:
+        out.append({"name": Path(f).name, "error": str(exc)[:200]})
+        continue
+    out.append({"name": Path(f).name, "faces": spent[1], "seconds": spent[0], "bodies": len(bodies),
+                "definitions": len({b.definition or id(b) for b in bodies})})
+print(json.dumps(out))
+"""
+
+_COMPARE = """
+import json, sys, time
+import propgeo_occ as pg
+t = time.perf_counter(); c = pg.compare(sys.argv[1], sys.argv[2]); s = time.perf_counter() - t
+print(json.dumps({"seconds": s, "verdict": str(c.verdict), "pairs": len(c.pairs)}))
+"""
+
+
+def bench_pipeline(corpus: Path) -> list[dict]:
+    """The face conversion per face (every corpus file, one process), repeated instances of a
+    definition, and ``compare`` on the README's pairs."""
+    files = sorted(str(p) for p in corpus.iterdir() if p.suffix.lower() in (".stp", ".step"))
+    res = subprocess.run([sys.executable, "-c", _CONVERT, *files], capture_output=True, text=True, cwd=ROOT, timeout=3600)
+    rows = [{"group": "convert", **r} for r in json.loads(res.stdout.strip().splitlines()[-1])] if res.returncode == 0 else []
+    beam = str(ROOT / "examples" / "c_beam.step")
+    for name, a, b in (("C-beam against itself", beam, beam),
+                       ("as1-oc-214 against as1-tu-203", str(corpus / "as1-oc-214.stp"), str(corpus / "as1-tu-203.stp"))):
+        if not (Path(a).exists() and Path(b).exists()):
+            continue
+        r = subprocess.run([sys.executable, "-c", _COMPARE, a, b], capture_output=True, text=True, cwd=ROOT, timeout=1800)
+        if r.returncode == 0:
+            rows.append({"group": "compare", "name": name, **json.loads(r.stdout.strip().splitlines()[-1])})
+            print(f"  compare {name}: {rows[-1]['seconds']:.2f} s", flush=True)
+    return rows
+
+
+def pipeline_lines(rows: list[dict]) -> list[str]:
+    lines = []
+    conv = [r for r in rows if r["group"] == "convert" and r.get("faces")]
+    if conv:
+        per = sorted((1e3 * r["seconds"] / r["faces"], r["name"]) for r in conv)
+        total = 1e3 * sum(r["seconds"] for r in conv) / sum(r["faces"] for r in conv)
+        lines.append(f"target conversion: per face, median over files {per[len(per) // 2][0]:.2f} ms, aggregate {total:.2f} ms, "
+                     f"worst {per[-1][0]:.2f} ms ({per[-1][1]}) (target <= 1 ms median, <= 10 ms worst)")
+        asm = [r for r in conv if r["definitions"] < r["bodies"]]
+        if asm:
+            lines.append("target assemblies: converted once per definition: " + ", ".join(
+                f"{r['name']} {r['bodies']} bodies, {r['definitions']} converted" for r in asm))
+    for r in (r for r in rows if r["group"] == "compare"):
+        target = 1.0 if "itself" in r["name"] else 5.0
+        lines.append(f"target compare: {r['name']} {r['seconds']:.2f} s (target <= {target:g} s), verdict {r['verdict']}")
+    return lines
+
+
 def _wall(args: list[str]) -> tuple[float, int]:
     t = time.perf_counter()
     res = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)

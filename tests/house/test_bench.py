@@ -44,12 +44,12 @@ def test_bench_part21_group_on_two_files(tmp_path):
     assert any("MB file" in line for line in data["summary"])
 
 
-def test_bench_command_and_cad_groups_on_one_file(tmp_path):
+def test_bench_command_cad_and_pipeline_groups_on_one_file(tmp_path):
     corpus = tmp_path / "corpus"
     corpus.mkdir()
     src = SCRIPT.parents[1] / "reference" / "box_twin.step"
     (corpus / src.name).write_bytes(src.read_bytes())
-    r = subprocess.run([sys.executable, str(SCRIPT), "--only", "command,cad", "--corpus", str(corpus),
+    r = subprocess.run([sys.executable, str(SCRIPT), "--only", "command,cad,pipeline", "--corpus", str(corpus),
                         "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     data = json.loads((tmp_path / "out" / "bench.json").read_text())
@@ -59,3 +59,9 @@ def test_bench_command_and_cad_groups_on_one_file(tmp_path):
     assert abs(cad["rim"] - cad["volume"]) <= 1e-9 * cad["volume"]
     assert any(line.startswith("target command:") for line in data["summary"])
     assert any(line.startswith("target cad:") for line in data["summary"])
+    (conv,) = [row for row in data["rows"] if row["group"] == "convert"]
+    assert conv["faces"] == 6 and conv["seconds"] > 0 and conv["bodies"] == 1
+    (cmp,) = [row for row in data["rows"] if row["group"] == "compare"]
+    assert cmp["name"] == "C-beam against itself" and cmp["verdict"].startswith("equal") and cmp["pairs"] == 1
+    assert any(line.startswith("target conversion:") for line in data["summary"])
+    assert any(line.startswith("target compare: C-beam") for line in data["summary"])
