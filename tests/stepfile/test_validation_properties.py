@@ -83,7 +83,9 @@ def test_a_property_on_the_solid_item_is_the_solids_value(tmp_path, mixed):
     for kind in ("volume", "area", "centroid"):
         r = _one(rows, kind, "solid item")
         assert r.verdict is ValueVerdict.AGREES and r.rim_rel_diff <= 1e-12, (kind, r)
-        assert "SOLID solid 1" in r.matched
+        # the solid body, not the sheet (its label name is what the file's writer gave it: an earlier
+        # cadquery export in the process leaves OCCT's writer naming it differently)
+        assert r.matched.endswith(" solid 1") and "shell" not in r.matched
 
 
 def test_an_unnamed_representation_with_three_items_is_read(tmp_path, mixed):
