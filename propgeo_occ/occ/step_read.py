@@ -214,9 +214,14 @@ class _Definition:
     parts: list[tuple[tuple[tuple[int, TrimmedFace], ...], tuple[str, ...], str]]
 
 
-def _convert_numbered(shape, body_name: str, size: float):
-    faces, problems = _convert_faces(shape, body_name, size, numbered=True)
-    return faces, problems, body_name
+def _part_names(parts, product: str) -> list[str]:
+    """The bodies' names of a shape's parts: the product, the kind and its count."""
+    count: dict[str, int] = {}
+    names = []
+    for kind, _ in parts:
+        count[kind] = count.get(kind, 0) + 1
+        names.append(f"{product or 'unnamed'} {kind} {count[kind]}")
+    return names
 
 
 def _instance_faces(part, name: str, matrix: np.ndarray | None) -> tuple[tuple[TrimmedFace, ...], tuple[str, ...]]:
@@ -245,20 +250,14 @@ def _bodies_of(shape, product: str, out: list, placement: np.ndarray | None = No
     definition = definitions.get(key) if reuse else None
     size = definition.size if definition is not None else shape_diagonal(shape)
     parts = _parts(shape)
-    count = {}
+    part_names = _part_names(parts, product)
     local = _located_parts(origin, len(parts)) if index is not None and origin is not None else [None] * len(parts)
     if reuse and definition is None:
         own = _parts(origin)
         if len(own) == len(parts):
-            counted: dict[str, int] = {}
-            converted = []
-            for kind, sub in own:
-                counted[kind] = counted.get(kind, 0) + 1
-                converted.append(_convert_numbered(sub, f"{product or 'unnamed'} {kind} {counted[kind]}", size))
-            definition = definitions[key] = _Definition(size, converted)
-    for j, ((kind, sub), here) in enumerate(zip(parts, local)):
-        count[kind] = count.get(kind, 0) + 1
-        name = f"{product or 'unnamed'} {kind} {count[kind]}"
+            definition = definitions[key] = _Definition(size, [
+                (*_convert_faces(sub, name, size, numbered=True), name) for (_, sub), name in zip(own, part_names)])
+    for j, ((kind, sub), here, name) in enumerate(zip(parts, local, part_names)):
         if definition is not None:
             faces, problems = _instance_faces(definition.parts[j], name, placement)
         else:
