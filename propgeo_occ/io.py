@@ -1,4 +1,5 @@
-"""Writing files atomically: readers see the old file or the new one, never half of either."""
+"""Writing files atomically: readers see the old file or the new one, never half of either;
+and a figure as inline PNG data."""
 
 from __future__ import annotations
 
@@ -86,3 +87,13 @@ def dumps(data, indent: int | None = 1) -> str:
 def write_json(path: str | Path, data) -> None:
     """Strict JSON (see :func:`dumps`), written atomically."""
     write_atomic(path, dumps(data) + "\n")
+
+
+def png_base64(fig, dpi: int, **savefig) -> str:
+    """A matplotlib figure as base64 PNG data (for pages that carry their images inline)."""
+    import base64
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, **savefig)
+    return base64.b64encode(buf.getvalue()).decode()

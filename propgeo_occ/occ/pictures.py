@@ -3,11 +3,11 @@ drawn by matplotlib (no display needed)."""
 
 from __future__ import annotations
 
-import base64
-import io
 import math
 
 import numpy as np
+
+from ..io import png_base64
 
 THUMB_PX = (200, 150)
 MAX_THUMB_TRIANGLES = 20000
@@ -45,8 +45,6 @@ def thumbnail(shapes, size: float) -> str:
             ax.set_xlim(c[0] - r, c[0] + r)
             ax.set_ylim(c[1] - r, c[1] + r)
             ax.set_zlim(c[2] - r, c[2] + r)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=50, transparent=False)
+        return png_base64(fig, 50, transparent=False)
     finally:
         plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()

@@ -4,13 +4,11 @@ row per solid). Every file is written atomically."""
 
 from __future__ import annotations
 
-import base64
-import io
 import math
 from pathlib import Path
 
 from ..analysis.reports import ValueVerdict, Verdict
-from ..io import dumps, write_atomic
+from ..io import dumps, png_base64, write_atomic
 from ..properties.compare import QUANTITIES
 from ..stepfile.validation import format_value
 from .cells import csv_text, fmt, md_escape, shared_digits
@@ -102,12 +100,6 @@ def _cell(r: dict, k: str):
     return fmt(v, relative="_vs_" in k or "diff" in k)
 
 
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
-    return base64.b64encode(buf.getvalue()).decode()
-
-
 def plots(srows: list[dict], rows: list[dict]) -> dict[str, str]:
     """Histograms of RIM-vs-OCCT and RIM-vs-file differences, and time per file vs faces, as
     base64 PNGs."""
@@ -134,7 +126,7 @@ def plots(srows: list[dict], rows: list[dict]) -> dict[str, str]:
         ax.set_ylabel("solids")
         ax.set_title(title, fontsize=9)
         fig.tight_layout()
-        out[key] = _png(fig)
+        out[key] = png_base64(fig, 80)
         plt.close(fig)
     fig, ax = plt.subplots(figsize=(5.5, 3.2))
     pts = [(r["result"].get("faces"), r["result"].get("seconds")) for r in rows
@@ -147,7 +139,7 @@ def plots(srows: list[dict], rows: list[dict]) -> dict[str, str]:
     ax.set_title("time per file vs faces", fontsize=9)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
-    out["time_vs_faces"] = _png(fig)
+    out["time_vs_faces"] = png_base64(fig, 80)
     plt.close(fig)
     return out
 

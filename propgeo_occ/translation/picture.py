@@ -7,12 +7,10 @@ both rows. matplotlib only (no display); the tessellation comes from OCCT (:mod:
 
 from __future__ import annotations
 
-import base64
-import io
-
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..io import png_base64
 from .pairs import PairReport
 
 VIEWS = (("isometric", 25.0, -60.0), ("front (−y)", 0.0, -90.0), ("top (+z)", 90.0, -90.0))
@@ -167,8 +165,6 @@ def deviation_picture(p: PairReport, shape_a, shape_b, unit: str, place_a, place
         fig.legend(handles=legend, loc="lower right", fontsize=7, frameon=False, ncol=len(legend))
         fig.suptitle(f"{p.a} against {p.b}: max deviation {p.hausdorff:.3g} {unit} (red star), "
                      f"tolerance {p.deviation_tolerance:.3g} {unit}", fontsize=10)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=DPI)
+        return png_base64(fig, DPI)
     finally:
         plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
