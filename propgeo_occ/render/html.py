@@ -28,40 +28,37 @@ def page(title: str, body: Iterable[str], css: str = "") -> str:
     return "\n".join([head, *body, "</body></html>"])
 
 
-def table(header: Iterable[str], rows: Iterable[Iterable[str]], *, id: str = "", row_classes: Iterable[str] | None = None,
-          widths: Iterable[str] | None = None, column_classes: Iterable[str] | None = None, escape: bool = True) -> str:
+def _attr(name: str, value) -> str:
+    """`` name='value'`` (escaped), or nothing for an empty value."""
+    return f" {name}='{esc(value)}'" if value else ""
+
+
+def table(header: Iterable[str], rows: Iterable[Iterable[str]], *, id: str = "", row_classes: Iterable[str] = (),
+          widths: Iterable[str] | None = None, column_classes: Iterable[str] = (), escape: bool = True) -> str:
     """A table; ``header`` and the cells are text (escaped) unless ``escape`` is False (cells
     already HTML). ``row_classes``: a class per row ('' for none); ``widths``: a CSS width per
     column (a fixed layout); ``column_classes``: a class per column's cells."""
-    cols = [f" class='{esc(c)}'" if c else "" for c in column_classes] if column_classes is not None else []
-
-    def cell(k: int, c) -> str:
-        return f"<td{cols[k] if k < len(cols) else ''}>{esc(c) if escape else c}</td>"
-
-    id_attr = f" id='{esc(id)}'" if id else ""
-    parts = [f"<table{id_attr}>"]
+    cols = [_attr("class", c) for c in column_classes]
+    classes = list(row_classes)
+    parts = [f"<table{_attr('id', id)}>"]
     if widths is not None:
         parts.append("<colgroup>" + "".join(f"<col style='width:{esc(w)}'>" for w in widths) + "</colgroup>")
     parts.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr>")
-    classes = iter(row_classes) if row_classes is not None else None
-    for row in rows:
-        cls = next(classes, "") if classes is not None else ""
-        attr = f" class='{esc(cls)}'" if cls else ""
-        parts.append(f"<tr{attr}>" + "".join(cell(k, c) for k, c in enumerate(row)) + "</tr>")
+    for r, row in enumerate(rows):
+        cells = "".join(f"<td{cols[k] if k < len(cols) else ''}>{esc(c) if escape else c}</td>" for k, c in enumerate(row))
+        parts.append(f"<tr{_attr('class', classes[r] if r < len(classes) else '')}>{cells}</tr>")
     parts.append("</table>")
     return "".join(parts)
 
 
 def facts(items: Iterable[tuple[str, str]], id: str = "") -> str:
     """A two-column table of named values (a heading cell and a value per row), escaped."""
-    id_attr = f" id='{esc(id)}'" if id else ""
-    return f"<table{id_attr}>" + "".join(f"<tr><th>{esc(k)}</th><td>{esc(v)}</td></tr>" for k, v in items) + "</table>"
+    return f"<table{_attr('id', id)}>" + "".join(f"<tr><th>{esc(k)}</th><td>{esc(v)}</td></tr>" for k, v in items) + "</table>"
 
 
 def png(data: str, alt: str, cls: str = "", id: str = "") -> str:
     """An inline image from base64 PNG data."""
-    attrs = (f" class='{esc(cls)}'" if cls else "") + (f" id='{esc(id)}'" if id else "")
-    return f"<img{attrs} alt='{esc(alt)}' src='data:image/png;base64,{data}'>"
+    return f"<img{_attr('class', cls)}{_attr('id', id)} alt='{esc(alt)}' src='data:image/png;base64,{data}'>"
 
 
 def verdict_class(verdict) -> str:
