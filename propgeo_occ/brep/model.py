@@ -133,6 +133,14 @@ class TrimmedFace:
         pts, su, sv = (derivatives or self.surface.derivatives)(u, v)
         return pts, np.cross(su, sv) * np.reshape(jac, (-1, 1))
 
+    def points(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Points (n, 3) at trim-space parameters, through the parameter maps (no derivatives)."""
+        if self.param_map[0] is not None:
+            u = self.param_map[0].forward(u)[0]
+        if self.param_map[1] is not None:
+            v = self.param_map[1].forward(v)[0]
+        return self.surface.points(u, v)
+
     @property
     def sign(self) -> float:
         return -1.0 if self.reversed else 1.0

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import NurbsError
-from .basis import ders_basis_funs, sparse_design_matrices
+from .basis import basis_funs, ders_basis_funs, sparse_design_matrices
 from .curve import _frozen
 from .knots import breakpoints, find_spans, validate_knots
 
@@ -78,7 +78,7 @@ class NurbsSurface:
 
     def points(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Scattered pairs: (n,), (n,) → (n, 3)."""
-        return surface_derivatives(self, u, v)[0]
+        return surface_points(self, u, v)
 
     def derivatives(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Scattered pairs → points, S_u, S_v, each (n, 3)."""
@@ -108,6 +108,24 @@ def _divide(h: np.ndarray, hu: np.ndarray, hv: np.ndarray):
     su = (hu[..., :3] - hu[..., 3:] * pt) / w
     sv = (hv[..., :3] - hv[..., 3:] * pt) / w
     return pt, su, sv
+
+
+def surface_points(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Points only at scattered (u, v) pairs: (n,), (n,) → (n, 3) (A4.3, vectorised; the
+    basis functions without their derivatives, one contraction per direction)."""
+    u = np.asarray(u, dtype=np.float64).ravel()
+    v = np.asarray(v, dtype=np.float64).ravel()
+    pu, pv = surface.degree_u, surface.degree_v
+    su = find_spans(surface.knots_u, pu, u)
+    sv = find_spans(surface.knots_v, pv, v)
+    bu = basis_funs(surface.knots_u, pu, su, u)  # (n, pu+1)
+    bv = basis_funs(surface.knots_v, pv, sv, v)  # (n, pv+1)
+    iu = su[:, None] - pu + np.arange(pu + 1)[None, :]
+    iv = sv[:, None] - pv + np.arange(pv + 1)[None, :]
+    net = _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]  # (n, pu+1, pv+1, 4)
+    along_v = np.matmul(bv[:, None, None, :], net)[:, :, 0, :]  # (n, pu+1, 4): v first, as surface_derivatives
+    h = np.matmul(bu[:, None, :], along_v)[:, 0]
+    return h[:, :3] / h[:, 3:]
 
 
 def surface_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -4,9 +4,11 @@ faces themselves, not over their control nets (which only bound them) nor over a
 On a face, a coordinate is extreme either on its boundary (the images of its trimming curves)
 or at an interior critical point of the surface. Both are found the same way: the coordinate
 sampled densely on each Bezier piece of the boundary and on a grid over each face's parameter
-box (kept only inside the trim), the best samples refined by Newton's method on the coordinate
-itself (with a finite-difference Hessian in 2D), the refined point kept only if it stays where
-it may (on its piece; inside the trim). The box is then exact to the refinement's convergence
+box (kept only inside the trim), the best samples refined: on the boundary by zooming in on the
+best sample (a bracket resampled until it is 5e-11 of its start), inside by Newton's method on
+the coordinate itself (with a finite-difference Hessian in 2D), the refined point kept only if
+it stays where it may (on its piece; inside the trim). Every refinement step evaluates the face
+once for all its starts. The box is then exact to the refinement's convergence
 (round-off for smooth extremes) and never larger than the faces; a sample grid alone would be
 short by the square of its spacing.
 """
@@ -19,7 +21,7 @@ from ..brep import Solid, TrimmedFace
 
 SAMPLES = 24  # per Bezier piece of a trimming curve, and per direction over a face's parameter box
 NEWTON = 12
-GOLDEN_STEPS = 48  # a bracket of two sample spacings shrinks by 0.618 a step: to 2e-10 of it
+ZOOM, ZOOM_STAGES = 32, 9  # a bracket of two sample spacings shrinks by 2/31 a stage: to 5e-11 of it
 
 
 def _loop_polygons(face: TrimmedFace):
@@ -53,8 +55,7 @@ def _inside(face: TrimmedFace, uv: np.ndarray) -> np.ndarray:
 
 
 def _eval(face: TrimmedFace, uv: np.ndarray):
-    x, _ = face.evaluate(uv[:, 0], uv[:, 1])
-    return x
+    return face.points(uv[:, 0], uv[:, 1])
 
 
 AXES = np.repeat(np.arange(3), 2)  # the six extremes of a box: each coordinate's maximum and minimum
@@ -66,27 +67,23 @@ def _coordinate(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray) -> np.ndarr
     return _eval(face, uv)[np.arange(len(uv)), axis]
 
 
-def _grad(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, h: np.ndarray):
-    """∂x_axis/∂(u, v) by central differences of the coordinate (h per direction)."""
-    g = np.empty((len(uv), 2))
-    for d in range(2):
-        e = np.zeros(2)
-        e[d] = h[d]
-        g[:, d] = (_coordinate(face, uv + e, axis) - _coordinate(face, uv - e, axis)) / (2 * h[d])
-    return g
+STENCIL = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])  # ±h along u, then ±h along v
+CENTRES = np.concatenate([np.zeros((1, 2)), STENCIL])  # a point and its four neighbours
 
 
 def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, sign: np.ndarray, lo, hi) -> np.ndarray:
     """Newton steps towards the extreme of sign·x_axis from each start (n, 2; one axis and sign
-    each), kept in the box."""
+    each), kept in the box. The gradient is the central difference of the coordinate, the
+    Hessian that of the gradient: the 20 points of both stencils for all starts are one
+    evaluation of the face a step."""
     h = 1e-5 * np.maximum(hi - lo, 1e-300)
+    n = len(uv)
     for _ in range(NEWTON):  # a few iterations, all starts at once
-        g = _grad(face, uv, axis, h)
-        hess = np.empty((len(uv), 2, 2))
-        for d in range(2):
-            e = np.zeros(2)
-            e[d] = h[d]
-            hess[:, :, d] = (_grad(face, uv + e, axis, h) - _grad(face, uv - e, axis, h)) / (2 * h[d])
+        pts = uv[:, None, None, :] + (CENTRES * h)[None, :, None, :] + (STENCIL * h)[None, None, :, :]  # (n, 5, 4, 2)
+        c = _coordinate(face, pts.reshape(-1, 2), np.repeat(axis, 20)).reshape(n, 5, 4)
+        grads = np.stack([(c[..., 0] - c[..., 1]) / (2 * h[0]), (c[..., 2] - c[..., 3]) / (2 * h[1])], -1)  # (n, 5, 2)
+        g = grads[:, 0]
+        hess = np.stack([(grads[:, 1] - grads[:, 2]) / (2 * h[0]), (grads[:, 3] - grads[:, 4]) / (2 * h[1])], -1)
         hess = 0.5 * (hess + hess.transpose(0, 2, 1))
         det = hess[:, 0, 0] * hess[:, 1, 1] - hess[:, 0, 1] ** 2
         ok = (sign * hess[:, 0, 0] < 0) & (det > 0)  # a maximum of sign·x: Newton's step
@@ -99,23 +96,25 @@ def _refine_interior(face: TrimmedFace, uv: np.ndarray, axis: np.ndarray, sign: 
 
 
 def _refine_curves(face: TrimmedFace, curves: list, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Golden-section search for the six extremes (AXES, SIGNS) on every trimming curve at once:
-    ``a``, ``b`` (n_curves, 6) brackets; the face is evaluated once per step for all of them."""
-    g = 0.5 * (np.sqrt(5.0) - 1.0)
-    lo, hi = a.copy(), b.copy()
-    axis, sign = np.tile(AXES, len(curves)), np.tile(SIGNS, len(curves))
-
-    def value(t):
-        uv = np.concatenate([c.points(t[k]) for k, c in enumerate(curves)])
-        return sign * _coordinate(face, uv, axis)
-
-    for _ in range(GOLDEN_STEPS):
-        x1 = hi - g * (hi - lo)
-        x2 = lo + g * (hi - lo)
-        better = (value(x1) > value(x2)).reshape(lo.shape)
-        hi = np.where(better, x2, hi)
-        lo = np.where(better, lo, x1)
-    return 0.5 * (lo + hi)
+    """The six extremes (AXES, SIGNS) on every trimming curve at once, from ``a``, ``b``
+    (n_curves, 6) brackets: each stage samples every bracket at ZOOM points and keeps the two
+    spacings around its best sample (unimodal in the bracket, as a golden-section search
+    assumes), so a stage shrinks the brackets by 2 / (ZOOM - 1) for one evaluation of the
+    curves and one of the face. Returns the best parameters of the last stage."""
+    n = len(curves)
+    axis = np.repeat(AXES, ZOOM)  # per curve: each extreme's ZOOM samples
+    sign = np.repeat(SIGNS, ZOOM).reshape(6, ZOOM)
+    s = np.linspace(0.0, 1.0, ZOOM)
+    lo, hi = a.astype(np.float64), b.astype(np.float64)
+    rows = np.arange(n)[:, None], np.arange(6)[None, :]
+    for _ in range(ZOOM_STAGES):
+        t = lo[..., None] + (hi - lo)[..., None] * s  # (n, 6, ZOOM)
+        uv = np.concatenate([c.points(t[k].ravel()) for k, c in enumerate(curves)])
+        f = sign * _coordinate(face, uv, np.tile(axis, n)).reshape(n, 6, ZOOM)
+        j = np.argmax(f, axis=-1)
+        best = t[rows + (j,)]
+        lo, hi = t[rows + (np.maximum(j - 1, 0),)], t[rows + (np.minimum(j + 1, ZOOM - 1),)]
+    return best
 
 
 def face_box(face: TrimmedFace) -> np.ndarray:
