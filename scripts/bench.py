@@ -458,7 +458,8 @@ def summary(rows: list[dict]) -> list[str]:
             lines.extend(_certificate_lines(rs))
             peaks = [r["peak_mb_file"] for r in rs if "peak_mb_file" in r]
             if peaks:
-                lines.append(f"target {g}: peak memory of a file's worker process: max {max(peaks):.0f} MB (target <= 1024 MB)")
+                lines.append(f"{g}: peak memory of a file's bench worker (our RIM, OCCT's rules and its meshes together): max "
+                             f"{max(peaks):.0f} MB (the target is on the command's own process: see 'target memory')")
         if g == "scaling_trim_N" and len(rs) >= 3:
             lines.append(f"target {g}: fitted exponent of RIM time vs N (N x N spans, M = {rs[0]['m']} arcs): "
                          f"{fitted_exponent(rs):.2f} (target <= 2.1; cells grow as N^2)")

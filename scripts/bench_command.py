@@ -3,8 +3,9 @@
 ``command``: per corpus file, the wall time of a fresh ``propgeo props FILE --engine rim --json``
 against a fresh Python process that reads the file with OCP (``STEPControl_Reader``, transfer)
 and runs BRepGProp's default rule (volume and surface): both with their imports, one after the
-other. ``cad``: in a fresh process, the README's build123d part: its ``.volume`` (OCCT's default
-rule, first call) against ``pg.mass_properties(part)`` (first call: conversion, plan, RIM).
+other, with the package byte-compiled as an install leaves it, and the peak resident memory of
+each process. ``cad``: in a fresh process, the README's build123d part: its ``.volume`` (OCCT's
+default rule, first call) against ``pg.mass_properties(part)`` (first call: conversion, plan, RIM).
 """
 
 from __future__ import annotations
@@ -111,20 +112,46 @@ def pipeline_lines(rows: list[dict]) -> list[str]:
     return lines
 
 
-def _wall(args: list[str]) -> tuple[float, int]:
+def _wall(args: list[str]) -> tuple[float, int, float]:
+    """Wall time, exit code and peak resident memory (MB) of one fresh process (its own rusage,
+    from wait4; killed after 30 minutes)."""
+    import os
+    import threading
+
     t = time.perf_counter()
-    res = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)
-    return time.perf_counter() - t, res.returncode
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    watchdog = threading.Timer(1800, p.kill)
+    watchdog.start()
+    try:
+        _, status, usage = os.wait4(p.pid, 0)
+    finally:
+        watchdog.cancel()
+    p.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait again
+    return time.perf_counter() - t, p.returncode, usage.ru_maxrss / 1024.0  # Linux: KB
+
+
+def compiled_package() -> None:
+    """Byte-compile the installed package first, as ``pip install`` does: a shell that sets
+    PYTHONDONTWRITEBYTECODE (this machine's does) would otherwise make every fresh process
+    compile our sources again, a cost no installed user pays (0.1-0.3 s a run)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("propgeo_occ")
+    for where in (spec.submodule_search_locations or []) if spec else []:
+        subprocess.run([sys.executable, "-m", "compileall", "-q", where], capture_output=True, timeout=600)
 
 
 def bench_command(corpus: Path) -> list[dict]:
     propgeo = str(Path(sys.executable).parent / "propgeo")
+    compiled_package()
     rows = []
     for f in sorted(p for p in corpus.iterdir() if p.suffix.lower() in (".stp", ".step")):
-        occt, occt_rc = _wall([sys.executable, "-c", _OCCT, str(f)])
-        ours, rc = _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])
-        rows.append({"group": "command", "name": f.name, "ours": ours, "occt": occt, "exit": rc, "occt_exit": occt_rc})
-        print(f"  {f.name}: props {ours:.2f} s (exit {rc}), OCP read + default rule {occt:.2f} s", flush=True)
+        occt, occt_rc, occt_mb = _wall([sys.executable, "-c", _OCCT, str(f)])
+        ours, rc, mb = _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])
+        rows.append({"group": "command", "name": f.name, "ours": ours, "occt": occt, "exit": rc, "occt_exit": occt_rc,
+                     "peak_mb": mb, "occt_peak_mb": occt_mb})
+        print(f"  {f.name}: props {ours:.2f} s (exit {rc}, {mb:.0f} MB), OCP read + default rule {occt:.2f} s "
+              f"({occt_mb:.0f} MB)", flush=True)
     return rows
 
 
@@ -147,6 +174,11 @@ def command_lines(rows: list[dict]) -> list[str]:
         lines.append(f"target command: propgeo props FILE --engine rim / a fresh OCP read + default rule: median "
                      f"{ratios[len(ratios) // 2]:.2f}, aggregate {total:.2f}, worst {worst['ours'] / worst['occt']:.2f} "
                      f"({worst['name']}); {within} of {len(rs)} files within 1.0 (target: every file)")
+        peak = max(rs, key=lambda r: r.get("peak_mb", 0.0))
+        if "peak_mb" in peak:
+            lines.append(f"target memory: peak resident memory of propgeo props FILE: max {peak['peak_mb']:.0f} MB "
+                         f"({peak['name']}; OCP's read + default rule on it {peak['occt_peak_mb']:.0f} MB), median "
+                         f"{sorted(r['peak_mb'] for r in rs)[len(rs) // 2]:.0f} MB (target <= 1024 MB)")
     for r in (r for r in rows if r["group"] == "cad" and "ours" in r):
         lines.append(f"target cad: pg.mass_properties(part) first call {r['ours'] * 1e3:.1f} ms vs its .volume "
                      f"{r['occt'] * 1e3:.2f} ms = {r['ours'] / r['occt']:.0f}x (target <= 5x); asked again "
@@ -159,7 +191,9 @@ def command_table(rows: list[dict]) -> list[str]:
     if not rs:
         return []
     out = ["", "## The whole command against OCP's read and default rule (s, fresh processes)", "",
-           "| file | propgeo props --engine rim | exit | OCP read + BRepGProp default | ratio |", "|---|---|---|---|---|"]
+           "| file | propgeo props --engine rim | exit | peak MB | OCP read + BRepGProp default | peak MB | ratio |",
+           "|---|---|---|---|---|---|---|"]
     for r in rs:
-        out.append(f"| {r['name']} | {r['ours']:.2f} | {r['exit']} | {r['occt']:.2f} | {r['ours'] / r['occt']:.2f} |")
+        out.append(f"| {r['name']} | {r['ours']:.2f} | {r['exit']} | {r.get('peak_mb', float('nan')):.0f} | {r['occt']:.2f} | "
+                   f"{r.get('occt_peak_mb', float('nan')):.0f} | {r['ours'] / r['occt']:.2f} |")
     return out

@@ -225,16 +225,38 @@ def _placed(shape, f: float) -> np.ndarray:
     return m
 
 
-def _moved(dv: Deviation, m: np.ndarray) -> Deviation:
+def _moved(dv: Deviation, m: np.ndarray, shift: float = 0.0) -> Deviation:
     """A deviation computed for one instance, carried to another by the rigid map ``m`` (4×4):
-    distances are the same, the points move."""
+    the points move. ``shift``: the other instance's pair is placed relative to each other
+    differently by at most this (a displacement of B's points): every distance lies within it
+    of the one computed, so the max reported drops by it (it stays one reached or below) and the
+    bound above the true max grows by it."""
     def pt(w):
         w = np.asarray(w, float)
         return tuple(float(x) for x in (m[:3, :3] @ w + m[:3, 3])) if np.all(np.isfinite(w)) else tuple(w)
 
-    faces = tuple(dataclasses.replace(fd, where=pt(fd.where)) for fd in dv.faces)
+    faces = tuple(dataclasses.replace(fd, where=pt(fd.where), max=max(fd.max - shift, 0.0), cover=fd.cover + 2 * shift)
+                  for fd in dv.faces)
     cloud = None if dv.cloud is None else (dv.cloud[0] @ m[:3, :3].T + m[:3, 3], dv.cloud[1])
-    return dataclasses.replace(dv, where=pt(dv.where), faces=faces, cloud=cloud, seconds=0.0)
+    return dataclasses.replace(dv, where=pt(dv.where), faces=faces, cloud=cloud, seconds=0.0,
+                               max=max(dv.max - shift, 0.0), bound=dv.bound + shift)
+
+
+def _shift(rel0: np.ndarray, rel: np.ndarray, corners: np.ndarray) -> float:
+    """How far B's points move between two relative placements (4×4) of its definition in A's:
+    the largest displacement at the corners of a box around its definition (homogeneous, (8, 4));
+    the displacement is affine, so its largest length over the box is at a corner."""
+    return float(np.linalg.norm(corners @ (rel - rel0)[:3].T, axis=1).max())
+
+
+def _box_corners(solid, placement: np.ndarray) -> np.ndarray:
+    """(8, 4) the corners of a solid's box, taken back by its placement into its definition's frame."""
+    lo, hi = solid.box()
+    c = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return c @ np.linalg.inv(placement).T
+
+
+REUSE_SHIFT = 1e-3  # of the files' own precision: instances placed alike to within it share one deviation
 
 
 def _definitions(bodies: list[_Body]) -> list[int]:
@@ -365,25 +387,29 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     def_a, def_b = _definitions(bodies_a), _definitions(bodies_b)
     global_b = np.eye(4)  # B's bodies into A's frame
     global_b[:3, :3], global_b[:3, 3] = m.rotation / m.scale, m.shift
-    done: dict[tuple, tuple] = {}  # (definition of A, of B, relative placement) → (A's placement, ab, ba)
+    done: dict[tuple, list] = {}  # (definition of A, of B) → [(relative placement, A's placement, B's box corners, ab, ba)]
     for i, j, cost in m.pairs:
         ba_, bb_ = bodies_a[i], bodies_b[j]
         pa, pb = ba_.placement, global_b @ bb_.placement
         rel = np.linalg.solve(pa, pb)  # B's definition placed in A's definition frame
-        key = (def_a[i], def_b[j], tuple(np.round(rel, 9).ravel()))
         same = m.scale == 1.0 and not m.moved
         solid_b = bb_.solid if same else bb_.solid.transformed(m.rotation / m.scale, m.shift)
         props_b = bb_.props if same else mass_properties(solid_b)
         body_size = ba_.solid.size
         dev_tol = settings.deviation * body_size
+        allowed = ba_.precision + bb_.precision / m.scale + ROUND_OFF * body_size
         # OCCT's BRepExtrema for the few distances our projections leave unsettled: A's points
         # into B's shape (mm, in its own placement) and back
         to_b = ExactDistance(bb_.shape, m.scale * m.rotation.T / f, -m.scale * m.rotation.T @ m.shift / f, f / m.scale)
         to_a = ExactDistance(ba_.shape, np.eye(3) / f, np.zeros(3), f)
-        if key in done:  # another instance of the same pair of definitions, placed alike: moved, not recomputed
-            p0, ab0, ba0 = done[key]
+        # another instance of the same pair of definitions, placed alike (to a sliver of the
+        # files' precision): its deviation moved here, not recomputed
+        near = [(_shift(r0, rel, c0), p0, ab0, ba0) for r0, p0, c0, ab0, ba0 in done.get((def_a[i], def_b[j]), [])]
+        near = [x for x in near if x[0] <= REUSE_SHIFT * allowed]
+        if near:
+            shift, p0, ab0, ba0 = min(near, key=lambda x: x[0])
             move = pa @ np.linalg.inv(p0)
-            ab, ba = _moved(ab0, move), _moved(ba0, move)
+            ab, ba = _moved(ab0, move, shift), _moved(ba0, move, shift)
         else:
             fa = DistanceField(ba_.solid)
             if j not in fields:
@@ -392,10 +418,10 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
             ab = deviation(fa, fb, budget=settings.budget, tol=dev_tol, exact=to_b)
             ba = deviation(fb, fa, budget=settings.budget, tol=dev_tol, exact=to_a)
             if ab.complete and ba.complete:
-                done[key] = (pa, ab, ba)
+                done.setdefault((def_a[i], def_b[j]), []).append((rel, pa, _box_corners(solid_b, pb), ab, ba))
         pairs.append(PairReport(
             ba_.name, bb_.name, ba_.props, props_b, _differences(ba_.props, props_b, body_size, settings.properties),
-            ab, ba, dev_tol, ba_.precision + bb_.precision / m.scale + ROUND_OFF * body_size,
+            ab, ba, dev_tol, allowed,
             _findings(ba_, bb_, ab, ba, dev_tol), cost, m.scale,
         ))
         placed.append((ba_.shape, (f * np.eye(3), np.zeros(3)), bb_.shape, (f * m.rotation / m.scale, m.shift)))

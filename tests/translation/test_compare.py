@@ -326,3 +326,30 @@ def test_text_never_cuts_a_list_silently(parts):
     text = comparison_text(dataclasses.replace(c, pairs=(dataclasses.replace(p, faces=faces),)))
     assert "34 faces of A with no counterpart" in text and "and 14 more" in text
     assert text.count("is split in B") == 12  # twelve: none cut
+
+
+def test_instances_placed_alike_to_a_sliver_share_one_deviation_with_honest_bounds(tmp_path, monkeypatch):
+    """Two instances of one part in A; in B the same part, moved by 1e-3, its second instance by
+    a further 1e-5. Reused from the first pair (the sliver allowed wide here), the second pair's
+    max stays at or below its true deviation and its bound at or above it; computed afresh, it
+    is the true one."""
+    from build123d import Box, Compound, Pos, export_step, fillet
+
+    import propgeo_occ.translation.pairs as pairs
+
+    part = fillet(Box(10, 20, 30).edges(), 2)
+    a, b = tmp_path / "a.step", tmp_path / "b.step"
+    export_step(Compound(children=[part, Pos(40, 0, 0) * part]), str(a))
+    export_step(Compound(children=[Pos(1e-3, 0, 0) * part, Pos(40 + 1e-3 + 1e-5, 0, 0) * part]), str(b))
+    fresh = compare(a, b, FAST)
+    monkeypatch.setattr(pairs, "REUSE_SHIFT", 1e3)
+    reused = compare(a, b, FAST)
+    (f0, f1), (r0, r1) = (sorted(c.pairs, key=lambda p: p.props_a.centroid[0]) for c in (fresh, reused))
+    assert f0.hausdorff == pytest.approx(1e-3, rel=1e-6) and f1.hausdorff == pytest.approx(1e-3 + 1e-5, rel=1e-6)
+    assert r1.deviation_ab.seconds == 0.0 and r1.deviation_ba.seconds == 0.0  # moved, not computed
+    assert r1.hausdorff <= f1.hausdorff and r1.hausdorff == pytest.approx(1e-3 - 1e-5, rel=1e-6)
+    assert min(r1.deviation_ab.bound, r1.deviation_ba.bound) >= f1.hausdorff
+    assert abs(r1.deviation_ab.where[0] - f1.deviation_ab.where[0]) <= 40  # moved to the second instance
+    assert r1.deviation_ab.where[0] > 20 and r0.deviation_ab.where[0] < 20
+    monkeypatch.setattr(pairs, "REUSE_SHIFT", 0.0)
+    assert all(p.deviation_ab.seconds > 0 for p in compare(a, b, FAST).pairs)
