@@ -51,6 +51,27 @@ class NurbsCurve:
         object.__setattr__(self, "ctrl", _frozen(ctrl))
         object.__setattr__(self, "weights", _frozen(weights))
 
+    @classmethod
+    def trusted(cls, degree: int, knots, ctrl, weights) -> "NurbsCurve":
+        """A curve from data that are valid by construction: OCCT's B-splines (its constructors
+        check what :func:`~propgeo_occ.nurbs.knots.validate_knots` would: non-decreasing knots,
+        multiplicities, their count, positive weights) and affine images of a valid curve. Only
+        the shapes and finiteness are checked (some 5 µs, against 40-60 µs for the full checks
+        on each of the thousands of p-curves of a file)."""
+        knots, ctrl, weights = _frozen(knots), _frozen(ctrl), _frozen(np.ravel(weights))
+        if ctrl.ndim != 2 or ctrl.shape[1] not in (2, 3) or weights.size != ctrl.shape[0] \
+                or knots.size != ctrl.shape[0] + int(degree) + 1:
+            raise NurbsError(f"inconsistent curve data: {knots.size} knots, control points {ctrl.shape}, "
+                             f"{weights.size} weights, degree {degree}")
+        if not (np.isfinite(ctrl).all() and np.isfinite(weights).all() and np.isfinite(knots).all()):
+            raise NurbsError("curve control points, weights or knots contain NaN or inf")
+        out = object.__new__(cls)
+        object.__setattr__(out, "degree", int(degree))
+        object.__setattr__(out, "knots", knots)
+        object.__setattr__(out, "ctrl", ctrl)
+        object.__setattr__(out, "weights", weights)
+        return out
+
     @property
     def dim(self) -> int:
         return self.ctrl.shape[1]
@@ -80,12 +101,15 @@ class NurbsCurve:
         """The curve under ``x -> matrix @ x + offset`` (exact: affine maps act on control points)."""
         matrix = np.asarray(matrix, dtype=np.float64)
         ctrl = self.ctrl @ matrix.T + np.asarray(offset, dtype=np.float64)
-        return NurbsCurve(self.degree, self.knots, ctrl, self.weights)
+        return NurbsCurve.trusted(self.degree, self.knots, ctrl, self.weights)
 
     def reversed(self) -> "NurbsCurve":
         """The same point set traversed the other way, on the mirrored parameter range."""
         a, b = self.knots[0], self.knots[-1]
-        return NurbsCurve(self.degree, (a + b) - self.knots[::-1], self.ctrl[::-1], self.weights[::-1])
+        knots = (a + b) - self.knots[::-1]
+        if np.count_nonzero(np.diff(knots) == 0) == np.count_nonzero(np.diff(self.knots) == 0):  # no knots merged by rounding
+            return NurbsCurve.trusted(self.degree, knots, self.ctrl[::-1], self.weights[::-1])
+        return NurbsCurve(self.degree, knots, self.ctrl[::-1], self.weights[::-1])
 
 
 def curve_derivatives(curve: NurbsCurve, u: np.ndarray, n_ders: int = 1) -> np.ndarray:

@@ -53,6 +53,24 @@ class NurbsSurface:
         object.__setattr__(self, "ctrl", _frozen(ctrl))
         object.__setattr__(self, "weights", _frozen(weights))
 
+    @classmethod
+    def trusted(cls, degree_u: int, degree_v: int, knots_u, knots_v, ctrl, weights) -> "NurbsSurface":
+        """A surface from data valid by construction (OCCT's B-spline surfaces, affine images and
+        transposes of a valid surface; see :meth:`NurbsCurve.trusted`): shapes and finiteness
+        checked only."""
+        ku, kv, ctrl, weights = _frozen(knots_u), _frozen(knots_v), _frozen(ctrl), _frozen(weights)
+        if ctrl.ndim != 3 or ctrl.shape[2] != 3 or weights.shape != ctrl.shape[:2] \
+                or ku.size != ctrl.shape[0] + int(degree_u) + 1 or kv.size != ctrl.shape[1] + int(degree_v) + 1:
+            raise NurbsError(f"inconsistent surface data: {ku.size} × {kv.size} knots, control net {ctrl.shape}, "
+                             f"weights {weights.shape}, degrees {degree_u}, {degree_v}")
+        if not (np.isfinite(ctrl).all() and np.isfinite(weights).all() and np.isfinite(ku).all() and np.isfinite(kv).all()):
+            raise NurbsError("surface control points, weights or knots contain NaN or inf")
+        out = object.__new__(cls)
+        for name, value in (("degree_u", int(degree_u)), ("degree_v", int(degree_v)), ("knots_u", ku), ("knots_v", kv),
+                            ("ctrl", ctrl), ("weights", weights)):
+            object.__setattr__(out, name, value)
+        return out
+
     @property
     def domain(self) -> tuple[tuple[float, float], tuple[float, float]]:
         pu, pv = self.degree_u, self.degree_v
@@ -92,7 +110,7 @@ class NurbsSurface:
     def transformed(self, matrix: np.ndarray, offset: np.ndarray) -> "NurbsSurface":
         """The surface under ``x -> matrix @ x + offset`` (exact)."""
         ctrl = self.ctrl @ np.asarray(matrix, dtype=np.float64).T + np.asarray(offset, dtype=np.float64)
-        return NurbsSurface(self.degree_u, self.degree_v, self.knots_u, self.knots_v, ctrl, self.weights)
+        return NurbsSurface.trusted(self.degree_u, self.degree_v, self.knots_u, self.knots_v, ctrl, self.weights)
 
 
 def _homogeneous(surface: NurbsSurface) -> np.ndarray:

@@ -57,7 +57,7 @@ def nurbs_from_bspline_surface(bs) -> NurbsSurface:
         weights = np.ones((nu, nv))
     ku = _knots_from(bs.UKnots(), bs.UMultiplicities())
     kv = _knots_from(bs.VKnots(), bs.VMultiplicities())
-    return NurbsSurface(bs.UDegree(), bs.VDegree(), ku, kv, ctrl, weights)
+    return NurbsSurface.trusted(bs.UDegree(), bs.VDegree(), ku, kv, ctrl, weights)  # OCCT checked it
 
 
 def nurbs_from_bspline_curve(bc, dim: int) -> NurbsCurve:
@@ -73,7 +73,7 @@ def nurbs_from_bspline_curve(bc, dim: int) -> NurbsCurve:
         weights = np.array([w.Value(i) for i in range(1, n + 1)])
     else:
         weights = np.ones(n)
-    return NurbsCurve(bc.Degree(), _knots_from(bc.Knots(), bc.Multiplicities()), ctrl, weights)
+    return NurbsCurve.trusted(bc.Degree(), _knots_from(bc.Knots(), bc.Multiplicities()), ctrl, weights)  # OCCT checked it
 
 
 # --- 3D curves (basis curves of revolution and extrusion surfaces) -----------------------------
@@ -111,7 +111,7 @@ def curve_as_nurbs(curve, t0: float, t1: float, size: float):
 
 
 def _transpose(s: NurbsSurface) -> NurbsSurface:
-    return NurbsSurface(s.degree_v, s.degree_u, s.knots_v, s.knots_u, s.ctrl.transpose(1, 0, 2), s.weights.T)
+    return NurbsSurface.trusted(s.degree_v, s.degree_u, s.knots_v, s.knots_u, s.ctrl.transpose(1, 0, 2), s.weights.T)
 
 
 def _revolution(profile: NurbsCurve, origin, x, y, u0: float, u1: float) -> NurbsSurface:
@@ -410,7 +410,7 @@ def _snapped(curve: NurbsCurve, bounds, rel: float = 1e-9) -> NurbsCurve:
         for side in (a, b):
             on = np.abs(ctrl[:, d] - side) <= tol
             ctrl[on, d] = side
-    return NurbsCurve(curve.degree, curve.knots, ctrl, curve.weights)
+    return NurbsCurve.trusted(curve.degree, curve.knots, ctrl, curve.weights)
 
 
 def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:
