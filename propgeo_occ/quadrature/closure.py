@@ -546,8 +546,12 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
             a_hi = np.abs(v_hi).reshape(-1, m, RIBBON_RULE[1] * ACROSS[1]).sum(axis=2)
             # every interval to the solid's tolerance, as its faces' blocks are (round-off, 64
             # ulps of the interval's |contributions|, is not held against it)
-            err = np.abs(s_hi - s_lo)
-            excess = (err / np.maximum(tol[:, None], 64 * EPS * a_hi + 1e-300)).max(axis=0)
+            # The ribbons' own area (row 0, the integral of |n|) is not held to it: it is reported
+            # beside the faces' area, never added to it, and |n| has a kink wherever the two
+            # faces' boundaries cross in 3D (the gap passes through zero, as it does along most
+            # edges whose faces are within tolerance), where Gauss converges only as h².
+            err = np.abs(s_hi - s_lo)[1:]
+            excess = (err / np.maximum(tol[1:, None], 64 * EPS * a_hi[1:] + 1e-300)).max(axis=0)
             bad = (excess > 1.0) & (level < MAX_LEVELS)
             if level >= 3 and prev is not None:  # bisections that no longer halve the difference have stalled
                 bad &= excess < 0.5 * prev

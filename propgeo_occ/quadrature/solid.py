@@ -249,6 +249,11 @@ def integrate_faces(
     closing = np.zeros(rows)
     if surface is not None and not surface.empty:
         closing, diff_c, abs_c = surface.sums(origin, terms)
+        if polynomial and rows == 14:  # the moments: the area (row 0) is the faces' alone, the
+            # pieces' area is reported beside it (and not refined to the tolerance): its rule
+            # difference and round-off are not the area's
+            diff_c, abs_c = diff_c.copy(), abs_c.copy()
+            diff_c[0] = abs_c[0] = 0.0
         diff = factor * diff + diff_c
         value = value + closing
         abs_sum = abs_sum + abs_c
