@@ -10,24 +10,52 @@ from __future__ import annotations
 from os import PathLike
 from typing import TYPE_CHECKING
 
-from .api.figures import load_figure
-from .api.cad import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface, mass_properties,
-                              section_properties, solids_of)
-from .brep import Solid, TrimmedFace
 from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,
                      StepReadError, StepWriteError)
-from .properties import (IntegralResult, MassErrors, MassProperties, SurfaceProperties,
-                         surface_properties)
-from .sections import Section
-from .sections.figure import PlaneFigure
-from .sections.properties import SectionProperties
 from .settings import TOL, BatchSettings, CompareSettings, Tolerances
-from .solids import extrude, revolve
 from .version import __version__
 
-if TYPE_CHECKING:
-    from .translation.pairs import Comparison
+# The public names below are imported on first use (PEP 562): a command that reads a STEP file
+# does not pay for the plane-figure and section modules, nor a section command for the solids'.
+_LAZY = {
+    "load_figure": ".api.figures",
+    **dict.fromkeys(("boundary_quadrature", "boundary_quadrature_chunks", "flux", "integrate", "integrate_surface",
+                     "mass_properties", "section_properties", "solids_of"), ".api.cad"),
+    "Solid": ".brep", "TrimmedFace": ".brep",
+    **dict.fromkeys(("IntegralResult", "MassErrors", "MassProperties", "SurfaceProperties", "surface_properties"),
+                    ".properties"),
+    "Section": ".sections", "PlaneFigure": ".sections.figure", "SectionProperties": ".sections.properties",
+    "extrude": ".solids", "revolve": ".solids",
+}
+
+
+def __getattr__(name: str):
+    where = _LAZY.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value  # asked once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+if TYPE_CHECKING:  # what the lazy names are, for type checkers and readers
+    from .api.cad import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface,
+                          mass_properties, section_properties, solids_of)
+    from .api.figures import load_figure
+    from .brep import Solid, TrimmedFace
     from .occ.load import StepModel
+    from .properties import IntegralResult, MassErrors, MassProperties, SurfaceProperties, surface_properties
+    from .sections import Section
+    from .sections.figure import PlaneFigure
+    from .sections.properties import SectionProperties
+    from .solids import extrude, revolve
+    from .translation.pairs import Comparison
 
 
 def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:

@@ -93,3 +93,16 @@ def test_only_occ_touches_ocp_and_the_core_needs_numpy_and_scipy_only():
                 [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
             bad += [f"{rel}:{node.lineno} imports {n}" for n in names if n.split(".")[0] in forbidden]
     assert not bad, "\n".join(bad)
+
+
+def test_the_package_imports_its_public_names_on_first_use():
+    """`import propgeo_occ` loads only errors, settings and the version; a public name loads
+    its module when first asked for, and every name in __all__ resolves."""
+    import subprocess
+    import sys
+
+    code = ("import sys, propgeo_occ as pg; before = sorted(m for m in sys.modules if m.startswith('propgeo_occ')); "
+            "[getattr(pg, n) for n in pg.__all__]; print(before); print(pg.Section.__module__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert "propgeo_occ.sections" not in out[0] and "propgeo_occ.api.cad" not in out[0] and "propgeo_occ.brep" not in out[0]
+    assert out[1] == "propgeo_occ.sections.section"
