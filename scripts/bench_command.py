@@ -3,20 +3,22 @@
 ``command``: per corpus file, the wall time of a fresh ``propgeo props FILE --engine rim --json``
 against a fresh Python process that reads the file with OCP (``STEPControl_Reader``, transfer)
 and runs BRepGProp's default rule (volume and surface): both with their imports, one after the
-other, with the package byte-compiled as an install leaves it, and the peak resident memory of
-each process. ``cad``: in a fresh process, the README's build123d part: its ``.volume`` (OCCT's
+other, three times alternating (the medians), with the package byte-compiled as an install
+leaves it, and the peak resident memory of each process. ``cad``: in a fresh process, the README's build123d part: its ``.volume`` (OCCT's
 default rule, first call) against ``pg.mass_properties(part)`` (first call: conversion, plan, RIM).
 """
 
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+COMMAND_RUNS = 3  # fresh processes per file and side: their median (one run varies by 1.5x on this machine)
 
 _OCCT = """
 import sys
@@ -146,8 +148,12 @@ def bench_command(corpus: Path) -> list[dict]:
     compiled_package()
     rows = []
     for f in sorted(p for p in corpus.iterdir() if p.suffix.lower() in (".stp", ".step")):
-        occt, occt_rc, occt_mb = _wall([sys.executable, "-c", _OCCT, str(f)])
-        ours, rc, mb = _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])
+        runs = []
+        for _ in range(COMMAND_RUNS):  # alternating, so that both see the same machine
+            runs.append((_wall([sys.executable, "-c", _OCCT, str(f)]), _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])))
+        occt, ours = statistics.median(r[0][0] for r in runs), statistics.median(r[1][0] for r in runs)
+        occt_rc, occt_mb = runs[0][0][1], max(r[0][2] for r in runs)
+        rc, mb = runs[0][1][1], max(r[1][2] for r in runs)
         rows.append({"group": "command", "name": f.name, "ours": ours, "occt": occt, "exit": rc, "occt_exit": occt_rc,
                      "peak_mb": mb, "occt_peak_mb": occt_mb})
         print(f"  {f.name}: props {ours:.2f} s (exit {rc}, {mb:.0f} MB), OCP read + default rule {occt:.2f} s "

@@ -49,7 +49,8 @@ from .rules import gauss_legendre
 RIBBON_RULE = (3, 5)  # Gauss points per λ-interval (between breaks, where the integrand is analytic): the rule and its check
 ACROSS = (3, 3)  # Gauss points across a ribbon (exact for the moments: degree 4 in s; a ribbon is δ wide)
 PATCH_RULE = 3  # collapsed Gauss points per direction on each fan triangle (exact for the moments, degree 3 on a flat triangle)
-MAX_LEVELS = 8
+MAX_LEVELS = 8  # bisections of a ribbon interval at most
+JUMP = 4  # bisections of an interval in one pass at most (16 parts)
 SPLIT_AT_KNOTS = True
 SPLIT_AT_PIECES = True
 INITIAL_PARTS = 4
@@ -520,12 +521,14 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
         done = []
         origin = np.zeros(3)
         prev = None
+        depth = np.zeros(0, int)  # bisections of each interval so far (set once the round-off ribbons are out)
         for level in range(MAX_LEVELS + 1):  # bisect only the intervals whose two rules disagree
             lo = _ribbon_points(index, co, a, b, rib, l0, l1, RIBBON_RULE[0], ACROSS[0], closest)
             if level == 0:
                 # ribbons whose faces meet to round-off at every node (most edges of most files:
                 # the same analytic curve on both faces) are not integrated further
                 rib, l0, l1, lo, tight = _round_off_ribbons(rib, l0, l1, lo, RIBBON_RULE[0] * ACROSS[0])
+                depth = np.zeros(rib.size, int)
                 xs.append(tight[0])
                 ns.append(tight[1])
                 ws.append(tight[2])
@@ -552,17 +555,26 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
             # edges whose faces are within tolerance), where Gauss converges only as h².
             err = np.abs(s_hi - s_lo)[1:]
             excess = (err / np.maximum(tol[1:, None], 64 * EPS * a_hi[1:] + 1e-300)).max(axis=0)
-            bad = (excess > 1.0) & (level < MAX_LEVELS)
-            if level >= 3 and prev is not None:  # bisections that no longer halve the difference have stalled
-                bad &= excess < 0.5 * prev
-            prev = np.concatenate([excess[bad], excess[bad]])
+            bad = (excess > 1.0) & (depth < MAX_LEVELS)
+            if prev is not None:  # bisections that no longer halve the difference have stalled
+                bad &= (depth < 3) | (excess < 0.5 * prev)
             good = ~bad
             keep_lo, keep_hi = good[iv_lo], good[iv_hi]
             done.append((lo, hi, keep_lo, keep_hi, good))
             if not bad.any():
                 break
-            mid = 0.5 * (l0[bad] + l1[bad])
-            rib, l0, l1 = np.concatenate([rib[bad]] * 2), np.concatenate([l0[bad], mid]), np.concatenate([mid, l1[bad]])
+            # between breaks the integrand is analytic and the two rules' difference falls as
+            # h^6 (or faster): an interval e times over the tolerance is cut at once into the
+            # 2^j parts that should bring it under (j ≤ JUMP a pass), then checked again
+            e = excess[bad]
+            j = np.clip(np.ceil(np.log2(e) / 6), 1, np.minimum(JUMP, MAX_LEVELS - depth[bad])).astype(int)
+            parts = 1 << j
+            owner = np.repeat(np.arange(e.size), parts)
+            k = np.arange(owner.size) - np.repeat(np.cumsum(parts) - parts, parts)
+            a0, a1, n = l0[bad][owner], l1[bad][owner], parts[owner]
+            l0 = a0 + (a1 - a0) * (k / n)
+            l1 = np.where(k + 1 == n, a1, a0 + (a1 - a0) * ((k + 1) / n))
+            rib, depth, prev = rib[bad][owner], depth[bad][owner] + j[owner], e[owner]
         for lo, hi, keep_lo, keep_hi, good in done:
             for rule, (pts, keep) in enumerate(((lo, keep_lo), (hi, keep_hi))):
                 xs.append(pts[0][:, keep])

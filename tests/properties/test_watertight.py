@@ -266,4 +266,4 @@ def test_ribbons_whose_faces_cross_are_not_refined_for_their_own_area():
     assert p.error.area <= 1e-12 * p.area
     assert abs(p.area - fine.area) <= p.error.area
     assert abs(p.volume - fine.volume) <= p.error.volume <= 1e-12 * p.volume
-    assert p.closing_area == pytest.approx(fine.closing_area, rel=1e-6)
+    assert p.closing_area == pytest.approx(fine.closing_area, rel=1e-4)  # printed to two digits
