@@ -59,14 +59,18 @@ def timed(*a, **k):
 sr.face_as_trimmed = timed
 out = []
 for f in sys.argv[1:]:
-    spent[:] = [0.0, 0]
-    try:
-        bodies = sr.read_bodies(f)
-    except Exception as exc:
-        out.append({"name": Path(f).name, "error": str(exc)[:200]})
-        continue
-    out.append({"name": Path(f).name, "faces": spent[1], "seconds": spent[0], "bodies": len(bodies),
-                "definitions": len({b.definition or id(b) for b in bodies})})
+    best = None
+    for _ in range(2):  # the faster of two reads (this machine's load varies)
+        spent[:] = [0.0, 0]
+        try:
+            bodies = sr.read_bodies(f)
+        except Exception as exc:
+            best = {"name": Path(f).name, "error": str(exc)[:200]}
+            break
+        if best is None or spent[0] < best["seconds"]:
+            best = {"name": Path(f).name, "faces": spent[1], "seconds": spent[0], "bodies": len(bodies),
+                    "definitions": len({b.definition or id(b) for b in bodies})}
+    out.append(best)
 print(json.dumps(out))
 """
 

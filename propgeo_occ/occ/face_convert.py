@@ -17,6 +17,27 @@ import math
 
 import numpy as np
 
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepLib import BRepLib_ValidateEdge
+from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+from OCP.GCPnts import GCPnts_AbscissaPoint
+from OCP.Geom import (Geom_BSplineCurve, Geom_BSplineSurface, Geom_BezierCurve, Geom_BezierSurface, Geom_Circle,
+                      Geom_ConicalSurface, Geom_CylindricalSurface, Geom_Ellipse, Geom_Line, Geom_Plane,
+                      Geom_RectangularTrimmedSurface, Geom_SphericalSurface, Geom_SurfaceOfLinearExtrusion,
+                      Geom_SurfaceOfRevolution, Geom_ToroidalSurface, Geom_TrimmedCurve)
+from OCP.Geom2d import (Geom2d_BSplineCurve, Geom2d_BezierCurve, Geom2d_Circle, Geom2d_Ellipse, Geom2d_Line,
+                        Geom2d_TrimmedCurve)
+from OCP.Geom2dConvert import Geom2dConvert, Geom2dConvert_ApproxCurve
+from OCP.GeomAbs import GeomAbs_C2
+from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxCurve, GeomConvert_ApproxSurface
+from OCP.ShapeFix import ShapeFix_Edge
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS
+from OCP.gp import gp_TrsfForm
+
 from ..errors import GeometryError
 from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface, make_arc, make_line
 from ..brep import CoEdge, TrimmedFace
@@ -79,10 +100,6 @@ def nurbs_from_bspline_curve(bc, dim: int) -> NurbsCurve:
 # --- 3D curves (basis curves of revolution and extrusion surfaces) -----------------------------
 def curve_as_nurbs(curve, t0: float, t1: float, size: float):
     """A Geom_Curve on [t0, t1] as (NurbsCurve, ArcParamMap or None, approximation tolerance)."""
-    from OCP.Geom import (Geom_BezierCurve, Geom_BSplineCurve, Geom_Circle, Geom_Ellipse, Geom_Line,
-                          Geom_TrimmedCurve)
-    from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxCurve
-    from OCP.GeomAbs import GeomAbs_C2
 
     while isinstance(curve, Geom_TrimmedCurve):
         curve = curve.BasisCurve()
@@ -128,11 +145,6 @@ def _revolution(profile: NurbsCurve, origin, x, y, u0: float, u1: float) -> Nurb
 
 def surface_as_nurbs(surface, bounds, size: float):
     """A Geom_Surface over the face's UV ``bounds`` as (NurbsSurface, (map_u, map_v), tolerance)."""
-    from OCP.Geom import (Geom_BezierSurface, Geom_BSplineSurface, Geom_ConicalSurface, Geom_CylindricalSurface,
-                          Geom_Plane, Geom_RectangularTrimmedSurface, Geom_SphericalSurface,
-                          Geom_SurfaceOfLinearExtrusion, Geom_SurfaceOfRevolution, Geom_ToroidalSurface)
-    from OCP.GeomAbs import GeomAbs_C2
-    from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxSurface
 
     u0, u1, v0, v1 = bounds
     while isinstance(surface, Geom_RectangularTrimmedSurface):
@@ -193,9 +205,6 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
     parameter map or None, whether the curve keeps the edge's parametrisation). Lines,
     B-splines and Bézier curves keep it; circles and ellipses become our exact arcs with their
     angle map; other curves are converted (or approximated) by OCCT without a known map."""
-    from OCP.Geom2d import Geom2d_BezierCurve, Geom2d_BSplineCurve, Geom2d_Circle, Geom2d_Ellipse, Geom2d_Line, Geom2d_TrimmedCurve
-    from OCP.Geom2dConvert import Geom2dConvert, Geom2dConvert_ApproxCurve
-    from OCP.GeomAbs import GeomAbs_C2
 
     basis = curve2d
     while isinstance(basis, Geom2d_TrimmedCurve):
@@ -236,9 +245,6 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
 def _use_keys(face_fwd, uses: list, edge_key) -> dict:
     """{(edge key, forward): (deviation, length)} from :func:`edge_tolerances`' list (the same
     TopExp order on the face as located)."""
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
 
     out = {}
     exp = TopExp_Explorer(face_fwd, TopAbs_EDGE)
@@ -255,12 +261,6 @@ def _use_keys(face_fwd, uses: list, edge_key) -> dict:
 def _wire_loops(face_fwd, size: float, where: str, edge_key=None, deviations=None):
     """The face's trimming loops (in loop direction) and its coedges (see :class:`CoEdge`);
     ``edge_key(edge) -> int`` names the edges shared between faces (None: no coedges)."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepTools import BRepTools_WireExplorer
-    from OCP.ShapeFix import ShapeFix_Edge
-    from OCP.TopAbs import TopAbs_REVERSED, TopAbs_WIRE
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
 
     loops, coedges = [], []
     exp = TopExp_Explorer(face_fwd, TopAbs_WIRE)
@@ -314,10 +314,6 @@ def _trim_bounds(uv_bounds, loops) -> tuple[float, float, float, float]:
 def face_as_trimmed(face, *, name: str, size: float, edge_key=None) -> TrimmedFace:
     """An OCCT face (any orientation, any location) as a TrimmedFace; ``edge_key(edge) -> int``
     names its edges so that the faces sharing one can be closed along it (see :class:`CoEdge`)."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepTools import BRepTools
-    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
-    from OCP.TopoDS import TopoDS
 
     fwd = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
     surface = BRep_Tool.Surface_s(fwd)  # a located copy when the face has a location
@@ -356,15 +352,6 @@ def edge_tolerances(face) -> tuple[float, float, float, list]:
     twice; degenerated edges have no length. The uncertain volume is Σ ½ (2 deviation)² × length:
     a closed surface whose boundary moves by that much within its faces changes its volume only
     by the slivers' cross-sections."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.BRepLib import BRepLib_ValidateEdge
-    from OCP.GCPnts import GCPnts_AbscissaPoint
-    from OCP.gp import gp_TrsfForm
-    from OCP.TopAbs import TopAbs_EDGE
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopLoc import TopLoc_Location
-    from OCP.TopoDS import TopoDS
 
     local = TopoDS.Face_s(face.Located(TopLoc_Location()))  # the curve-on-surface adaptor drops locations
     largest, total, volume = 0.0, 0.0, 0.0
@@ -420,19 +407,21 @@ def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:
         return False
     u0, u1, v0, v1 = bounds
     du, dv = u1 - u0, v1 - v0
-    pts = []
-    for c in loops[0]:
-        p = c.ctrl
-        d = p[-1] - p[0]
-        if np.linalg.norm(d) > 0:
-            off = np.abs((p - p[0]) @ np.array([-d[1], d[0]])) / np.linalg.norm(d)
-            if off.max() > rel * max(du, dv):
-                return False
-        on_u = np.minimum(np.abs(p[:, 0] - u0), np.abs(p[:, 0] - u1)) <= rel * du
-        on_v = np.minimum(np.abs(p[:, 1] - v0), np.abs(p[:, 1] - v1)) <= rel * dv
-        if not np.all(on_u | on_v):
-            return False
-        pts.append(p[0])
-    poly = np.array(pts)
+    loop = loops[0]
+    p = np.concatenate([c.ctrl for c in loop])  # every curve's control points, curve after curve
+    counts = np.array([len(c.ctrl) for c in loop])
+    starts = np.cumsum(counts) - counts
+    first, last = p[starts], p[starts + counts - 1]
+    owner = np.repeat(np.arange(len(loop)), counts)
+    d = (last - first)[owner]
+    length = np.hypot(d[:, 0], d[:, 1])
+    off = np.abs(((p - first[owner]) @ np.array([[0.0, 1.0], [-1.0, 0.0]]) * d).sum(axis=1))  # |(p - p0) × d|
+    if np.any((length > 0) & (off > rel * max(du, dv) * length)):  # a piece that is not straight
+        return False
+    on_u = np.minimum(np.abs(p[:, 0] - u0), np.abs(p[:, 0] - u1)) <= rel * du
+    on_v = np.minimum(np.abs(p[:, 1] - v0), np.abs(p[:, 1] - v1)) <= rel * dv
+    if not np.all(on_u | on_v):
+        return False
+    poly = first
     area = 0.5 * float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
     return abs(area - du * dv) <= 1e-9 * du * dv
