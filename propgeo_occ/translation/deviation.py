@@ -33,6 +33,7 @@ from ..brep import Solid
 from .distance import DistanceField, FaceSamples, Trim, sample_face
 
 CLOUD_POINTS = 20000
+QUERY_POINTS = 16384  # samples of A asked about at once (a time budget is checked between such batches)
 VERIFY_ROUNDS = 12  # rounds of checking each face's largest distance with the exact method
 VERIFY_BEYOND = 512  # uncertain distances beyond the tolerance checked by the exact method, at most
 REFINE_FACES = 6  # faces whose worst points are refined
@@ -104,13 +105,25 @@ def deviation(a: Solid | DistanceField, b: Solid | DistanceField, *, budget: flo
     solid = a.solid if isinstance(a, DistanceField) else a
     runs: list[_FaceRun] = []
     complete = True
+    pending: list[tuple[FaceSamples, Trim]] = []
+
+    def flush():  # one query for the samples of several faces: B's faces are visited once for all
+        r = to_b.query(np.concatenate([s.points for s, _ in pending]))
+        at = np.cumsum([0] + [len(s.points) for s, _ in pending])
+        for k, (s, trim) in enumerate(pending):
+            part = slice(at[k], at[k + 1])
+            runs.append(_FaceRun(s, trim, r.distance[part], r.face[part], r.certain[part], []))
+        pending.clear()
+
     for i, face in enumerate(solid.faces):
         if time.perf_counter() - t0 > budget:
             complete = False
             break
-        s, trim = (a.samples[i], a.trims[i]) if isinstance(a, DistanceField) else sample_face(face, i)
-        r = to_b.query(s.points)
-        runs.append(_FaceRun(s, trim, r.distance, r.face, r.certain, []))
+        pending.append((a.samples[i], a.trims[i]) if isinstance(a, DistanceField) else sample_face(face, i))
+        if sum(len(s.points) for s, _ in pending) >= QUERY_POINTS:
+            flush()
+    if pending:
+        flush()
     verified = _verify(runs, exact, tol)
     _refine(solid, runs, to_b, exact)
     faces = [_face_result(solid, run, tol) for run in runs]
