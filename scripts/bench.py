@@ -477,7 +477,7 @@ def summary(rows: list[dict]) -> list[str]:
     suite = [r for r in rows if r["group"] == "suite"]
     if suite:
         ratios = [r["engines"]["rim"]["seconds"] / r["engines"]["occt_default"]["seconds"] for r in suite]
-        lines.append(f"target suite: median RIM / OCCT default = {statistics.median(ratios):.2f} (target <= 2), "
+        lines.append(f"target suite: median RIM / OCCT default = {statistics.median(ratios):.2f} (target <= 1), "
                      f"worst {max(ratios):.1f} ({suite[int(np.argmax(ratios))]['name']})")
         cached = [r["engines"]["rim_cached"]["seconds"] / r["engines"]["occt_default"]["seconds"] for r in suite]
         lines.append(f"suite: with the plan kept on the solid (the same solid asked again): median RIM / OCCT default "
@@ -490,14 +490,18 @@ def summary(rows: list[dict]) -> list[str]:
         k = int(np.argmax(ratios))
         lines.append(f"target corpus: total RIM time {t_rim:.2f} s / total OCCT adaptive (1e-9) {t_occ:.2f} s = "
                      f"{t_rim / t_occ:.2f} (target <= 0.5) over {len(corp)} solids")
-        lines.append(f"target corpus: worst single solid RIM / OCCT adaptive (1e-9) = {ratios[k]:.2f} (target <= 2): "
+        within = sum(1 for x in ratios if x <= 1.0)
+        lines.append(f"target corpus: worst single solid RIM / OCCT adaptive (1e-9) = {ratios[k]:.2f} (target <= 1; "
+                     f"{within} of {len(ratios)} solids within it): "
                      f"{corp[k]['name']} ({corp[k]['engines']['rim']['seconds'] * 1e3:.1f} ms vs "
                      f"{corp[k]['engines']['occt_1e-9']['seconds'] * 1e3:.1f} ms); median {statistics.median(ratios):.2f}")
         t_def = sum(r["engines"]["occt_default"]["seconds"] for r in corp)
         t_12 = sum(r["engines"]["occt_1e-12"]["seconds"] for r in corp)
         t_cached = sum(r["engines"]["rim_cached"]["seconds"] for r in corp)
-        lines.append(f"corpus: totals OCCT default {t_def:.2f} s, OCCT 1e-12 {t_12:.2f} s; RIM with the plan kept "
-                     f"(the same solid asked again) {t_cached:.2f} s")
+        lines.append(f"target corpus: total RIM time {t_rim:.2f} s / total OCCT default {t_def:.2f} s = {t_rim / t_def:.2f} "
+                     f"(target <= 1: exact, and faster than the inexact rule) over {len(corp)} solids")
+        lines.append(f"corpus: totals OCCT 1e-12 {t_12:.2f} s; RIM with the plan kept (the same solid asked again) "
+                     f"{t_cached:.2f} s")
     return lines
 
 
