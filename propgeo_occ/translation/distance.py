@@ -381,10 +381,8 @@ class DistanceField:
         cid = s.curve[jj]
         key = np.unique(np.c_[rr, cid], axis=0, return_index=True)[1]  # one start per point and curve
         rr, jj, cid = rr[key], jj[key], cid[key]
-        for i in np.unique(cid):
-            sel = cid == i
-            qc, normal_c = _onto_curve(trim, int(i), points[rr[sel]], s.t[jj[sel]])
-            _update(rr[sel], np.linalg.norm(qc - points[rr[sel]], axis=1), qc, normal_c, f, best, foot, face_of, certain)
+        qc, normal_c = _onto_curve(trim, cid, points[rr], s.t[jj])  # every curve of the face at once
+        _update(rr, np.linalg.norm(qc - points[rr], axis=1), qc, normal_c, f, best, foot, face_of, certain)
 
 
 def _update(r, d, q, sure, f, best, foot, face_of, certain):
@@ -483,14 +481,25 @@ def _onto_surface(face: TrimmedFace, trim: Trim, p: np.ndarray, uv: np.ndarray):
     return s, trim.inside(np.c_[u, v]), normal, settled(np.arange(len(p)))
 
 
-def _onto_curve(trim: Trim, i: int, p: np.ndarray, t: np.ndarray):
-    """Gauss-Newton with backtracking along boundary curve i: (foot, a critical point of the
-    distance along the curve, or at its end)."""
-    t0, t1 = trim.curves[i].domain
+def _onto_curve(trim: Trim, cid: np.ndarray, p: np.ndarray, t: np.ndarray):
+    """Gauss-Newton with backtracking along the boundary curves ``cid`` (one per point, any of
+    the face's): (foot, a critical point of the distance along the curve, or at its end). The
+    surface is evaluated once a step for the points of every curve."""
+    cid = np.asarray(cid, int)
+    domains = np.array([c.domain for c in trim.curves])
+    t0, t1 = domains[cid, 0], domains[cid, 1]
     t = t.copy()
+    curves = [int(i) for i in np.unique(cid)]
 
-    def at(t):
-        return trim.boundary(i, t)
+    def at(t, rows=None):  # the points (of ``rows``, default all) at their parameters
+        ids = cid if rows is None else cid[rows]
+        uv, duv = np.empty((len(t), 2)), np.empty((len(t), 2))
+        for i in curves:
+            sel = np.flatnonzero(ids == i)
+            if sel.size:
+                uv[sel], duv[sel] = trim.curve_at[i](t[sel])
+        s, su, sv = trim.space(uv[:, 0], uv[:, 1])
+        return s, su * duv[:, :1] + sv * duv[:, 1:2]
 
     s, g = at(t)
     res = p - s
@@ -509,8 +518,8 @@ def _onto_curve(trim: Trim, i: int, p: np.ndarray, t: np.ndarray):
         for _ in range(6):
             w = np.flatnonzero(~moved)
             aw = a[w]
-            tn = np.clip(t[aw] + lam[w] * step[w], t0, t1)
-            sn, gn = at(tn)
+            tn = np.clip(t[aw] + lam[w] * step[w], t0[aw], t1[aw])
+            sn, gn = at(tn, aw)
             rn = p[aw] - sn
             fn = (rn * rn).sum(1)
             take = fn <= f[aw]
@@ -520,7 +529,7 @@ def _onto_curve(trim: Trim, i: int, p: np.ndarray, t: np.ndarray):
             if moved.all():
                 break
             lam[w[~take]] *= 0.5
-        small = np.abs(t[a] - before) <= 1e-15 * (t1 - t0)  # includes a step stopped at an end
+        small = np.abs(t[a] - before) <= 1e-15 * (t1[a] - t0[a])  # includes a step stopped at an end
         active[a[~moved | small | _critical(res[a], (g[a],), floor[a])]] = False
     end = ((t <= t0) & ((res * g).sum(1) <= 0)) | ((t >= t1) & ((res * g).sum(1) >= 0))
     return s, end | _critical(res, (g,), floor)
