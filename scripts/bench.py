@@ -15,8 +15,8 @@ OCP read with BRepGProp's default rule; ``pg.mass_properties`` of a build123d pa
 
 Times are medians of repeated runs (``--repeat``; a run longer than a second is not repeated).
 RIM is always timed on its first call on a fresh solid object, as a user's first call would be
-(its quadrature plan is then built); the same call on the same object again, with the plan kept
-on the solid, is reported apart as ``rim_cached``. Errors are relative (volume, area to
+(its quadrature plan is then built); the same call on the same object again, which finds its
+moment sums kept on the solid, is reported apart as ``rim_cached``. Errors are relative (volume, area to
 themselves, centroid to the box diagonal, inertia to the largest entry): against the closed form
 where there is one, else against OCCT at eps 1e-12, against our own run with every block
 bisected once more (the estimate must cover the difference) and with a fixed 28-point rule.
@@ -480,7 +480,7 @@ def summary(rows: list[dict]) -> list[str]:
         lines.append(f"target suite: median RIM / OCCT default = {statistics.median(ratios):.2f} (target <= 1), "
                      f"worst {max(ratios):.1f} ({suite[int(np.argmax(ratios))]['name']})")
         cached = [r["engines"]["rim_cached"]["seconds"] / r["engines"]["occt_default"]["seconds"] for r in suite]
-        lines.append(f"suite: with the plan kept on the solid (the same solid asked again): median RIM / OCCT default "
+        lines.append(f"suite: the same solid asked again (its moment sums kept on it): median RIM / OCCT default "
                      f"{statistics.median(cached):.2f}")
     corp = [r for r in rows if r["group"] == "corpus" and "engines" in r]
     if corp:
@@ -500,7 +500,7 @@ def summary(rows: list[dict]) -> list[str]:
         t_cached = sum(r["engines"]["rim_cached"]["seconds"] for r in corp)
         lines.append(f"target corpus: total RIM time {t_rim:.2f} s / total OCCT default {t_def:.2f} s = {t_rim / t_def:.2f} "
                      f"(target <= 1: exact, and faster than the inexact rule) over {len(corp)} solids")
-        lines.append(f"corpus: totals OCCT 1e-12 {t_12:.2f} s; RIM with the plan kept (the same solid asked again) "
+        lines.append(f"corpus: totals OCCT 1e-12 {t_12:.2f} s; RIM asked again of the same solids (their moment sums kept) "
                      f"{t_cached:.2f} s")
     return lines
 
