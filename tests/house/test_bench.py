@@ -55,10 +55,12 @@ def test_bench_command_cad_and_pipeline_groups_on_one_file(tmp_path):
     data = json.loads((tmp_path / "out" / "bench.json").read_text())
     (row,) = [row for row in data["rows"] if row["group"] == "command"]
     assert row["exit"] == 0 and row["occt_exit"] == 0 and row["ours"] > 0 and row["occt"] > 0
-    (cad,) = [row for row in data["rows"] if row["group"] == "cad"]
-    assert abs(cad["rim"] - cad["volume"]) <= 1e-9 * cad["volume"]
-    assert any(line.startswith("target command:") for line in data["summary"])
-    assert any(line.startswith("target cad:") for line in data["summary"])
+    assert row["peak_mb"] > 0 and row["occt_peak_mb"] > 0
+    cads = [row for row in data["rows"] if row["group"] == "cad"]
+    assert [c["name"] for c in cads] == ["README part", "README part, modules loaded"]
+    assert all(abs(c["rim"] - c["volume"]) <= 1e-9 * c["volume"] for c in cads)
+    for head in ("target command:", "target memory:", "target cad:", "cad: the same first call"):
+        assert any(line.startswith(head) for line in data["summary"]), head
     (conv,) = [row for row in data["rows"] if row["group"] == "convert"]
     assert conv["faces"] == 6 and conv["seconds"] > 0 and conv["bodies"] == 1
     (cmp,) = [row for row in data["rows"] if row["group"] == "compare"]
