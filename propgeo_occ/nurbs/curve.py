@@ -60,7 +60,7 @@ class NurbsCurve:
         on each of the thousands of p-curves of a file)."""
         knots, ctrl, weights = _frozen(knots), _frozen(ctrl), _frozen(np.ravel(weights))
         if ctrl.ndim != 2 or ctrl.shape[1] not in (2, 3) or weights.size != ctrl.shape[0] \
-                or knots.size != ctrl.shape[0] + int(degree) + 1:
+                or knots.size != ctrl.shape[0] + int(degree) + 1 or not 1 <= int(degree) < ctrl.shape[0]:
             raise NurbsError(f"inconsistent curve data: {knots.size} knots, control points {ctrl.shape}, "
                              f"{weights.size} weights, degree {degree}")
         if not (np.isfinite(ctrl).all() and np.isfinite(weights).all() and np.isfinite(knots).all()):

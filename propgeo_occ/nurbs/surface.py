@@ -60,7 +60,8 @@ class NurbsSurface:
         checked only."""
         ku, kv, ctrl, weights = _frozen(knots_u), _frozen(knots_v), _frozen(ctrl), _frozen(weights)
         if ctrl.ndim != 3 or ctrl.shape[2] != 3 or weights.shape != ctrl.shape[:2] \
-                or ku.size != ctrl.shape[0] + int(degree_u) + 1 or kv.size != ctrl.shape[1] + int(degree_v) + 1:
+                or ku.size != ctrl.shape[0] + int(degree_u) + 1 or kv.size != ctrl.shape[1] + int(degree_v) + 1 \
+                or not (1 <= int(degree_u) < ctrl.shape[0] and 1 <= int(degree_v) < ctrl.shape[1]):
             raise NurbsError(f"inconsistent surface data: {ku.size} × {kv.size} knots, control net {ctrl.shape}, "
                              f"weights {weights.shape}, degrees {degree_u}, {degree_v}")
         if not (np.isfinite(ctrl).all() and np.isfinite(weights).all() and np.isfinite(ku).all() and np.isfinite(kv).all()):

@@ -242,11 +242,13 @@ def _moved(dv: Deviation, m: np.ndarray, shift: float = 0.0) -> Deviation:
                                max=max(dv.max - shift, 0.0), bound=dv.bound + shift)
 
 
-def _shift(rel0: np.ndarray, rel: np.ndarray, corners: np.ndarray) -> float:
-    """How far B's points move between two relative placements (4×4) of its definition in A's:
-    the largest displacement at the corners of a box around its definition (homogeneous, (8, 4));
-    the displacement is affine, so its largest length over the box is at a corner."""
-    return float(np.linalg.norm(corners @ (rel - rel0)[:3].T, axis=1).max())
+def _shift(rel0: np.ndarray, rel: np.ndarray, corners: np.ndarray, pa: np.ndarray) -> float:
+    """How far B's points move, in the frame the pair is compared in (A's placement ``pa``),
+    between two relative placements (4×4) of its definition in A's: the largest displacement
+    at the corners of a box around its definition (homogeneous, (8, 4)); the displacement is
+    affine, so its largest length over the box is at a corner (a placement that scales is
+    measured with its scale)."""
+    return float(np.linalg.norm(corners @ (pa @ (rel - rel0))[:3].T, axis=1).max())
 
 
 def _box_corners(solid, placement: np.ndarray) -> np.ndarray:
@@ -404,7 +406,7 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
         to_a = ExactDistance(ba_.shape, np.eye(3) / f, np.zeros(3), f)
         # another instance of the same pair of definitions, placed alike (to a sliver of the
         # files' precision): its deviation moved here, not recomputed
-        near = [(_shift(r0, rel, c0), p0, ab0, ba0) for r0, p0, c0, ab0, ba0 in done.get((def_a[i], def_b[j]), [])]
+        near = [(_shift(r0, rel, c0, pa), p0, ab0, ba0) for r0, p0, c0, ab0, ba0 in done.get((def_a[i], def_b[j]), [])]
         near = [x for x in near if x[0] <= REUSE_SHIFT * allowed]
         if near:
             shift, p0, ab0, ba0 = min(near, key=lambda x: x[0])

@@ -55,3 +55,12 @@ def test_reversing_keeps_the_checks_where_rounding_merges_knots():
         c.reversed()
     d = NurbsCurve(2, [0, 0, 0, 0.25, 0.5, 1, 1, 1], np.arange(10.0).reshape(5, 2), np.ones(5))  # nothing merges
     np.testing.assert_allclose(d.reversed().points(np.array([0.0, 0.3, 1.0])), d.points(np.array([1.0, 0.7, 0.0])), rtol=1e-14)
+
+
+def test_a_trusted_curve_refuses_too_few_control_points_for_its_degree():
+    # OCCT accepts a non-periodic B-spline of degree 3 with two poles (knots 0, 1 of
+    # multiplicity 3); our span search cannot evaluate it
+    with pytest.raises(NurbsError):
+        NurbsCurve.trusted(3, [0, 0, 0, 1, 1, 1], np.zeros((2, 2)), np.ones(2))
+    with pytest.raises(NurbsError):
+        NurbsSurface.trusted(3, 1, [0, 0, 0, 1, 1, 1], [0, 0, 1, 1], np.zeros((2, 2, 3)), np.ones((2, 2)))
