@@ -127,22 +127,30 @@ def pipeline_lines(rows: list[dict]) -> list[str]:
     return lines
 
 
-def _wall(args: list[str]) -> tuple[float, int, float]:
-    """Wall time, exit code and peak resident memory (MB) of one fresh process (its own rusage,
-    from wait4; killed after 30 minutes)."""
-    import os
-    import threading
-
-    t = time.perf_counter()
-    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
-    watchdog = threading.Timer(1800, p.kill)
-    watchdog.start()
+_LAUNCH = """
+import json, os, sys, time
+t = time.perf_counter()
+pid = os.fork()
+if pid == 0:
     try:
-        _, status, usage = os.wait4(p.pid, 0)
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        os.execvp(sys.argv[1], sys.argv[1:])
     finally:
-        watchdog.cancel()
-    p.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait again
-    return time.perf_counter() - t, p.returncode, usage.ru_maxrss / 1024.0  # Linux: KB
+        os._exit(127)
+_, status, usage = os.wait4(pid, 0)
+print(json.dumps([time.perf_counter() - t, os.waitstatus_to_exitcode(status), usage.ru_maxrss / 1024.0]))
+"""
+
+
+def _wall(args: list[str]) -> tuple[float, int, float]:
+    """Wall time, exit code and peak resident memory (MB) of one fresh process. A small launcher
+    process starts it and reads its rusage (wait4): a process forked from this one, which holds
+    the other groups' data, would carry this one's resident size into its own peak."""
+    res = subprocess.run([sys.executable, "-c", _LAUNCH, *args], capture_output=True, text=True, cwd=ROOT, timeout=1800)
+    wall, code, mb = json.loads(res.stdout.strip().splitlines()[-1])
+    return float(wall), int(code), float(mb)
 
 
 def compiled_package() -> None:
