@@ -217,6 +217,10 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
         rx, ry = (basis.Radius(), basis.Radius()) if isinstance(basis, Geom2d_Circle) else (basis.MajorRadius(), basis.MinorRadius())
         arc = make_arc(o, 1.0, first, last - first, x_axis=rx * x, y_axis=ry * y, multi_turn=True)
         return arc, ArcParamMap(first, last - first), True
+    if isinstance(basis, Geom2d_Line) and last > first:  # what OCCT's conversion gives, without its objects
+        a, b = curve2d.Value(first), curve2d.Value(last)
+        ctrl = np.array([[a.X(), a.Y()], [b.X(), b.Y()]])
+        return NurbsCurve.trusted(1, np.array([first, first, last, last]), ctrl, np.ones(2)), None, True
     trimmed = Geom2d_TrimmedCurve(curve2d, first, last)
     kept = True
     try:
