@@ -22,7 +22,7 @@ def arc_span_count(sweep: float) -> int:
 def make_line(start: np.ndarray, end: np.ndarray) -> NurbsCurve:
     """The segment ``start -> end`` as a degree-1 NURBS on [0, 1] (2D or 3D)."""
     ctrl = np.array([start, end], dtype=np.float64)
-    return NurbsCurve(1, np.array([0.0, 0.0, 1.0, 1.0]), ctrl, np.ones(2))
+    return NurbsCurve.trusted(1, np.array([0.0, 0.0, 1.0, 1.0]), ctrl, np.ones(2))  # valid by construction
 
 
 def make_arc(
@@ -77,7 +77,7 @@ def make_arc(
     weights[1::2] = math.cos(half)
     inner = np.repeat(np.arange(1, n_spans) / n_spans, 2)
     knots = np.concatenate([[0.0, 0.0, 0.0], inner, [1.0, 1.0, 1.0]])
-    return NurbsCurve(2, knots, ctrl, weights)
+    return NurbsCurve.trusted(2, knots, ctrl, weights)  # valid by construction: spans of at most 90°, weights cos(Δ/2) > 0
 
 
 def make_circle(center: np.ndarray, radius: float, **axes) -> NurbsCurve:
