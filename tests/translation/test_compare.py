@@ -341,15 +341,18 @@ def test_instances_placed_alike_to_a_sliver_share_one_deviation_with_honest_boun
     a, b = tmp_path / "a.step", tmp_path / "b.step"
     export_step(Compound(children=[part, Pos(40, 0, 0) * part]), str(a))
     export_step(Compound(children=[Pos(1e-3, 0, 0) * part, Pos(40 + 1e-3 + 1e-5, 0, 0) * part]), str(b))
+    computed = []  # the deviations really computed (a reused one is moved, not computed)
+    inner = pairs.deviation
+    monkeypatch.setattr(pairs, "deviation", lambda *args, **kw: computed.append(1) or inner(*args, **kw))
     fresh = compare(a, b, FAST)
+    assert len(computed) == 4  # two pairs, both directions
     monkeypatch.setattr(pairs, "REUSE_SHIFT", 1e3)
+    computed.clear()
     reused = compare(a, b, FAST)
+    assert len(computed) == 2  # the first pair only
     (f0, f1), (r0, r1) = (sorted(c.pairs, key=lambda p: p.props_a.centroid[0]) for c in (fresh, reused))
     assert f0.hausdorff == pytest.approx(1e-3, rel=1e-6) and f1.hausdorff == pytest.approx(1e-3 + 1e-5, rel=1e-6)
-    assert r1.deviation_ab.seconds == 0.0 and r1.deviation_ba.seconds == 0.0  # moved, not computed
     assert r1.hausdorff <= f1.hausdorff and r1.hausdorff == pytest.approx(1e-3 - 1e-5, rel=1e-6)
     assert min(r1.deviation_ab.bound, r1.deviation_ba.bound) >= f1.hausdorff
-    assert abs(r1.deviation_ab.where[0] - f1.deviation_ab.where[0]) <= 40  # moved to the second instance
-    assert r1.deviation_ab.where[0] > 20 and r0.deviation_ab.where[0] < 20
-    monkeypatch.setattr(pairs, "REUSE_SHIFT", 0.0)
-    assert all(p.deviation_ab.seconds > 0 for p in compare(a, b, FAST).pairs)
+    # the worst point moved with the instance: A's second part is the first one 40 along x
+    np.testing.assert_allclose(r1.deviation_ab.where, np.add(r0.deviation_ab.where, (40, 0, 0)), rtol=0, atol=1e-9)
