@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import NurbsError
-from .basis import basis_funs, ders_basis_funs, sparse_design_matrices
+from .basis import ders_basis_funs, sparse_design_matrices
 from .curve import _frozen
 from .knots import breakpoints, find_spans, validate_knots
 
@@ -129,21 +129,28 @@ def _divide(h: np.ndarray, hu: np.ndarray, hv: np.ndarray):
     return pt, su, sv
 
 
-def surface_points(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Points only at scattered (u, v) pairs: (n,), (n,) → (n, 3) (A4.3, vectorised; the
-    basis functions without their derivatives, one contraction per direction)."""
+def _local(surface: NurbsSurface, u: np.ndarray, v: np.ndarray, n_ders: int):
+    """The basis functions (and derivatives up to ``n_ders``) at scattered (u, v) pairs and the
+    homogeneous control points they weigh: (n_ders+1, n, pu+1), (n_ders+1, n, pv+1), (n, pu+1, pv+1, 4)."""
     u = np.asarray(u, dtype=np.float64).ravel()
     v = np.asarray(v, dtype=np.float64).ravel()
     pu, pv = surface.degree_u, surface.degree_v
     su = find_spans(surface.knots_u, pu, u)
     sv = find_spans(surface.knots_v, pv, v)
-    bu = basis_funs(surface.knots_u, pu, su, u)  # (n, pu+1)
-    bv = basis_funs(surface.knots_v, pv, sv, v)  # (n, pv+1)
+    bu = ders_basis_funs(surface.knots_u, pu, su, u, n_ders)
+    bv = ders_basis_funs(surface.knots_v, pv, sv, v, n_ders)
     iu = su[:, None] - pu + np.arange(pu + 1)[None, :]
     iv = sv[:, None] - pv + np.arange(pv + 1)[None, :]
-    net = _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]  # (n, pu+1, pv+1, 4)
-    along_v = np.matmul(bv[:, None, None, :], net)[:, :, 0, :]  # (n, pu+1, 4): v first, as surface_derivatives
-    h = np.matmul(bu[:, None, :], along_v)[:, 0]
+    return bu, bv, _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]
+
+
+def surface_points(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Points only at scattered (u, v) pairs: (n,), (n,) → (n, 3) (A4.3, vectorised; the
+    basis functions without their derivatives, v contracted first as in :func:`surface_derivatives`,
+    so the points are the same to the bit)."""
+    bu, bv, net = _local(surface, u, v, 0)
+    along_v = np.matmul(bv[0][:, None, None, :], net)[:, :, 0, :]  # (n, pu+1, 4)
+    h = np.matmul(bu[0][:, None, :], along_v)[:, 0]
     return h[:, :3] / h[:, 3:]
 
 
@@ -157,16 +164,7 @@ def surface_derivatives(surface: NurbsSurface, u: np.ndarray, v: np.ndarray) -> 
     -------
     (3, n, 3) float: ``S``, ``S_u``, ``S_v``
     """
-    u = np.asarray(u, dtype=np.float64).ravel()
-    v = np.asarray(v, dtype=np.float64).ravel()
-    pu, pv = surface.degree_u, surface.degree_v
-    su = find_spans(surface.knots_u, pu, u)
-    sv = find_spans(surface.knots_v, pv, v)
-    bu = ders_basis_funs(surface.knots_u, pu, su, u, 1)  # (2, n, pu+1)
-    bv = ders_basis_funs(surface.knots_v, pv, sv, v, 1)  # (2, n, pv+1)
-    iu = su[:, None] - pu + np.arange(pu + 1)[None, :]
-    iv = sv[:, None] - pv + np.arange(pv + 1)[None, :]
-    net = _homogeneous(surface)[iu[:, :, None], iv[:, None, :]]  # (n, pu+1, pv+1, 4)
+    bu, bv, net = _local(surface, u, v, 1)  # (2, n, pu+1), (2, n, pv+1), (n, pu+1, pv+1, 4)
     # contract v first (value and derivative), then u: two passes over the gathered nets
     along_v = np.matmul(bv[:, :, None, None, :], net[None])[:, :, :, 0, :]  # (2, n, pu+1, 4)
     h = np.matmul(bu[0][:, None, :], along_v[0])[:, 0]

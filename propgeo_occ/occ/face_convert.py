@@ -419,7 +419,8 @@ def _is_natural_rectangle(loops, bounds, rel: float = 1e-12) -> bool:
     owner = np.repeat(np.arange(len(loop)), counts)
     d = (last - first)[owner]
     length = np.hypot(d[:, 0], d[:, 1])
-    off = np.abs(((p - first[owner]) @ np.array([[0.0, 1.0], [-1.0, 0.0]]) * d).sum(axis=1))  # |(p - p0) × d|
+    r = p - first[owner]
+    off = np.abs(r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0])  # |(p - p0) × d|
     if np.any((length > 0) & (off > rel * max(du, dv) * length)):  # a piece that is not straight
         return False
     on_u = np.minimum(np.abs(p[:, 0] - u0), np.abs(p[:, 0] - u1)) <= rel * du

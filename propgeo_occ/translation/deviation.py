@@ -106,6 +106,7 @@ def deviation(a: Solid | DistanceField, b: Solid | DistanceField, *, budget: flo
     runs: list[_FaceRun] = []
     complete = True
     pending: list[tuple[FaceSamples, Trim]] = []
+    waiting = 0  # samples in pending
 
     def flush():  # one query for the samples of several faces: B's faces are visited once for all
         r = to_b.query(np.concatenate([s.points for s, _ in pending]))
@@ -120,8 +121,10 @@ def deviation(a: Solid | DistanceField, b: Solid | DistanceField, *, budget: flo
             complete = False
             break
         pending.append((a.samples[i], a.trims[i]) if isinstance(a, DistanceField) else sample_face(face, i))
-        if sum(len(s.points) for s, _ in pending) >= QUERY_POINTS:
+        waiting += len(pending[-1][0].points)
+        if waiting >= QUERY_POINTS:
             flush()
+            waiting = 0
     if pending:
         flush()
     verified = _verify(runs, exact, tol)
