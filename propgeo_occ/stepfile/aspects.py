@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .part21 import Part21, Ref
+from .part21 import Part21, Ref, attributes
 
 # STEP surface entity → the family OCCT's Geom class names (see occ.face_groups.surface_family)
 SURFACE_FAMILY = {
@@ -71,7 +71,8 @@ def face_ref(p21: Part21, face_id: int, mm: float) -> FaceRef:
     points = []
     for bound in args[1] or ():
         b = p21.get(bound)
-        loop = p21.get(next(iter(b.values()))[1]) if b else {}
+        bound_args = attributes(b, "FACE_OUTER_BOUND", "FACE_BOUND")
+        loop = p21.get(bound_args[1]) if len(bound_args) > 1 else {}
         if "EDGE_LOOP" in loop:
             for oe in loop["EDGE_LOOP"][1]:
                 edge = p21.get(p21.get(oe).get("ORIENTED_EDGE", (None,) * 4)[3])

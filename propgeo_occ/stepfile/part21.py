@@ -146,6 +146,34 @@ def parse_record(body: str) -> dict[str, tuple]:
     return parts
 
 
+# the partial entities that carry an instance's name (its first attribute) in a complex instance,
+# whose partials each list only their own attributes, in alphabetical order (ISO 10303-21, 12.2.5.2)
+_NAMED_ROOTS = ("REPRESENTATION_ITEM", "SHAPE_ASPECT", "REPRESENTATION", "PRODUCT_DEFINITION", "PROPERTY_DEFINITION",
+                "GEOMETRIC_TOLERANCE", "SHAPE_ASPECT_RELATIONSHIP", "REPRESENTATION_RELATIONSHIP",
+                "CHARACTERIZED_OBJECT", "NAMED_UNIT", "REPRESENTATION_CONTEXT")
+
+
+def attributes(rec: Mapping[str, tuple], *names: str) -> tuple:
+    """An instance's parameters: those of the first of ``names`` it has; else, for a simple
+    instance, its one list, and for a complex instance ``(A() B(...) C(...))`` the first partial
+    entity that carries any (each partial lists only its own attributes, so an empty one such as
+    ``COMPOSITE_SHAPE_ASPECT()`` is passed over); () when there are none."""
+    for name in names:
+        if name in rec:
+            return rec[name]
+    return next((args for args in rec.values() if args), ())
+
+
+def label(rec: Mapping[str, tuple]) -> str:
+    """An instance's name (its first attribute, where that is a string): of a simple instance,
+    or of the partial entity of a complex one that carries the name (its root supertype, such
+    as SHAPE_ASPECT or REPRESENTATION_ITEM, wherever it stands in the list); "" when it has none."""
+    first = attributes(rec, *_NAMED_ROOTS) if len(rec) > 1 else attributes(rec)
+    if not (first and isinstance(first[0], str)):
+        first = next((a for a in rec.values() if a and isinstance(a[0], str)), ())
+    return first[0] if first else ""
+
+
 class Statements(Mapping):
     """The DATA section's instances: id → parameter text, in file order, sliced from the text on
     demand (a file of millions of instances holds one string, not millions of them)."""
@@ -401,17 +429,16 @@ def _refuse_statements(path, blank: str, ends: np.ndarray, stop: int | None) -> 
 
 _STRING = re.compile(r"'(?:[^']|'')*'")
 _REF = re.compile(r"#(\d+)")
-# numbers OCCT's healing cannot live with (it loops for minutes on them): non-finite words,
-# exponents beyond float64, mantissas of absurd length
-_BAD_NUMBER = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])|[-+]?\d[\d.]*[eE]\+?0*[1-9]\d{2,}|\d{40,}", re.I)
 _INSTANCE = re.compile(r"#(\d+)\s*=")
 # an exponent of 100 or more (a negative one, however long, gives a finite value)
 _EXPONENT3 = re.compile(r"[eE]\+?0*[1-9]\d\d")
 
 
 def _maybe_bad(blank: str, codes: np.ndarray) -> bool:
-    """Whether the text can hold a number _BAD_NUMBER refuses: a word NAN or INF, an exponent
-    of 100 or more, or a run of 40 digits (vectorised on the bytes: a run of 40 digits holds an
+    """Whether the text can hold a number that float64 cannot (see :func:`_check_numbers`): a
+    word NAN or INF, an exponent of 100 or more, or a run of 40 digits (a value beyond float64
+    needs an exponent of 309 or as many digits; most long runs are finite, and are then read
+    one by one). Vectorised on the bytes: a run of 40 digits holds an
     aligned block of 20, an exponent is a letter E followed by digits; a leading zero in an
     exponent is read exactly)."""
     n, chunk = len(codes), 20 << 20  # chunks of a multiple of 20 bytes
@@ -505,23 +532,36 @@ def _check_nesting(path, blank: str, data: np.ndarray) -> None:
         depth = int(run[-1]) if len(run) else depth
 
 
+# a number token of the Part 21 grammar (REAL = [sign] digit {digit} "." {digit} ["E" [sign] digit
+# {digit}], and integers), as a whole: not inside a name, a reference or another number
+_NUMBER = re.compile(r"(?<![\w.#])[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?(?![\w.])")
+_WORDS = re.compile(r"(?<![\w.#'])(?:NAN|INF|INFINITY)(?![\w.(])", re.I)
+
+
 def _check_numbers(path, blank: str, codes: np.ndarray) -> None:
-    """Reject a non-finite, overflowing or absurdly long real before OCCT sees the file, naming
-    the instance that holds it (one scan of the DATA section, strings blanked)."""
+    """Reject a non-finite or overflowing real (a NAN or INF word, 1.E999, a 5000-digit integer
+    part) before OCCT sees the file, naming the instance that holds it: OCCT's healing loops for
+    minutes on them. A real of any length whose value float64 holds is read (zoo.dev writes
+    ``-0.000…0104589167905263``, 48 characters, for 1.05e-34). One cheap scan decides whether
+    the text can hold such a number at all; only then are its long numbers read."""
     if not _maybe_bad(blank, codes):  # the common case: a few cheap scans
         return
-    for m in _BAD_NUMBER.finditer(blank):
+    for m in _WORDS.finditer(blank):
+        raise Part21Error(f"{path}: {_where(blank, m.start())} holds the number {m.group(0)}, which is not a finite "
+                          "float64 value")
+    for m in _NUMBER.finditer(blank):
         tok = m.group(0)
-        if re.fullmatch(r"[-+]?\d[\d.]*[eE]\+?\d+", tok):
-            try:
-                value = float(tok)
-            except ValueError:
-                value = math.inf
-            if math.isfinite(value):
-                continue  # an exponent of three digits within range (1e-120, 1e200)
-        where = _where(blank, m.start())
+        if len(tok) < 24 and not _EXPONENT3.search(tok):
+            continue  # short, with an exponent below 100: finite
+        try:
+            value = float(tok)
+        except (ValueError, OverflowError):
+            value = math.inf
+        if math.isfinite(value):
+            continue
         shown = tok if len(tok) <= 24 else f"{tok[:12]}... ({len(tok)} characters)"
-        raise Part21Error(f"{path}: {where} holds the number {shown}, which is not a finite float64 value")
+        raise Part21Error(f"{path}: {_where(blank, m.start())} holds the number {shown}, which is not a finite "
+                          "float64 value")
 
 
 def check_references(p21: "Part21") -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from .part21 import Part21, Ref
+from .part21 import Part21, Ref, attributes
 
 SOLID_TYPES = ("MANIFOLD_SOLID_BREP", "BREP_WITH_VOIDS", "FACETED_BREP")
 SURFACE_MODEL_TYPES = ("SHELL_BASED_SURFACE_MODEL", "FACE_BASED_SURFACE_MODEL")
@@ -240,10 +240,14 @@ class Structure:
     def aspect_pd(self, aspect: int) -> int | None:
         """The PRODUCT_DEFINITION an aspect belongs to (its of_shape's definition)."""
         rec = self.p21.get(aspect)
-        k = _kind(rec, ASPECT_TYPES) or next((k for k in rec if k.endswith("SHAPE_ASPECT")), None)
-        if not k or len(rec[k]) < 3 or not isinstance(rec[k][2], Ref):
+        if not (_kind(rec, ASPECT_TYPES) or any(k.endswith("SHAPE_ASPECT") for k in rec)):
             return None
-        target = self.pds_definition(rec[k][2].id)
+        # a complex aspect (COMPOSITE_SHAPE_ASPECT() DATUM_FEATURE() SHAPE_ASPECT(...)) carries its
+        # attributes on the SHAPE_ASPECT partial, wherever that stands
+        args = attributes(rec, "SHAPE_ASPECT")
+        if len(args) < 3 or not isinstance(args[2], Ref):
+            return None
+        target = self.pds_definition(args[2].id)
         return target if target is not None and "PRODUCT_DEFINITION" in self.p21.get(target) else None
 
     def aspect_items(self, aspect: int) -> tuple[Items, str]:

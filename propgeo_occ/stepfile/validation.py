@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 from ..settings import LENGTH_UNITS
 from .aspects import AspectFaces, face_ref
-from .part21 import Enum, Part21, Part21Error, Ref, Typed
+from .part21 import Enum, Part21, Part21Error, Ref, Typed, label
 from .structure import Items, Structure
 
 SI_PREFIX = {  # ISO 10303-41 si_prefix, all of it
@@ -235,12 +235,12 @@ def _target(st: Structure, ref, mm: float) -> dict:
     if any(k.endswith("SHAPE_ASPECT") or k in ("DATUM_FEATURE", "DATUM") for k in rec):
         pd = st.aspect_pd(ref.id)
         product = st.product_name(pd) if pd is not None else "?"
-        aname = next(iter(rec.values()))[0] or f"#{ref.id}"
+        aname = label(rec) or f"#{ref.id}"
         items, how = st.aspect_items(ref.id)
         if items.empty:  # by CAx-IF practice an aspect without geometry is its product's shape
             return dict(attached_to="product", target=product, pd=pd)
         if items.solids and not (items.faces or items.curves or items.points):
-            names = [str(next(iter(p21.get(i).values()))[0] or f"#{i}") for i in items.solids]
+            names = [str(label(p21.get(i)) or f"#{i}") for i in items.solids]
             extra = dict(attached_to="solid item", target=f"{product}: {', '.join(names)}")
         elif items.surface_models and not (items.solids or items.faces or items.curves or items.points):
             extra = dict(attached_to="surface model", target=f"{product}: shape aspect {aname!r} (surface model)")
@@ -258,7 +258,7 @@ def _target(st: Structure, ref, mm: float) -> dict:
                          note=f"shape aspect {aname!r} mixes kinds of geometry (found by {how})")
         return dict(pd=pd, items=items, **extra)
     kind = next(iter(rec), "unknown").lower().replace("_", " ")
-    name = next(iter(rec.values()))[0] if rec and next(iter(rec.values())) else ""
+    name = label(rec)
     return dict(attached_to=kind, target=str(name or f"#{ref.id}"))
 
 
@@ -294,7 +294,7 @@ def validation_properties(p21: Part21) -> list[FileProperty]:
 
 
 def _name(item: dict) -> str:
-    return _norm(next(iter(item.values()))[0]) if item and next(iter(item.values())) else ""
+    return _norm(label(item))
 
 
 def _values(p21: Part21, rname: str, items, ctx, family: str):
@@ -368,7 +368,7 @@ def _values(p21: Part21, rname: str, items, ctx, family: str):
 def _count(item: dict):
     for key in ("VALUE_REPRESENTATION_ITEM", "INTEGER_REPRESENTATION_ITEM"):
         if key in item:
-            args = item[key]
+            args = _item_args(item, key)
             v = args[1] if len(args) > 1 else None
             if isinstance(v, Typed):
                 v = v.args[0] if v.args else None
@@ -387,9 +387,10 @@ def _reported_value(p21: Part21, item: dict, ctx):
     if "CARTESIAN_POINT" in item:
         return tuple(float(x) for x in item["CARTESIAN_POINT"][1])
     for key in ("MEASURE_REPRESENTATION_ITEM", "VALUE_REPRESENTATION_ITEM"):
-        if key in item and len(item[key]) > 1 and isinstance(item[key][1], Typed):
+        args = _item_args(item, key) if key in item else ()
+        if len(args) > 1 and isinstance(args[1], Typed):
             try:
-                return float(item[key][1].args[0])
+                return float(args[1].args[0])
             except (TypeError, ValueError, IndexError):
                 return None
     if "DESCRIPTIVE_REPRESENTATION_ITEM" in item:
@@ -397,11 +398,22 @@ def _reported_value(p21: Part21, item: dict, ctx):
     return None
 
 
+def _item_args(item: dict, key: str) -> tuple:
+    """The attributes (name, value, unit ...) of a measure or value item: as written for a simple
+    instance; for a complex one such as ``(LENGTH_MEASURE_WITH_UNIT() MEASURE_REPRESENTATION_ITEM()
+    MEASURE_WITH_UNIT(AREA_MEASURE(6.),#9) REPRESENTATION_ITEM('surface area measure'))``, the name
+    from its REPRESENTATION_ITEM partial and the value and unit from its MEASURE_WITH_UNIT one."""
+    args = item.get(key, ())
+    if args or len(item) == 1:
+        return args
+    return (label(item), *item.get("MEASURE_WITH_UNIT", ()))
+
+
 def _measure(p21: Part21, item: dict, ctx):
     """(measure type, value, note, unit) of a measure item, or None."""
     for key in ("MEASURE_REPRESENTATION_ITEM", "VALUE_REPRESENTATION_ITEM"):
         if key in item:
-            args = item[key]
+            args = _item_args(item, key)
             measure = args[1] if len(args) > 1 else None
             if not isinstance(measure, Typed) or not measure.args:
                 return None
