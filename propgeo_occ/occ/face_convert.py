@@ -262,18 +262,66 @@ def _use_keys(face_fwd, uses: list, edge_key) -> dict:
     return out
 
 
+def _wire_uses(wire, face_fwd) -> list:
+    """The wire's edge uses, in OCCT's loop order where its wire explorer visits them all;
+    otherwise every use, in the wire's own order (to be chained by :func:`_chained`). The
+    explorer connects uses by their vertices and, at a seam, by their p-curves' ends: where a
+    p-curve misses the next by more than it tolerates (an NX seam whose two p-curves are 3.5e-7
+    apart) it stops early, and the loop would lose the rest of its edges."""
+    ordered = []
+    we = BRepTools_WireExplorer(wire, face_fwd)
+    while we.More():
+        ordered.append(TopoDS.Edge_s(we.Current()))
+        we.Next()
+    uses = []
+    exp = TopExp_Explorer(wire, TopAbs_EDGE)
+    while exp.More():
+        uses.append(TopoDS.Edge_s(exp.Current()))
+        exp.Next()
+    return ordered if len(ordered) == len(uses) else uses
+
+
+def _loop_gaps(curves: list, order) -> np.ndarray:
+    """The gaps between consecutive trimming curves of a cyclic loop taken in ``order``, each
+    direction relative to the loop's extent in it."""
+    start = np.array([curves[k].ctrl[0] for k in order])
+    end = np.array([curves[k].ctrl[-1] for k in order])
+    scale = np.maximum(np.ptp(np.concatenate([start, end]), axis=0), 1e-300)
+    return np.abs(np.roll(start, -1, axis=0) - end).max(axis=1) / max(float(scale.max()), 1e-300)
+
+
+def _chained(curves: list) -> list[int]:
+    """The order of the trimming curves that follows each by the curve starting nearest to
+    where it ends (from the first): a loop joined by its p-curves' ends, whatever the order of
+    the uses it was given in."""
+    start = np.array([c.ctrl[0] for c in curves])
+    end = np.array([c.ctrl[-1] for c in curves])
+    scale = np.maximum(np.ptp(np.concatenate([start, end]), axis=0), 1e-300)
+    start, end = start / scale, end / scale
+    left, chain = list(range(1, len(curves))), [0]
+    while left:  # over a wire's edges (a handful), not over points
+        d = np.linalg.norm(start[left] - end[chain[-1]], axis=1)
+        chain.append(left.pop(int(np.argmin(d))))
+    return chain
+
+
+LOOP_JOIN = 1e-9  # a loop whose curves are this far apart (of its extent) is checked against its chained order
+
+
 def _wire_loops(face_fwd, size: float, where: str, edge_key=None, deviations=None):
     """The face's trimming loops (in loop direction) and its coedges (see :class:`CoEdge`);
-    ``edge_key(edge) -> int`` names the edges shared between faces (None: no coedges)."""
+    ``edge_key(edge) -> int`` names the edges shared between faces (None: no coedges). A loop is
+    taken in the order whose largest gap between consecutive p-curves is the smaller: OCCT's
+    wire order, or the uses chained by their p-curves' ends (:func:`_chained`), which a wire
+    whose explorer stops early or takes the wrong use of a seam needs."""
 
     loops, coedges = [], []
     exp = TopExp_Explorer(face_fwd, TopAbs_WIRE)
     while exp.More():
         wire = TopoDS.Wire_s(exp.Current())
-        we = BRepTools_WireExplorer(wire, face_fwd)
-        curves = []
-        while we.More():
-            edge = TopoDS.Edge_s(we.Current())
+        uses = _wire_uses(wire, face_fwd)
+        found = []  # (curve in loop direction, coedge fields) per use with a range
+        for edge in uses:
             c2d = BRep_Tool.CurveOnSurface_s(edge, face_fwd, 0.0, 0.0)
             if c2d is None:
                 ShapeFix_Edge().FixAddPCurve(edge, face_fwd, False, 1e-7 * size)
@@ -284,16 +332,23 @@ def _wire_loops(face_fwd, size: float, where: str, edge_key=None, deviations=Non
             if abs(last - first) > 0:
                 curve, pmap, kept = pcurve_as_nurbs(c2d, first, last, size)
                 forward = edge.Orientation() != TopAbs_REVERSED
-                if edge_key is not None:
-                    key = edge_key(edge)
-                    dev, length = (deviations or {}).get((key, forward), (math.inf, math.inf))
-                    coedges.append(CoEdge(edge_key(edge), curve, first, last, pmap,
-                                          kept and BRep_Tool.SameParameter_s(edge), forward, len(loops), len(curves),
-                                          BRep_Tool.Degenerated_s(edge), dev, length))
-                curves.append(curve if forward else curve.reversed())
-            we.Next()
-        if curves:
-            loops.append(tuple(curves))
+                found.append((curve if forward else curve.reversed(), edge, curve, first, last, pmap, kept, forward))
+        order = list(range(len(found)))
+        if len(found) > 2:
+            gaps = _loop_gaps([f[0] for f in found], order)
+            if gaps.max() > LOOP_JOIN:
+                chained = _chained([f[0] for f in found])
+                if _loop_gaps([f[0] for f in found], chained).max() < gaps.max():
+                    order = chained
+        for pos, k in enumerate(order):
+            _, edge, curve, first, last, pmap, kept, forward = found[k]
+            if edge_key is not None:
+                key = edge_key(edge)
+                dev, length = (deviations or {}).get((key, forward), (math.inf, math.inf))
+                coedges.append(CoEdge(key, curve, first, last, pmap, kept and BRep_Tool.SameParameter_s(edge), forward,
+                                      len(loops), pos, BRep_Tool.Degenerated_s(edge), dev, length))
+        if found:
+            loops.append(tuple(found[k][0] for k in order))
         exp.Next()
     return tuple(loops), tuple(coedges)
 
