@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,8 @@ class FaceCheck:
         return self.difference <= self.rim_error
 
     def to_dict(self) -> dict:
-        d = {k: getattr(self, k) for k in self.__slots__} | {"difference": self.difference, "covered": self.covered}
+        d: dict[str, Any] = {k: getattr(self, k) for k in self.__slots__} | {"difference": self.difference,
+                                                                            "covered": self.covered}
         for k in ("rim_moments", "occt_moments", "point"):
             d[k] = list(d[k])
         return d

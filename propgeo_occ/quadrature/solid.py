@@ -165,8 +165,8 @@ def integrate_faces(
     notes: list[str] = []
     scale = None
     if not fixed and done:
-        hi_tot = sum(d.hi.sum(axis=1) for d in done)
-        ab_tot = sum(d.ab.sum(axis=1) for d in done)
+        hi_tot: np.ndarray = np.sum([d.hi.sum(axis=1) for d in done], axis=0)
+        ab_tot: np.ndarray = np.sum([d.ab.sum(axis=1) for d in done], axis=0)
         # never judged against less than the row's sum of |contributions| (a row whose value
         # nearly cancels, like the volume of an open face, would otherwise refine without end)
         scale = np.maximum(_row_scales(solid, terms, hi_tot, ab_tot), ab_tot)[:, None]

@@ -6,6 +6,7 @@ The constructed solids are leaky on purpose (their faces share edges but their g
 not meet); each closes to a solid with a closed form, which is the truth."""
 
 import math
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -136,8 +137,13 @@ def test_size_and_reference_point_come_from_the_trimmed_faces():
     for f in cube.faces:
         if f.is_trimmed:  # a cap: the same plane, its net stretched to ±1e6 in parameter space
             s = f.surface
-            (u0, u1), (v0, v1) = s.domain
-            corners = np.array([[s.points(np.array([u]), np.array([v]))[0] for v in (-1e6, 1e6)] for u in (-1e6, 1e6)])
+            assert s.degree_u == s.degree_v == 1 and s.domain == ((0.0, 1.0), (0.0, 1.0))
+            # the same bilinear map at (±1e6, ±1e6), in exact arithmetic then rounded once: evaluating the
+            # NURBS 1e6 outside its domain cancels digits, by how much depends on the CPU's vector path
+            c = [[[Fraction(x) for x in s.ctrl[i, j]] for j in (0, 1)] for i in (0, 1)]
+            corners = np.array([[[float(c[0][0][d] * (1 - u) * (1 - v) + c[1][0][d] * u * (1 - v) + c[0][1][d] * (1 - u) * v
+                                        + c[1][1][d] * u * v) for d in range(3)] for v in (-10**6, 10**6)]
+                                for u in (-10**6, 10**6)])
             huge = pg.nurbs.NurbsSurface(1, 1, [-1e6, -1e6, 1e6, 1e6], [-1e6, -1e6, 1e6, 1e6], corners, np.ones((2, 2)))
             f = pg.TrimmedFace(huge, f.loops, f.reversed, f.name)
         big.append(f)
