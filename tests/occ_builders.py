@@ -99,7 +99,8 @@ def square_with_a_pcurve_gap(delta: float):
     return face
 
 
-def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0, h: float = 10.0, eps: float = 0.0):
+def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0, h: float = 10.0, eps: float = 0.0,
+              tol: float | None = None):
     """A box a × b × h whose faces do not close (the watertight issue's constructed cases):
 
     * ``top``: the top face raised δ above the side faces' top edges, its p-curves those of the
@@ -109,6 +110,9 @@ def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0,
       [a, a + δ] × b × h and the prism under the diagonal ribbon (b δ² / 2);
     * ``scaled``: the raised top with its p-curves scaled by 1 + ``eps`` about the face centre;
       closed by planar trapezoids it is the box below z = h and a frustum of height δ.
+
+    ``tol``: the moved face's edge tolerance (default max(1e-7, 2 δ); a scaled face needs its
+    overshoot or shortfall covered too, or the file is defective).
 
     Returns the OCP solid (edges shared, geometry apart)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
@@ -175,7 +179,7 @@ def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0,
                     mults.SetValue(1, 2)
                     mults.SetValue(2, 2)
                     pc = Geom2d_BSplineCurve(poles, knots, mults, 1)
-                b_.UpdateEdge(e, pc, nf, max(TOL, 2 * delta))
+                b_.UpdateEdge(e, pc, nf, max(TOL, 2 * delta) if tol is None else tol)
                 b_.Range(e, nf, first, last)
                 we.Next()
             b_.Add(nf, wire)
@@ -189,4 +193,75 @@ def leaky_box(delta: float, kind: str = "top", a: float = 40.0, b: float = 20.0,
     solid = TopoDS_Solid()
     b_.MakeSolid(solid)
     b_.Add(solid, shell)
+    return solid
+
+
+def box_with_a_moved_vertex(d: float, a: float = 40.0, b: float = 20.0, h: float = 10.0):
+    """A box a × b × h whose corner (a, b, h) is moved to (a + d, b + d, h + d), off its three
+    planes, as a CAD file gives it: the three edges that meet there are straight lines to the
+    moved vertex, their p-curves on each plane the lines' projections (so the three faces reach
+    past the box near the corner, and the two images of each such edge part by up to d√2 there),
+    tolerances raised to cover it. Returns the OCP solid."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.ElSLib import ElSLib
+    from OCP.Geom import Geom_Line
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.gp import gp_Dir, gp_Pnt
+    from OCP.TColgp import TColgp_Array1OfPnt2d
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD
+    from OCP.TopExp import TopExp, TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    solid = BRepPrimAPI_MakeBox(a, b, h).Shape()
+    corner, moved = gp_Pnt(a, b, h), gp_Pnt(a + d, b + d, h + d)
+    tol = max(TOL, 2 * math.sqrt(3) * d)
+    builder = BRep_Builder()
+    faces = []
+    exp = TopExp_Explorer(solid, TopAbs_FACE)
+    while exp.More():
+        faces.append(TopoDS.Face_s(exp.Current()))
+        exp.Next()
+    exp = TopExp_Explorer(solid, TopAbs_EDGE)
+    done = []
+    while exp.More():
+        edge = TopoDS.Edge_s(exp.Current().Oriented(TopAbs_FORWARD))
+        exp.Next()
+        if any(edge.IsSame(e) for e in done):
+            continue
+        done.append(edge)
+        v0, v1 = TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)
+        p0, p1 = BRep_Tool.Pnt_s(v0), BRep_Tool.Pnt_s(v1)
+        if not (p0.Distance(corner) < 1e-9 or p1.Distance(corner) < 1e-9):
+            continue
+        p0 = moved if p0.Distance(corner) < 1e-9 else p0
+        p1 = moved if p1.Distance(corner) < 1e-9 else p1
+        length = p0.Distance(p1)
+        line = Geom_Line(p0, gp_Dir(p1.X() - p0.X(), p1.Y() - p0.Y(), p1.Z() - p0.Z()))
+        builder.UpdateEdge(edge, line, tol)
+        builder.Range(edge, 0.0, length)
+        for face in faces:
+            fe = TopExp_Explorer(face, TopAbs_EDGE)
+            while fe.More() and not fe.Current().IsSame(edge):
+                fe.Next()
+            if not fe.More():
+                continue
+            plane = BRep_Tool.Surface_s(face).Pln()
+            poles = TColgp_Array1OfPnt2d(1, 2)
+            for i, p in enumerate((p0, p1), start=1):
+                u, v = ElSLib.Parameters_s(plane, p)
+                poles.SetValue(i, gp_Pnt2d(u, v))
+            knots, mults = TColStd_Array1OfReal(1, 2), TColStd_Array1OfInteger(1, 2)
+            knots.SetValue(1, 0.0), knots.SetValue(2, length)
+            mults.SetValue(1, 2), mults.SetValue(2, 2)
+            builder.UpdateEdge(edge, Geom2d_BSplineCurve(poles, knots, mults, 1), face, tol)
+            builder.Range(edge, face, 0.0, length)
+    exp = TopExp_Explorer(solid, TopAbs_EDGE)
+    while exp.More():
+        for v in (TopExp.FirstVertex_s(TopoDS.Edge_s(exp.Current())), TopExp.LastVertex_s(TopoDS.Edge_s(exp.Current()))):
+            if BRep_Tool.Pnt_s(v).Distance(corner) < 1e-9:
+                builder.UpdateVertex(v, moved, tol)
+            elif BRep_Tool.Pnt_s(v).Distance(moved) < 1e-9:
+                builder.UpdateVertex(v, tol)
+        exp.Next()
     return solid

@@ -44,7 +44,9 @@ class Verdict(StrEnum):
 
     PASS = "pass"
     PASS_UNCONVERGED = "pass (OCCT unconverged)"  # RIM stable, OCCT still moving towards it
-    DIFFERS = "differs"
+    WITHIN_PRECISION = "within the file's precision"  # the engines differ inside what the file's tolerances leave open
+    UNCERTAIN = "uncertain"  # RIM and OCCT differ and the referee does not side with RIM: ours is not certified
+    DIFFERS = "differs"  # RIM and OCCT differ beyond both estimates and the file's band, and the referee sides with RIM
     FILE_DIFFERS = "file differs"  # a value the CAD system wrote disagrees with RIM and OCCT
     AREA_ONLY = "area only"
     ERROR = "error"
@@ -58,14 +60,15 @@ class Verdict(StrEnum):
     @property
     def is_failure(self) -> bool:
         """A verdict that makes ``propgeo validate`` exit 1."""
-        return self in (Verdict.DIFFERS, Verdict.FILE_DIFFERS, Verdict.ERROR, Verdict.FAILED, Verdict.CRASHED,
-                        Verdict.TIMED_OUT, Verdict.OUT_OF_MEMORY)
+        return self in (Verdict.DIFFERS, Verdict.FILE_DIFFERS, Verdict.UNCERTAIN, Verdict.ERROR, Verdict.FAILED,
+                        Verdict.CRASHED, Verdict.TIMED_OUT, Verdict.OUT_OF_MEMORY)
 
     @classmethod
     def worst(cls, verdicts) -> "Verdict":
         """The verdict of a file from its bodies' (and values'): the most severe one."""
         present = set(verdicts)
-        for v in (cls.DIFFERS, cls.FILE_DIFFERS, cls.PASS_UNCONVERGED, cls.PASS, cls.AREA_ONLY, cls.ERROR):
+        for v in (cls.DIFFERS, cls.FILE_DIFFERS, cls.UNCERTAIN, cls.PASS_UNCONVERGED, cls.WITHIN_PRECISION, cls.PASS,
+                  cls.AREA_ONLY, cls.ERROR):
             if v in present:
                 return cls.ERROR if v is cls.AREA_ONLY and cls.ERROR in present else v
         return cls.EMPTY
@@ -86,7 +89,7 @@ def mass_dict(p: MassProperties) -> dict:
     """The JSON form of mass properties in reports (the error estimates with them)."""
     return {"volume": p.volume, "area": p.area, "centroid": p.centroid.tolist(), "inertia": p.inertia.tolist(),
             "principal_moments": p.principal_moments.tolist(), "closing_area": p.closing_area,
-            "error": p.error.to_dict()}
+            "error": p.error.to_dict(), "file_precision": p.file_precision.to_dict()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,6 +138,7 @@ class BodyReport:
     verdict: "Verdict | None" = None
     reason: str = ""
     occt_tight: dict[str, float] | None = None
+    referee: dict | None = None  # who the referee sided with, and its opinions (a disagreement beyond the band)
 
     @property
     def mass(self) -> MassProperties | None:
@@ -184,6 +188,8 @@ class BodyReport:
             d["note"] = self.note
         if self.verdict is not None:
             d["verdict"], d["reason"] = str(self.verdict), self.reason
+        if self.referee is not None:
+            d["referee"] = self.referee
         if self.face_checks:
             d["face_checks"] = [c.to_dict() for c in self.face_checks]
         if self.rim_surface is not None:

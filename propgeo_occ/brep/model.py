@@ -37,6 +37,9 @@ class CoEdge:
     deviation : how far the p-curve's image strays from the edge's 3D curve at equal parameter
         (OCCT's measure, doubled for what falls between its samples; inf: not measured)
     length : the edge's 3D length (inf: not measured)
+    tolerance : how far the file allows the face's boundary image to be from the edge (its
+        stated tolerance, or its vertices' where larger; inf: not known): two faces' images may
+        be up to twice this apart, and a wider gap is a defect of the file, not a tolerance gap
     """
 
     edge: int
@@ -51,6 +54,7 @@ class CoEdge:
     degenerated: bool = False
     deviation: float = math.inf
     length: float = math.inf
+    tolerance: float = math.inf
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -68,8 +72,8 @@ class TrimmedFace:
     param_map : for faces of analytic surfaces read from CAD files, the trimming loops live in
         the surface's angle parameters; ``param_map[k]`` maps trim direction k (0 = u, 1 = v)
         exactly to the NURBS parameter (None: identity).
-    approximated : the surface is an approximation (an offset or other non-NURBS surface), with
-        the stated tolerance; 0.0 for exact faces.
+    approximated : the surface is an approximation (an offset or other non-NURBS surface): the
+        measured bound on its distance from the true surface; 0.0 for exact faces.
     tolerance : the largest tolerance of the face's edges in its source (a CAD file: its edges
         and vertices are placed only to within it); 0.0 for exact geometry.
     uncertain_area : Σ over the face's edges of tolerance × length: the area by which the source
@@ -79,6 +83,8 @@ class TrimmedFace:
         :mod:`propgeo_occ.quadrature.closure`).
     coedges : the face's uses of its B-rep edges (faces read from CAD data), which let the gap
         closure close the solid along them; empty for faces of our own exact builders.
+    approximated_area : for an approximated surface, the bound on the relative error of its area
+        element (measured with ``approximated``); 0.0 for exact faces.
     """
 
     surface: NurbsSurface
@@ -91,6 +97,7 @@ class TrimmedFace:
     uncertain_area: float = 0.0
     uncertain_volume: float = 0.0
     coedges: tuple[CoEdge, ...] = ()
+    approximated_area: float = 0.0
 
     def __post_init__(self) -> None:
         for k, loop in enumerate(self.loops):
@@ -210,8 +217,9 @@ class Solid:
             TrimmedFace(f.surface.transformed(matrix, offset), f.loops, f.reversed, f.name, f.param_map,
                         f.approximated * length, f.tolerance * length, f.uncertain_area * length * length,
                         f.uncertain_volume * length * length * length,
-                        tuple(dataclasses.replace(c, deviation=c.deviation * length, length=c.length * length)
-                              for c in f.coedges))
+                        tuple(dataclasses.replace(c, deviation=c.deviation * length, length=c.length * length,
+                                                  tolerance=c.tolerance * length) for c in f.coedges),
+                        f.approximated_area)
             for f in self.faces
         )
         return Solid(faces, self.name)
@@ -311,3 +319,33 @@ def _bilinear_corners(s, face: TrimmedFace, lo: np.ndarray, hi: np.ndarray) -> n
     wu = np.stack([1 - su, su], axis=1)  # (2 corners, 2 controls)
     wv = np.stack([1 - tv, tv], axis=1)
     return np.einsum("ia,jb,abd->ijd", wu, wv, c).reshape(4, 3)
+
+
+def _swapped(curve: NurbsCurve) -> NurbsCurve:
+    """A 2D curve with its coordinates exchanged (u ↔ v), same parametrisation."""
+    return NurbsCurve.trusted(curve.degree, curve.knots, curve.ctrl[:, ::-1], curve.weights)
+
+
+def transposed_face(face: TrimmedFace) -> TrimmedFace:
+    """The same face in the other parametrisation, (u, v) → (v, u): the surface's net
+    transposed, every trimming loop with its coordinates exchanged and run the other way (the
+    exchange mirrors the plane, so the region stays on the loops' left), the normal's sign kept
+    by flipping ``reversed`` (S_v × S_u = −S_u × S_v), and every coedge mirrored with it (its
+    curve's coordinates exchanged, its direction against the new loops, its place in them
+    reversed). The point set and every property are the same; the quadrature that integrates it
+    is not (strips run the other way, other cells, other pieces): a second opinion on the face."""
+    s = face.surface
+    surface = NurbsSurface.trusted(s.degree_v, s.degree_u, s.knots_v, s.knots_u, s.ctrl.transpose(1, 0, 2), s.weights.T)
+    loops = tuple(tuple(_swapped(c).reversed() for c in reversed(loop)) for loop in face.loops)
+    sizes: dict[int, int] = {}
+    for c in face.coedges:
+        sizes[c.loop] = max(sizes.get(c.loop, 0), c.position + 1)
+    coedges = tuple(dataclasses.replace(c, curve=_swapped(c.curve), forward=not c.forward,
+                                        position=sizes[c.loop] - 1 - c.position) for c in face.coedges)
+    return dataclasses.replace(face, surface=surface, loops=loops, reversed=not face.reversed,
+                               param_map=(face.param_map[1], face.param_map[0]), coedges=coedges)
+
+
+def transposed(solid: Solid) -> Solid:
+    """The solid with every face in its transposed parametrisation (:func:`transposed_face`)."""
+    return Solid(tuple(transposed_face(f) for f in solid.faces), solid.name)

@@ -4,8 +4,8 @@ The surface becomes a NURBS surface: B-spline and Bézier surfaces as they are; 
 cylinders, cones, spheres, tori, surfaces of revolution and of linear extrusion by our exact
 constructions (rational quadratic arcs). Where OCCT parametrises by angle, the trimming loops
 stay in that angle space and the face carries an exact :class:`ArcParamMap` to the NURBS
-parameter. Offset and other surfaces are approximated by a B-spline to a stated tolerance and
-flagged. The trimming loops are the edges' p-curves (converted exactly to 2D NURBS), walked in
+parameter. Offset and other surfaces without an exact form are converted with a measured
+error (:mod:`.approximate`), which the face carries into every estimate. The trimming loops are the edges' p-curves (converted exactly to 2D NURBS), walked in
 wire order with their orientation, on the FORWARD face so the face's region is on their left;
 seam edges give their two p-curves, degenerated edges their p-curve on the pole line.
 """
@@ -23,17 +23,17 @@ from OCP.BRepLib import BRepLib_ValidateEdge
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.GCPnts import GCPnts_AbscissaPoint
 from OCP.Geom import (Geom_BSplineCurve, Geom_BSplineSurface, Geom_BezierCurve, Geom_BezierSurface, Geom_Circle,
-                      Geom_ConicalSurface, Geom_CylindricalSurface, Geom_Ellipse, Geom_Line, Geom_Plane,
+                      Geom_ConicalSurface, Geom_CylindricalSurface, Geom_Ellipse, Geom_Line, Geom_OffsetSurface, Geom_Plane,
                       Geom_RectangularTrimmedSurface, Geom_SphericalSurface, Geom_SurfaceOfLinearExtrusion,
                       Geom_SurfaceOfRevolution, Geom_ToroidalSurface, Geom_TrimmedCurve)
 from OCP.Geom2d import (Geom2d_BSplineCurve, Geom2d_BezierCurve, Geom2d_Circle, Geom2d_Ellipse, Geom2d_Line,
                         Geom2d_TrimmedCurve)
 from OCP.Geom2dConvert import Geom2dConvert, Geom2dConvert_ApproxCurve
 from OCP.GeomAbs import GeomAbs_C2
-from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxCurve, GeomConvert_ApproxSurface
+from OCP.GeomConvert import GeomConvert, GeomConvert_ApproxCurve
 from OCP.ShapeFix import ShapeFix_Edge
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_WIRE
-from OCP.TopExp import TopExp_Explorer
+from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS
 from OCP.gp import gp_TrsfForm
@@ -43,6 +43,7 @@ from ..nurbs import ArcParamMap, NurbsCurve, NurbsSurface, make_arc, make_line
 from ..brep import CoEdge, TrimmedFace
 from ..solids.revolve import revolved_surface
 from ..settings import TOL
+from .approximate import Converted, approximated, equivalent_offset, measured, offset_fit
 
 
 
@@ -143,8 +144,10 @@ def _revolution(profile: NurbsCurve, origin, x, y, u0: float, u1: float) -> Nurb
     return _transpose(revolved_surface(start, origin, axis, u1 - u0, multi_turn=True))
 
 
-def surface_as_nurbs(surface, bounds, size: float):
-    """A Geom_Surface over the face's UV ``bounds`` as (NurbsSurface, (map_u, map_v), tolerance)."""
+def surface_as_nurbs(surface, bounds, size: float) -> Converted:
+    """A Geom_Surface over the face's UV ``bounds`` as NURBS with its parameter maps and, for a
+    surface that has no exact form, the measured bounds of the approximation
+    (:mod:`.approximate`)."""
 
     u0, u1, v0, v1 = bounds
     while isinstance(surface, Geom_RectangularTrimmedSurface):
@@ -153,7 +156,7 @@ def surface_as_nurbs(surface, bounds, size: float):
     if isinstance(surface, Geom_Plane):
         o, x, y, _ = _frame(surface.Position())
         corners = np.array([[o + u * x + v * y for v in (v0, v1)] for u in (u0, u1)])
-        return NurbsSurface(1, 1, [u0, u0, u1, u1], [v0, v0, v1, v1], corners, np.ones((2, 2))), ident, 0.0
+        return Converted(NurbsSurface(1, 1, [u0, u0, u1, u1], [v0, v0, v1, v1], corners, np.ones((2, 2))), ident)
     if isinstance(surface, (Geom_CylindricalSurface, Geom_ConicalSurface)):
         o, x, y, z = _frame(surface.Position())
         if isinstance(surface, Geom_CylindricalSurface):
@@ -163,7 +166,7 @@ def surface_as_nurbs(surface, bounds, size: float):
         # profile at angle 0: O + (r0 + v sin a) X + v cos a Z (Z along OCCT's main direction)
         pts = [o + (r0 + v * math.sin(sa)) * x + v * math.cos(sa) * z for v in (v0, v1)]
         profile = NurbsCurve(1, np.array([v0, v0, v1, v1]), np.array(pts), np.ones(2))
-        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), None), 0.0
+        return Converted(_revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), None))
     if isinstance(surface, (Geom_SphericalSurface, Geom_ToroidalSurface)):
         o, x, y, z = _frame(surface.Position())
         if isinstance(surface, Geom_SphericalSurface):
@@ -171,7 +174,7 @@ def surface_as_nurbs(surface, bounds, size: float):
         else:
             big, small = surface.MajorRadius(), surface.MinorRadius()
         profile = make_arc(o + big * x, 1.0, v0, v1 - v0, x_axis=small * x, y_axis=small * z, multi_turn=True)
-        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), ArcParamMap(v0, v1 - v0)), 0.0
+        return Converted(_revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), ArcParamMap(v0, v1 - v0)))
     if isinstance(surface, Geom_SurfaceOfRevolution):
         ax = surface.Axis()
         o, d = _pnt(ax.Location()), _pnt(ax.Direction())
@@ -180,23 +183,44 @@ def surface_as_nurbs(surface, bounds, size: float):
         x = np.cross(d, [1.0, 0, 0]) if abs(d[0]) < 0.9 else np.cross(d, [0, 1.0, 0])
         x /= np.linalg.norm(x)
         y = np.cross(d, x)
-        return _revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), vmap), tol
+        return _checked(surface, Converted(_revolution(profile, o, x, y, u0, u1), (ArcParamMap(u0, u1 - u0), vmap)),
+                        tol, bounds)
     if isinstance(surface, Geom_SurfaceOfLinearExtrusion):
         d = _pnt(surface.Direction())
         curve, umap, tol = curve_as_nurbs(surface.BasisCurve(), u0, u1, size)
         ctrl = np.stack([curve.ctrl + v0 * d, curve.ctrl + v1 * d], axis=1)
         w = np.repeat(curve.weights[:, None], 2, axis=1)
-        return NurbsSurface(curve.degree, 1, curve.knots, [v0, v0, v1, v1], ctrl, w), (umap, None), tol
+        return _checked(surface, Converted(NurbsSurface(curve.degree, 1, curve.knots, [v0, v0, v1, v1], ctrl, w),
+                                           (umap, None)), tol, bounds)
     if isinstance(surface, Geom_BSplineSurface):
-        return nurbs_from_bspline_surface(surface), ident, 0.0
+        return Converted(nurbs_from_bspline_surface(surface), ident)
     if isinstance(surface, Geom_BezierSurface):
-        return nurbs_from_bspline_surface(GeomConvert.SurfaceToBSplineSurface_s(surface)), ident, 0.0
+        return Converted(nurbs_from_bspline_surface(GeomConvert.SurfaceToBSplineSurface_s(surface)), ident)
     tol = TOL.approx * size
-    trimmed = Geom_RectangularTrimmedSurface(surface, u0, u1, v0, v1)
-    approx = GeomConvert_ApproxSurface(trimmed, tol, GeomAbs_C2, GeomAbs_C2, 14, 14, 400, 0)
-    if not approx.HasResult():
-        raise GeometryError(f"cannot represent a {type(surface).__name__} as NURBS")
-    return nurbs_from_bspline_surface(approx.Surface()), ident, max(approx.MaxError(), tol)
+    if isinstance(surface, Geom_OffsetSurface):
+        exact = equivalent_offset(surface, bounds, size)
+        if exact is not None:
+            return surface_as_nurbs(exact, bounds, size)
+        try:
+            basis = surface_as_nurbs(surface.BasisSurface(), bounds, size)
+        except GeometryError:
+            basis = None
+        if basis is not None and basis.distance == 0.0:
+            fit = offset_fit(basis.surface, basis.maps, surface.Offset(), bounds, tol)
+            if fit is not None:  # checked against OCCT's own offset (its normal, its parameters) too
+                distance, area = measured(surface, fit.surface, fit.maps, bounds)
+                if distance <= 10 * max(fit.distance, tol):
+                    return Converted(fit.surface, fit.maps, max(fit.distance, distance), max(fit.area, area))
+    return approximated(surface, bounds, tol, nurbs_from_bspline_surface)
+
+
+def _checked(surface, conv: Converted, tol: float, bounds) -> Converted:
+    """``conv`` as it is when its curve was exact (``tol`` 0), else with its error measured
+    against the true surface."""
+    if tol == 0.0:
+        return conv
+    distance, area = measured(surface, conv.surface, conv.maps, bounds)
+    return Converted(conv.surface, conv.maps, max(distance, tol), area)
 
 
 # --- p-curves ----------------------------------------------------------------------------------
@@ -247,8 +271,8 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
 
 
 def _use_keys(face_fwd, uses: list, edge_key) -> dict:
-    """{(edge key, forward): (deviation, length)} from :func:`edge_tolerances`' list (the same
-    TopExp order on the face as located)."""
+    """{(edge key, forward): (deviation, length, allowed)} from :func:`edge_tolerances`' list (the
+    same TopExp order on the face as located)."""
 
     out = {}
     exp = TopExp_Explorer(face_fwd, TopAbs_EDGE)
@@ -344,9 +368,9 @@ def _wire_loops(face_fwd, size: float, where: str, edge_key=None, deviations=Non
             _, edge, curve, first, last, pmap, kept, forward = found[k]
             if edge_key is not None:
                 key = edge_key(edge)
-                dev, length = (deviations or {}).get((key, forward), (math.inf, math.inf))
+                dev, length, allowed = (deviations or {}).get((key, forward), (math.inf, math.inf, math.inf))
                 coedges.append(CoEdge(key, curve, first, last, pmap, kept and BRep_Tool.SameParameter_s(edge), forward,
-                                      len(loops), pos, BRep_Tool.Degenerated_s(edge), dev, length))
+                                      len(loops), pos, BRep_Tool.Degenerated_s(edge), dev, length, allowed))
         if found:
             loops.append(tuple(found[k][0] for k in order))
         exp.Next()
@@ -384,10 +408,11 @@ def face_as_trimmed(face, *, name: str, size: float, edge_key=None) -> TrimmedFa
     u0, u1, v0, v1 = _trim_bounds(BRepTools.UVBounds_s(fwd), loops)
     if not all(map(math.isfinite, (u0, u1, v0, v1))) or u1 <= u0 or v1 <= v0:
         raise GeometryError(f"{name}: empty or unbounded parameter range")
-    nurbs, maps, tol = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
+    conv = surface_as_nurbs(surface, (u0, u1, v0, v1), size)
+    nurbs, maps, tol = conv.surface, conv.maps, conv.distance
     reversed_ = face.Orientation() == TopAbs_REVERSED
     face_obj = TrimmedFace(nurbs, loops or ((),), reversed_, name, maps, tol, edge_tol, uncertain, uncertain_volume,
-                           coedges) if loops else None
+                           coedges, conv.area) if loops else None
     (du0, du1), (dv0, dv1) = (face_obj.trim_domain() if face_obj else nurbs.domain)
     if not loops or _is_natural_rectangle(loops, (du0, du1, dv0, dv1)):
         # The face is the whole parameter rectangle (the surface was built over exactly these
@@ -396,13 +421,14 @@ def face_as_trimmed(face, *, name: str, size: float, edge_key=None) -> TrimmedFa
         # it to 1e-12: left as they are, the closing ribbons would start 1e-12 of a turn away).
         coedges = tuple(dataclasses.replace(c, curve=_snapped(c.curve, (du0, du1, dv0, dv1))) for c in coedges)
         return TrimmedFace(nurbs, (), reversed_, name, maps if coedges else (None, None), tol, edge_tol, uncertain,
-                           uncertain_volume, coedges)
+                           uncertain_volume, coedges, conv.area)
     return face_obj
 
 
 def edge_tolerances(face) -> tuple[float, float, float, list]:
     """(largest edge tolerance or deviation, uncertain area, uncertain volume, per edge use in
-    TopExp order (deviation, length) or None for degenerated ones) of a face. The uncertain area is Σ over its
+    TopExp order (deviation, length, the tolerance the file states for it: the edge's or its
+    vertices', the larger) or None for degenerated ones) of a face. The uncertain area is Σ over its
     edges of length × how far the edge's p-curve on this face strays from its 3D curve: the
     width of the sliver by which the face's boundary is undefined. The deviation is OCCT's
     measure (BRepLib_ValidateEdge, as BRepCheck does it), doubled for what falls between its
@@ -424,6 +450,10 @@ def edge_tolerances(face) -> tuple[float, float, float, list]:
             continue
         tol = BRep_Tool.Tolerance_s(edge)
         largest = max(largest, tol)
+        # what the file allows the faces' boundary images to stray by along this edge: its own
+        # tolerance, or its vertices' where they are larger (OCCT's validity: each image within it)
+        allowed = max(tol, *(BRep_Tool.Tolerance_s(v) for v in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge))
+                             if not v.IsNull()))
         try:
             curve = BRepAdaptor_Curve(edge)
             length = GCPnts_AbscissaPoint.Length_s(curve)
@@ -439,7 +469,7 @@ def edge_tolerances(face) -> tuple[float, float, float, list]:
         except Exception:  # OCCT raises Standard_Failure subclasses: take the file's bound
             length, measured = float("nan"), tol
         largest = max(largest, measured)  # a file may break its own tolerance
-        uses.append((2 * measured, length))
+        uses.append((2 * measured, length, allowed))
         if math.isfinite(length) and math.isfinite(measured):
             total += 2 * measured * length
             volume += 2 * measured * measured * length

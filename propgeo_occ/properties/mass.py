@@ -17,7 +17,7 @@ from ..brep import Solid
 from ..brep.model import MomentKey
 from ..nurbs.scale import NORMAL_MIN, unit_scale_exponent
 from ..settings import TOL
-from .closure import assess, moment_errors
+from .closure import assess, file_band, moment_errors
 
 
 
@@ -36,6 +36,10 @@ def _dim_default(d: int | None, default):
     return field(default=default, metadata={"dim": d})
 
 
+def _dim_zeros(d: int, shape) -> Any:
+    return field(default_factory=lambda: _frozen(np.zeros(shape)), metadata={"dim": d})
+
+
 @dataclass(frozen=True, slots=True)
 class MassErrors:
     """Estimated absolute errors of the matching :class:`MassProperties` fields, and what the
@@ -45,8 +49,8 @@ class MassErrors:
     * ``rounding_*``: the round-off bound;
     * ``closure_volume``: the closing pieces' shape (another admissible closure differs by no
       more), or, for a solid whose gaps cannot be closed, the first-order gap rule;
-    * ``tolerance_*``: the file's part, what its edge deviations leave undefined (first order
-      for the area, second for the closed volume).
+    * ``conversion_*``: faces without an exact NURBS form (offset surfaces and others), by the
+      measured distance and area-element error of their approximation (0 for exact faces).
 
     ``closure``: |∮ n dS| / area of the faces with their closing pieces (0 when closed);
     ``gaps``: the area of the pieces closing gaps within the faces' own loops, / area.
@@ -60,13 +64,33 @@ class MassErrors:
     principal_moments: np.ndarray = _dim(5)
     closure: float = _dim_default(0, 0.0)
     gaps: float = _dim_default(0, 0.0)
-    tolerance_area: float = _dim_default(2, 0.0)
-    tolerance_volume: float = _dim_default(3, 0.0)
     quadrature_volume: float = _dim_default(3, 0.0)
     rounding_volume: float = _dim_default(3, 0.0)
     closure_volume: float = _dim_default(3, 0.0)
     quadrature_area: float = _dim_default(2, 0.0)
     rounding_area: float = _dim_default(2, 0.0)
+    conversion_volume: float = _dim_default(3, 0.0)
+    conversion_area: float = _dim_default(2, 0.0)
+
+    def to_dict(self) -> dict:
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True, slots=True)
+class FileBand:
+    """How far each quantity can move over the solids the file's tolerances admit (absolute, the
+    matching :class:`MassProperties` fields): its boundaries within their edges' deviations, its
+    tolerance tubes, and any surface spanning the gaps between its faces (an engine that
+    integrates the faces open, as OCCT does, lands inside it). Apart from the error estimate,
+    which is what the computation leaves open; zeros for exact geometry
+    (:func:`~propgeo_occ.properties.closure.file_band`)."""
+
+    volume: float = _dim_default(3, 0.0)
+    area: float = _dim_default(2, 0.0)
+    mass: float = _dim_default(3, 0.0)
+    centroid: np.ndarray = _dim_zeros(1, 3)
+    inertia: np.ndarray = _dim_zeros(5, (3, 3))
+    principal_moments: np.ndarray = _dim_zeros(5, 3)
 
     def to_dict(self) -> dict:
         return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
@@ -95,6 +119,8 @@ class MassProperties:
     reoriented : the faces pointed inward and were reversed
     closing_area : the area of the ribbons and vertex patches that close the gaps between the
         faces (not part of ``area``; 0 for faces that meet exactly)
+    file_precision : how far each quantity can move over the solids the file's tolerances admit
+        (:class:`FileBand`), apart from ``error``
     """
 
     volume: float = _dim(3)
@@ -112,6 +138,7 @@ class MassProperties:
     notes: tuple[str, ...] = _dim_default(None, ())
     reoriented: bool = _dim_default(None, False)
     closing_area: float = _dim_default(2, 0.0)
+    file_precision: FileBand = field(default_factory=FileBand, metadata={"dim": None})
 
     @property
     def principal_axes_defined(self) -> bool:
@@ -123,8 +150,9 @@ class MassProperties:
         return gap > max(TOL.isotropy * float(np.abs(m).max()), 2 * float(np.max(self.error.principal_moments)))
 
     def to_dict(self) -> dict:
-        out = {f.name: _plain(getattr(self, f.name)) for f in fields(self) if f.name != "error"}
+        out = {f.name: _plain(getattr(self, f.name)) for f in fields(self) if f.name not in ("error", "file_precision")}
         out["error"] = self.error.to_dict()
+        out["file_precision"] = self.file_precision.to_dict()
         out["notes"] = list(self.notes)
         return out
 
@@ -326,7 +354,7 @@ def mass_properties(
     opts = dict(gauss_points=gauss_points, rtol=rtol, refine=refine, origin=origin, ruling=ruling)
     sums = moment_sums(solid, **opts)
     closure = assess(solid, sums, origin, closure_tol)
-    notes = list(sums.notes) + ([closure.note] if closure.note else [])
+    notes = list(sums.notes) + ([closure.note] if closure.note else []) + approximation_notes(solid)
     reoriented = False
     if not sums.value[1] > sums.error[1]:
         if not -sums.value[1] > sums.error[1]:
@@ -347,11 +375,14 @@ def mass_properties(
         float(e["volume"]), float(e["area"]), float(e["mass"]),
         _frozen(e["centroid"]), _frozen(e["inertia"]), _frozen(pm_err),
         closure=float(np.linalg.norm(sums.value[11:14]) / m[0]), gaps=float(sums.gap[0] / m[0]),
-        tolerance_area=float(errs.file[0]), tolerance_volume=float(errs.file[1]),
         quadrature_volume=float(errs.quadrature[1]), rounding_volume=float(errs.rounding[1]),
         closure_volume=float(errs.closure[1]), quadrature_area=float(errs.quadrature[0]),
-        rounding_area=float(errs.rounding[0]),
+        rounding_area=float(errs.rounding[0]), conversion_volume=float(errs.conversion[1]),
+        conversion_area=float(errs.conversion[0]),
     )
+    _, b = _propagate(m, file_band(solid, sums, origin), origin, density)
+    band = FileBand(float(b["volume"]), float(b["area"]), float(b["mass"]), _frozen(b["centroid"]), _frozen(b["inertia"]),
+                    _frozen(np.maximum(b["principal_moments"], np.linalg.norm(b["inertia"]))))
     return MassProperties(
         volume=float(d["volume"]), area=float(d["area"]), mass=float(d["mass"]),
         centroid=_frozen(d["centroid"]), inertia=_frozen(d["inertia"]),
@@ -359,8 +390,30 @@ def mass_properties(
         principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0.0) / d["mass"])),
         density=density, error=errors, n_points=sums.n_points, notes=tuple(notes), reoriented=reoriented,
-        closing_area=closing_area,
+        closing_area=closing_area, file_precision=band,
     )
+
+
+def approximation_notes(solid: Solid) -> list[str]:
+    """The note naming the faces that have no exact NURBS form and how close their conversion
+    is (empty when every face is exact)."""
+    approx = [f for f in solid.faces if f.approximated > 0 or f.approximated_area > 0]
+    if not approx:
+        return []
+    worst = max(approx, key=lambda f: f.approximated)
+    names = ", ".join(f.name or "?" for f in approx[:3]) + (f" and {len(approx) - 3} more" if len(approx) > 3 else "")
+    return [f"{len(approx)} face(s) without an exact NURBS form ({names}): converted within {worst.approximated:.2g} "
+            f"of the true surface (area element within {max(f.approximated_area for f in approx):.1e}); in the "
+            "error estimate"]
+
+
+def empty_mass_properties(density: float = 1.0) -> MassProperties:
+    """What nothing has (an empty compound): zero volume, area and inertia, the centroid at the
+    origin, as OCCT gives it; its note says so."""
+    z3, z33 = _frozen(np.zeros(3)), _frozen(np.zeros((3, 3)))
+    errors = MassErrors(0.0, 0.0, 0.0, z3, z33, z3)
+    return MassProperties(0.0, 0.0, 0.0, z3, z33, z33, z3, _frozen(np.eye(3)), z3, float(density), errors,
+                          notes=("empty: no solid, so every property is zero (as OCCT gives it)",))
 
 
 def unit_scaled(solid: Solid) -> tuple[Solid, int]:
@@ -436,9 +489,11 @@ def moved(props: MassProperties, rotation, offset) -> MassProperties:
     c_err = A @ e.centroid + 4 * eps * (A @ np.abs(props.centroid) + np.abs(t))
     i_err = A @ e.inertia @ A.T + 4 * eps * (A @ np.abs(props.inertia) @ A.T)
     err = dataclasses.replace(e, centroid=_frozen(c_err), inertia=_frozen(i_err))
+    fb = props.file_precision
+    band = dataclasses.replace(fb, centroid=_frozen(A @ fb.centroid), inertia=_frozen(A @ fb.inertia @ A.T))
     shift = props.mass * (c @ c * np.eye(3) - np.outer(c, c))
     return dataclasses.replace(props, centroid=_frozen(c), inertia=_frozen(inertia), inertia_origin=_frozen(inertia + shift),
-                               principal_axes=_frozen(props.principal_axes @ R.T), error=err)
+                               principal_axes=_frozen(props.principal_axes @ R.T), error=err, file_precision=band)
 
 
 def combined(parts: list[MassProperties]) -> MassProperties:
@@ -472,10 +527,20 @@ def combined(parts: list[MassProperties]) -> MassProperties:
                                                    np.linalg.norm(sums["inertia"])))
     err = MassErrors(**sums)
     shift = mass * (c @ c * np.eye(3) - np.outer(c, c))
+    bands = [p.file_precision for p in parts]
+    band_shift = sum(2 * b.mass * float(np.linalg.norm(p.centroid - c)) ** 2
+                     + 4 * p.mass * float(np.linalg.norm(p.centroid - c)) * float(np.linalg.norm(b.centroid))
+                     for p, b in zip(parts, bands))
+    band_inertia = np.sum([b.inertia for b in bands], axis=0) + band_shift
+    band = FileBand(math.fsum(b.volume for b in bands), math.fsum(b.area for b in bands), math.fsum(b.mass for b in bands),
+                    _frozen(sum(p.mass * b.centroid + b.mass * np.abs(p.centroid - c) for p, b in zip(parts, bands)) / mass),
+                    _frozen(band_inertia), _frozen(np.maximum(np.sum([b.principal_moments for b in bands], axis=0)
+                                                              + band_shift, np.linalg.norm(band_inertia))))
     return MassProperties(
         volume=vol, area=math.fsum(p.area for p in parts), mass=mass, centroid=_frozen(c), inertia=_frozen(inertia),
         inertia_origin=_frozen(inertia + shift), principal_moments=_frozen(vals), principal_axes=_frozen(axes),
         radii_of_gyration=_frozen(np.sqrt(np.maximum(vals, 0) / mass)), density=parts[0].density, error=err,
         n_points=sum(p.n_points for p in parts), notes=tuple(n for p in parts for n in p.notes),
         reoriented=any(p.reoriented for p in parts), closing_area=math.fsum(p.closing_area for p in parts),
+        file_precision=band,
     )

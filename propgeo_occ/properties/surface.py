@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import GeometryError
 from ..quadrature.solid import integrate_faces
 from ..brep import Solid, TrimmedFace
+from ..brep.model import trimmed_box
 from ..nurbs.scale import NORMAL_MIN
 from .mass import _dim, unit_scaled
 
@@ -74,6 +75,26 @@ def surface_properties(faces: tuple[TrimmedFace, ...] | Solid, *, gauss_points: 
     area = float(sums.value[0])
     if not area > 0:
         raise GeometryError("the faces have no area")
+    err = sums.error + _conversion(solid, sums.per_face[:, 0], origin)
     c = origin + sums.value[1:4] / area
-    c_err = sums.error[1:4] / area + np.abs(sums.value[1:4]) * sums.error[0] / area**2
-    return SurfaceProperties(area, c, float(sums.error[0]), c_err)
+    c_err = err[1:4] / area + np.abs(sums.value[1:4]) * err[0] / area**2
+    return SurfaceProperties(area, c, float(err[0]), c_err)
+
+
+def _conversion(solid: Solid, per_face_area: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(4,) what approximated faces can be worth in the area and its first moments: a face of
+    area A within δ of its true surface, its area element within a (relative), is a·A off in
+    area and a·A·|x| + δ·A(1 + a) in each first moment (x over its box)."""
+    out = np.zeros(4)
+    for f, a in zip(solid.faces, np.abs(per_face_area)):  # over faces, not points
+        if f.approximated > 0 or f.approximated_area > 0:
+            box = trimmed_box(f)
+            far = np.maximum(np.abs(box[0] - origin), np.abs(box[1] - origin)) + f.approximated
+            out[0] += f.approximated_area * a
+            out[1:] += f.approximated_area * a * far + f.approximated * a * (1 + f.approximated_area)
+    return out
+
+
+def empty_surface() -> SurfaceProperties:
+    """What no faces have: zeros (OCCT's value for an empty shape)."""
+    return SurfaceProperties(0.0, np.zeros(3), 0.0, np.zeros(3))

@@ -75,6 +75,9 @@ class ClosureSurface:
     bad_edges : edges used by more than two faces, or by two with the same orientation
     open_holes : vertex cycles that could not be closed (at free or bad edges)
     n_ribbons, n_patches : counts
+    defects : the ribbons wider than the file allows (twice the larger tolerance of their edge
+        and its vertices): gaps the file's precision cannot explain, bridged but not a tolerance
+        gap, each as (face A, face B, widest, allowed, ribbon area), faces by their index
     """
 
     x: np.ndarray
@@ -91,6 +94,11 @@ class ClosureSurface:
     open_holes: int
     n_ribbons: int
     n_patches: int
+    defects: tuple[tuple[int, int, float, float, float], ...] = ()
+
+    @property
+    def defect_area(self) -> float:
+        return sum(d[4] for d in self.defects)
 
     @property
     def empty(self) -> bool:
@@ -127,6 +135,7 @@ class _CoEdges:
     curves: "_Curves"
     deviation: np.ndarray  # (k,) p-curve image to 3D curve (inf: unknown)
     length: np.ndarray  # (k,) edge length (inf: unknown)
+    tolerance: np.ndarray  # (k,) what the file allows the image to stray by (inf: unknown)
     knots: list | None = None  # per face of the solid, its interior knot lines (u, v) in trimming space
     box: np.ndarray | None = None  # (faces, 2, 2) per face, the (u, v) ranges its coedges span
 
@@ -210,7 +219,8 @@ def _coedges(solid) -> _CoEdges | None:
         np.array([map_params(c.pmap) for c in ce], dtype=float).reshape(-1, 3), np.array([c.same_parameter for c in ce]),
         forward, np.array([c.loop for c in ce]), np.array([c.position for c in ce]), np.array([c.degenerated for c in ce]),
         np.where(forward, 1.0, -1.0) * sign, _curve_set([c.curve for c in ce]),
-        np.array([c.deviation for c in ce], dtype=float), np.array([c.length for c in ce], dtype=float), knots, box)
+        np.array([c.deviation for c in ce], dtype=float), np.array([c.length for c in ce], dtype=float),
+        np.array([c.tolerance for c in ce], dtype=float), knots, box)
 
 
 def _coedge_points(plan: PatchIndex, co: _CoEdges, k: np.ndarray, lam: np.ndarray):
@@ -508,6 +518,7 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
     xs, ns, ws, rs = [], [], [], []
     shape_pts, shape_w = [np.zeros((0, 3))], [np.zeros(0)]
     widest, n_ribbons = 0.0, int(a.size)
+    defects: tuple = ()
     if tol is None:  # no solid scale given: the box's, with the solid's rtol
         dims = np.array([2, 3, 4, 4, 4, 5, 5, 5, 5, 5, 5, 2, 2, 2])
         tol = 1e-15 * solid.size**dims
@@ -560,7 +571,7 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
                 bad &= (depth < 3) | (excess < 0.5 * prev)
             good = ~bad
             keep_lo, keep_hi = good[iv_lo], good[iv_hi]
-            done.append((lo, hi, keep_lo, keep_hi, good))
+            done.append((lo, hi, keep_lo, keep_hi, good, rib))
             if not bad.any():
                 break
             # between breaks the integrand is analytic and the two rules' difference falls as
@@ -575,7 +586,8 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
             l0 = a0 + (a1 - a0) * (k / n)
             l1 = np.where(k + 1 == n, a1, a0 + (a1 - a0) * ((k + 1) / n))
             rib, depth, prev = rib[bad][owner], depth[bad][owner] + j[owner], e[owner]
-        for lo, hi, keep_lo, keep_hi, good in done:
+        widths, areas = np.zeros(n_ribbons), np.zeros(n_ribbons)
+        for lo, hi, keep_lo, keep_hi, good, owner in done:
             for rule, (pts, keep) in enumerate(((lo, keep_lo), (hi, keep_hi))):
                 xs.append(pts[0][:, keep])
                 ns.append(pts[1][:, keep])
@@ -586,6 +598,9 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
             widest = max(widest, float(delta.max(initial=0.0)))
             shape_pts.append(mid[keep])
             shape_w.append(shp[keep])
+            np.maximum.at(widths, np.repeat(owner, RIBBON_RULE[1])[keep], delta[keep])
+            np.add.at(areas, hi[3][keep_hi], np.linalg.norm(hi[1][:, keep_hi], axis=0) * hi[2][keep_hi])
+        defects = _defects(index, co, a, b, widths, areas, solid.size)
     points, offsets, open_holes = _holes(index, co, all_a, all_b)
     n_patches = offsets.size - 1
     if n_patches:
@@ -603,4 +618,31 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
     area = float((np.linalg.norm(n[:, r >= 1], axis=0) * w[r >= 1]).sum()) if w.size else 0.0
     closed = open_edges == 0 and bad_edges == 0 and open_holes == 0
     return ClosureSurface(x, n, w, r, np.concatenate(shape_pts).T, np.concatenate(shape_w), area, widest, closed,
-                          open_edges, bad_edges, open_holes, n_ribbons, int(n_patches))
+                          open_edges, bad_edges, open_holes, n_ribbons, int(n_patches), defects)
+
+
+DEFECT_NODES = 17  # points along a ribbon at which its two images' true distance is measured
+
+
+def _defects(plan, co: _CoEdges, a: np.ndarray, b: np.ndarray, widths: np.ndarray, areas: np.ndarray, size: float):
+    """The ribbons whose two faces' images are farther apart than twice what the file allows
+    either to stray by (a valid B-rep keeps each image within its edge's and vertices' tolerance,
+    so two within twice that): (face A, face B, gap, allowed, area) of each, widest first. The
+    gap is the distance from A's image to B's (closest points, at DEFECT_NODES points): a
+    ribbon's width at equal edge parameter is larger where the p-curves are not parametrised
+    alike, which slides along the edge without opening it."""
+    allowed = 2 * np.maximum(co.tolerance[a], co.tolerance[b])
+    slack = allowed * (1 + 1e-9) + 64 * EPS * size
+    cand = np.flatnonzero(widths > slack)
+    if not cand.size:
+        return ()
+    lam = np.tile(np.linspace(0.0, 1.0, DEFECT_NODES), cand.size)
+    ka, kb = np.repeat(a[cand], DEFECT_NODES), np.repeat(b[cand], DEFECT_NODES)
+    alpha = _coedge_points(plan, co, ka, lam)[0]
+    beta = _coedge_points(plan, co, kb, _project(plan, co, kb, lam, alpha))[0]
+    gap = np.linalg.norm(beta - alpha, axis=1).reshape(cand.size, DEFECT_NODES).max(axis=1)
+    bad = cand[gap > slack[cand]]
+    gap = gap[gap > slack[cand]]
+    order = np.argsort(-gap)
+    return tuple((int(co.face[a[k]]), int(co.face[b[k]]), float(g), float(allowed[k]), float(areas[k]))
+                 for k, g in zip(bad[order], gap[order]))

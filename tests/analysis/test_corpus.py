@@ -86,7 +86,7 @@ def test_corpus_file(name):
         if _valid_solid(s):
             rim = s["rim"]
             assert rim["volume"] > 0
-            quadrature = rim["error"]["volume"] - rim["error"]["tolerance_volume"]
+            quadrature = rim["error"]["volume"]  # the file's own part is its band, apart
             assert quadrature <= 1e-10 * rim["volume"], \
                 f"{s['name']}: RIM's quadrature estimate {quadrature / rim['volume']:.1e}"
             diff = s["comparison"]["occt_adaptive"]
@@ -100,8 +100,9 @@ def test_corpus_file(name):
                 # miss each other at vertices: OCCT integrates the open loop, we close it), which
                 # our estimate then carries
                 for q in ("volume", "area"):
-                    assert diff[q] <= max(TOL, rim["error"][q] / rim[q]), \
-                        f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}, RIM's estimate {rim['error'][q] / rim[q]:.1e}"
+                    room = rim["error"][q] + rim["file_precision"][q]
+                    assert diff[q] <= max(TOL, room / rim[q]), \
+                        f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}, RIM's estimate and band {room / rim[q]:.1e}"
                 if diff["centroid"] > TOL:
                     # BRepGProp's adaptive rule controls the mass only; where its centroid moves
                     # between eps 1e-9 and 1e-12 by more than the tolerance, it has not converged

@@ -31,7 +31,7 @@ def test_props_applies_the_api_closure(tmp_path):
 def test_exact_files_keep_a_round_off_estimate():
     (solid,) = pg.load_step(REF / "box_twin.step").solids()
     p = pg.mass_properties(solid)
-    assert not p.notes and p.error.volume <= 1e-12 * p.volume and p.error.tolerance_volume <= 1e-12 * p.volume
+    assert not p.notes and p.error.volume <= 1e-12 * p.volume and p.file_precision.volume <= 1e-12 * p.volume
 
 
 def test_a_missing_face_gives_area_only_and_says_why(tmp_path):

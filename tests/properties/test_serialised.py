@@ -18,8 +18,8 @@ def test_mass_properties_to_dict_has_every_field_as_plain_data():
     json.dumps(d, allow_nan=False)  # plain data: lists and floats, no numpy
     for f in fields(MassProperties):
         v = getattr(p, f.name)
-        if f.name == "error":
-            assert d["error"] == v.to_dict()
+        if f.name in ("error", "file_precision"):
+            assert d[f.name] == v.to_dict()
         elif isinstance(v, np.ndarray):
             assert d[f.name] == v.tolist()
         elif f.name == "notes":

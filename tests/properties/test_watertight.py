@@ -167,12 +167,14 @@ def test_uv_bounds_far_beyond_the_loops_are_not_used():
 
 def test_the_estimate_names_its_parts():
     (solid,) = pg.solids_of(leaky_box(1e-3, "scaled", eps=1e-3 / A))
-    e = pg.mass_properties(solid).error
-    parts = e.quadrature_volume + e.rounding_volume + e.closure_volume + e.tolerance_volume
+    p = pg.mass_properties(solid)
+    e = p.error
+    parts = e.quadrature_volume + e.rounding_volume + e.closure_volume + e.conversion_volume
     assert parts == pytest.approx(e.volume, rel=1e-9)
-    assert e.closure_volume >= 0 and e.quadrature_volume >= 0 and e.rounding_volume > 0
-    # the file's part of the area: its p-curves stray from the 3D edges (first order)
-    assert e.tolerance_area > 0
+    assert e.closure_volume >= 0 and e.quadrature_volume >= 0 and e.rounding_volume > 0 and e.conversion_volume == 0
+    # the file's part is not in the error but in its band: its p-curves stray from the 3D edges
+    # (first order in the area) and its faces are integrable open about any point of the box
+    assert p.file_precision.area > 1e3 * e.area and p.file_precision.volume > 1e3 * e.volume
 
 
 def test_the_other_admissible_ruling_agrees_within_the_closure_estimate():
