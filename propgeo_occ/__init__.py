@@ -10,8 +10,8 @@ from __future__ import annotations
 from os import PathLike
 from typing import TYPE_CHECKING
 
-from .errors import (GeometryError, InwardOrientedError, NotClosedError, NurbsError, PropgeoError, SectionError,
-                     StepReadError, StepWriteError)
+from .errors import (GeometryError, InwardOrientedError, NoAreaError, NotClosedError, NoVolumeError, NurbsError,
+                     PropgeoError, SectionError, StepReadError, StepWriteError)
 from .settings import TOL, BatchSettings, CompareSettings, Tolerances
 from .version import __version__
 
@@ -20,10 +20,11 @@ from .version import __version__
 _LAZY = {
     "load_figure": ".api.figures",
     **dict.fromkeys(("boundary_quadrature", "boundary_quadrature_chunks", "flux", "integrate", "integrate_surface",
-                     "mass_properties", "section_properties", "solids_of"), ".api.cad"),
+                     "linear_properties", "mass_properties", "section_properties", "solids_of", "surface_properties"),
+                    ".api.cad"),
     "Solid": ".brep", "TrimmedFace": ".brep",
-    **dict.fromkeys(("IntegralResult", "MassErrors", "MassProperties", "SurfaceProperties", "surface_properties"),
-                    ".properties"),
+    **dict.fromkeys(("IntegralResult", "MassErrors", "MassProperties", "SurfaceProperties"), ".properties"),
+    "LinearProperties": ".properties.linear",
     "Section": ".sections", "PlaneFigure": ".sections.figure", "SectionProperties": ".sections.properties",
     "extrude": ".solids", "revolve": ".solids",
 }
@@ -46,11 +47,12 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and readers
     from .api.cad import (boundary_quadrature, boundary_quadrature_chunks, flux, integrate, integrate_surface,
-                          mass_properties, section_properties, solids_of)
+                          linear_properties, mass_properties, section_properties, solids_of, surface_properties)
     from .api.figures import load_figure
     from .brep import Solid, TrimmedFace
     from .occ.load import StepModel
-    from .properties import IntegralResult, MassErrors, MassProperties, SurfaceProperties, surface_properties
+    from .properties import IntegralResult, MassErrors, MassProperties, SurfaceProperties
+    from .properties.linear import LinearProperties
     from .sections import Section
     from .sections.figure import PlaneFigure
     from .sections.properties import SectionProperties
@@ -89,9 +91,9 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     return _compare(a, b, settings)
 
 __all__ = [
-    "TOL", "BatchSettings", "CompareSettings", "compare", "GeometryError", "IntegralResult", "InwardOrientedError", "MassErrors", "MassProperties",
-    "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
+    "TOL", "BatchSettings", "CompareSettings", "compare", "GeometryError", "IntegralResult", "InwardOrientedError",
+    "LinearProperties", "MassErrors", "MassProperties", "NoAreaError", "NoVolumeError", "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
     "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
-    "boundary_quadrature", "boundary_quadrature_chunks", "extrude", "flux", "integrate", "integrate_surface", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
+    "boundary_quadrature", "boundary_quadrature_chunks", "extrude", "flux", "integrate", "integrate_surface", "linear_properties", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
     "solids_of", "surface_properties",
 ]

@@ -47,3 +47,13 @@ class InwardOrientedError(GeometryError):
     def __init__(self, message: str, *, volume: float):
         super().__init__(message)
         self.volume = volume
+
+
+class NoVolumeError(GeometryError):
+    """A shape that bounds no volume (a face, an open shell, edges) asked for its volume; the
+    message names what it is and what gives its properties instead."""
+
+
+class NoAreaError(GeometryError):
+    """A shape without faces (edges, wires, vertices) asked for its area; the message names what
+    gives its length and centroid instead."""

@@ -5,7 +5,8 @@ only when such a shape comes in, so the core still imports with numpy and scipy 
 from __future__ import annotations
 
 from ..brep import Solid, TrimmedFace
-from ..properties import IntegralResult, MassProperties, combined
+from ..properties import IntegralResult, MassProperties, SurfaceProperties, combined
+from ..properties.linear import LinearProperties
 from ..properties.boundary import (BoundaryQuadrature, SurfaceIntegral, boundary_chunks, boundary_quadrature_of,
                                    surface_integral)
 from ..sections import Section
@@ -31,14 +32,79 @@ def solids_of(x) -> list[Solid]:
     return _solids_of(x)
 
 
+def _is_cad(x) -> bool:
+    return not isinstance(x, (Solid, TrimmedFace, list, tuple)) and not _is_model(x)
+
+
+def _is_model(x) -> bool:
+    return hasattr(x, "solids") and hasattr(x, "bodies")  # a StepModel (occ/load), not imported here
+
+
+def _empty(x) -> bool:
+    """A CAD object with nothing in it (an empty compound): OCCT gives it zeros, and so do we."""
+    if not _is_cad(x):
+        return False
+    from ..occ.shapes import is_empty
+
+    return is_empty(x)
+
+
 def mass_properties(x, density: float = 1.0, **options) -> MassProperties:
     """Exact mass properties of a solid or of the solids of a CAD object (see :func:`solids_of`;
     several solids are taken together). ``options``: those of
-    :func:`propgeo_occ.properties.mass_properties` (gauss_points, rtol, closure_tol, refine)."""
+    :func:`propgeo_occ.properties.mass_properties` (gauss_points, rtol, closure_tol, refine).
+    An empty compound has zeros (as OCCT gives); a shape that bounds no volume (a face, an open
+    shell, edges) is a :class:`~propgeo_occ.errors.NoVolumeError` that names what gives its
+    area or length instead."""
     from ..properties import mass_properties as _mass
+    from ..properties.mass import empty_mass_properties
 
+    if _empty(x):
+        return empty_mass_properties(density)
     parts = [_mass(s, density, **options) for s in solids_of(x)]
     return parts[0] if len(parts) == 1 else combined(parts)
+
+
+def surface_properties(x, *, gauss_points: int | None = None) -> SurfaceProperties:
+    """Area and area centroid of every face of ``x``: a TrimmedFace or faces, a Solid, a STEP
+    model (its bodies' faces), or a build123d / cadquery / OCP face, shell, solid or compound.
+    An empty compound has zeros (as OCCT gives); a shape without faces (edges, a wire) is a
+    :class:`~propgeo_occ.errors.NoAreaError` naming :func:`linear_properties`."""
+    from ..properties.surface import empty_surface, surface_properties as _surface
+
+    if isinstance(x, TrimmedFace):
+        faces: tuple[TrimmedFace, ...] = (x,)
+    elif isinstance(x, Solid):
+        faces = x.faces
+    elif isinstance(x, (list, tuple)) and all(isinstance(f, TrimmedFace) for f in x):
+        faces = tuple(x)
+    elif isinstance(x, (list, tuple)):
+        faces = tuple(f for item in x for f in ((item,) if isinstance(item, TrimmedFace) else
+                                               item.faces if isinstance(item, Solid) else _cad_faces(item)))
+    elif _is_model(x):
+        faces = tuple(f for b in x.bodies for f in b.faces)
+    else:
+        faces = _cad_faces(x)
+    if not faces:
+        return empty_surface()
+    return _surface(faces, gauss_points=gauss_points)
+
+
+def _cad_faces(x) -> tuple[TrimmedFace, ...]:
+    from ..occ.shapes import faces_of
+
+    return faces_of(x)
+
+
+def linear_properties(x, *, rtol: float = 1e-14) -> LinearProperties:
+    """Length and length centroid of the edges of a CAD object (an edge, a wire, a compound of
+    edges; the edges of a face or a solid, each once), with error estimates; zeros for an empty
+    compound. See :func:`propgeo_occ.properties.linear.linear_properties`."""
+    from ..occ.shapes import curves_of
+    from ..properties.linear import empty_linear, linear_properties as _linear
+
+    curves = curves_of(x)
+    return _linear(curves, rtol=rtol) if curves else empty_linear()
 
 
 def integrate(x, f, **options) -> IntegralResult:

@@ -9,8 +9,8 @@ from os import PathLike
 
 import numpy as np
 
-from ..brep import Solid
-from ..errors import PropgeoError
+from ..brep import Solid, TrimmedFace
+from ..errors import NoAreaError, NoVolumeError, PropgeoError
 from ..sections.figure import PlaneFigure
 from .step_read import Body, _bodies_of
 
@@ -62,9 +62,41 @@ def bodies_of(x) -> list[Body]:
     return out
 
 
+def _counts(shape) -> dict[str, int]:
+    """How many solids, faces and edges a shape holds (each counted once)."""
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    out = {}
+    for name, kind in (("solids", TopAbs_SOLID), ("faces", TopAbs_FACE), ("edges", TopAbs_EDGE)):
+        m = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, kind, m)
+        out[name] = m.Extent()
+    return out
+
+
+def _what(x, counts: dict[str, int]) -> str:
+    """A shape in words, for a refusal: 'the Face (1 face)', 'the Compound (12 edges)'."""
+    held = ", ".join(f"{n} {k[:-1] if n == 1 else k}" for k, n in counts.items() if n)
+    return f"the {type(x).__name__}" + (f" ({held})" if held else " (empty)")
+
+
+def is_empty(x) -> bool:
+    """Whether a CAD object holds no solid, face or edge (an empty compound)."""
+    try:
+        shape, _ = occ_shape_of(x)
+    except PropgeoError as exc:
+        if "is empty" in str(exc):
+            return True
+        raise
+    return not any(_counts(shape).values())
+
+
 def solids_of(x) -> list[Solid]:
     """Our solids of a CAD object (its solids and closed shells); a body whose faces could not
-    all be converted is an error naming them."""
+    all be converted is an error naming them. A shape that bounds no volume (a face, an open
+    shell, edges) is a :class:`NoVolumeError` naming what would give its properties."""
     out = []
     for b in bodies_of(x):
         if not b.has_volume:
@@ -73,7 +105,56 @@ def solids_of(x) -> list[Solid]:
             raise PropgeoError(f"{b.name}: " + "; ".join(b.diagnostics))
         out.append(Solid(b.faces, b.name))
     if not out:
-        raise PropgeoError(f"the {type(x).__name__} has no solid (a face or an open shell has no volume)")
+        counts = _counts(occ_shape_of(x)[0])
+        instead = ("pg.surface_properties gives its area and centroid" if counts["faces"]
+                   else "pg.linear_properties gives its length and centroid" if counts["edges"] else "it is empty")
+        raise NoVolumeError(f"{_what(x, counts)} bounds no volume (only a solid or a closed shell does): {instead}")
+    return out
+
+
+def faces_of(x) -> tuple[TrimmedFace, ...]:
+    """Every face of a CAD object (of its solids, shells and free faces), converted; a face that
+    could not be converted is an error naming it, and a shape without faces a
+    :class:`NoAreaError` (``()`` for an empty one)."""
+    faces: list[TrimmedFace] = []
+    for b in bodies_of(x):
+        if b.diagnostics:
+            raise PropgeoError(f"{b.name}: " + "; ".join(b.diagnostics))
+        faces += b.faces
+    if not faces:
+        counts = _counts(occ_shape_of(x)[0])
+        if any(counts.values()):
+            raise NoAreaError(f"{_what(x, counts)} has no faces, so no area: pg.linear_properties gives the length and "
+                              "centroid of its edges")
+    return tuple(faces)
+
+
+def curves_of(x) -> list:
+    """The 3D curves of every edge of a CAD object (each edge once, degenerated ones left out),
+    as our NURBS curves in mm, located."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp
+    from OCP.TopoDS import TopoDS
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    from .face_convert import curve_as_nurbs
+    from .bounds import shape_diagonal
+
+    shape, _ = occ_shape_of(x)
+    edges = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_EDGE, edges)
+    size = shape_diagonal(shape) if edges.Extent() else 1.0
+    out = []
+    for i in range(1, edges.Extent() + 1):  # over edges, not points
+        edge = TopoDS.Edge_s(edges.FindKey(i))
+        if BRep_Tool.Degenerated_s(edge):
+            continue
+        curve = BRep_Tool.Curve_s(edge, 0.0, 0.0)
+        first, last = BRep_Tool.Range_s(edge)
+        if curve is None or not last > first:
+            continue
+        out.append(curve_as_nurbs(curve, first, last, size)[0])
     return out
 
 

@@ -246,8 +246,8 @@ def test_a_report_file_that_is_a_folder_is_refused_before_any_work(tmp_path):
 def test_the_api_raises_typed_errors(tmp_path):
     from build123d import Compound
 
-    with pytest.raises(PropgeoError, match="empty"):
-        pg.mass_properties(Compound())
+    empty = pg.mass_properties(Compound())  # nothing has zeros, as OCCT gives it (not a refusal)
+    assert empty.volume == 0.0 and "empty" in empty.notes[0]
     with pytest.raises(pg.StepReadError, match="path of a STEP file"):
         pg.load_step(None)
     with pytest.raises(PropgeoError, match="load_step"):
