@@ -86,6 +86,18 @@ def _differs(r: dict) -> bool:
     return r["ours"] is not None and differs(r["ours"], r["occt"], r.get("estimate"), r.get("band", 0.0), r.get("size", 0.0))
 
 
+def _plate_check(c: dict) -> dict:
+    """One test_interpPlate solid against the converged tessellation (the referee's first
+    opinion): within our estimate of it (both spreads counted), or marked uncertain with an
+    estimate that covers it."""
+    tess = ((c.get("referee") or {}).get("tessellation")) or {}
+    out = {"occt": c["occt"], "ours": c["ours"], "estimate": c.get("estimate"), "side": (c.get("referee") or {}).get("side")}
+    if tess and c["ours"] is not None:
+        out.update(tessellation=tess["value"], spread=tess["spread"],
+                   within=abs(c["ours"] - tess["value"]) <= c["estimate"] + tess["spread"])
+    return out
+
+
 def _pct(values: list[float], q: float) -> float:
     v = sorted(values)
     return v[min(len(v) - 1, int(round(q * (len(v) - 1))))] if v else float("nan")
@@ -125,6 +137,7 @@ def bench_cadquery(repo: str | os.PathLike | None, timeout: float = 3600) -> lis
         "beyond_not_ours": [{k: c.get(k) for k in ("test", "method", "type", "occt", "ours", "estimate", "referee")}
                             for c in beyond if (c.get("referee") or {}).get("side") != "ours"],
         "interp_plate": [{k: c.get(k) for k in ("method", "type", "occt", "ours", "estimate", "referee")} for c in plates],
+        "interp_plate_solids": [_plate_check(c) for c in plates if c["method"] == "Volume" and c["type"] == "Solid"],
         "median_ratio": statistics.median(ratios) if ratios else float("nan"),
         "p99_s": _pct(ours_t, 0.99), "worst_s": max(ours_t) if ours_t else float("nan"),
         "worst_call": max(calls, key=lambda c: c["ours_s"])["test"] if calls else "",
@@ -147,6 +160,11 @@ def cadquery_lines(rows: list[dict]) -> list[str]:
             f"(target ≤ 2, the documented conventions), {r['refusals']} refused calls of {r['calls']}",
             f"  calls beyond our estimate: {r['beyond_estimate']}; the referee sides with "
             + ", ".join(f"{k} {v}" for k, v in sorted(r["referee"].items())) + " (target: 0 not ours)",
+            "  test_interpPlate solids: " + "; ".join(
+                f"{p['ours']:.6g} ± {p['estimate']:.2g} (OCCT {p['occt']:.6g}, tessellation "
+                + (f"{p['tessellation']:.6g} ± {p['spread']:.2g}: {'within' if p['within'] else 'NOT within'})"
+                   if "tessellation" in p else "not needed: within our estimate of OCCT)")
+                for p in r["interp_plate_solids"]),
             f"  time per call: median {r['median_ratio']:.1f}x OCCT's (target ≤ 5), 99th percentile {r['p99_s']:.3g} s, "
             f"worst {r['worst_s']:.3g} s ({r['worst_call']}); {r['slow_calls']} calls over 1 s where OCCT's took "
             f"under 10 ms (target 0); the suite's calls {r['ours_total_s']:.1f} s against OCCT's "

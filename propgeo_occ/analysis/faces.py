@@ -52,6 +52,11 @@ class FaceCheck:
     occt_moments: tuple[float, ...] = ()
     moment_difference: float = 0.0  # largest |RIM − OCCT| of those, relative to the solid's V, V·L, V·L²
     point: tuple[float, ...] = ()
+    # where RIM and OCCT differ beyond RIM's estimate: the referee's area and spread, and whom it
+    # sides with ("ours", "theirs", "neither", "undecided"; "" where it was not needed)
+    referee: float = math.nan
+    referee_spread: float = math.nan
+    referee_side: str = ""
 
     @property
     def difference(self) -> float:
@@ -77,7 +82,8 @@ class FaceCheck:
         return FaceCheck(self.index, self.name, self.rim * a, self.rim_error * a, self.occt_tight * a,
                          self.occt_default * a, self.gap * f, self.tolerance * f, self.seams, self.degenerated,
                          self.approximated * f, self.cause, sm(self.rim_moments), sm(self.occt_moments),
-                         self.moment_difference, tuple(x * f for x in self.point))
+                         self.moment_difference, tuple(x * f for x in self.point), self.referee * a,
+                         self.referee_spread * a, self.referee_side)
 
 
 def loop_gap(face: TrimmedFace) -> float:
@@ -156,13 +162,14 @@ def _moment_cause(area_ok: bool, rim: np.ndarray, occ, scales: np.ndarray) -> tu
 
 def face_checks(body, shape=None) -> tuple[FaceCheck, ...]:
     """The cross-check of every face of ``body`` (a read STEP body, lengths in mm)."""
-    from ..occ.checks import face_edge_facts, occ_face_areas
+    from ..occ.checks import face_edge_facts, occ_face_areas, occ_face_list
 
     shape = body.shape if shape is None else shape
     tight = occ_face_areas(shape, TOL.occt_eps_tight)
     default = occ_face_areas(shape, None)
     facts = face_edge_facts(shape)
     moments = _face_moments(body) if shape is body.shape else None
+    occ_faces = occ_face_list(shape)
     out = []
     for k, f in enumerate(body.faces):
         try:
@@ -182,6 +189,23 @@ def face_checks(body, shape=None) -> tuple[FaceCheck, ...]:
             extra = dict(rim_moments=tuple(float(x) for x in rim[k]),
                          occt_moments=tuple(float(x) for x in occ[k]) if k < len(occ) and occ[k] is not None else (),
                          moment_difference=mdiff, point=tuple(float(x) for x in o))
+        if diff > err and area > 0:  # beyond our estimate: the referee says who is off
+            extra.update(_face_referee(occ_faces[k], area, err, tight[k]))
+            cause = "; ".join(c for c in (cause, f"the referee sides with {_SIDES[extra['referee_side']]}") if c)
         out.append(FaceCheck(k + 1, f.name, area, err, tight[k], default[k], gap, f.tolerance, seams, degenerated,
                              f.approximated, cause, **extra))
     return tuple(out)
+
+
+_SIDES = {"ours": "RIM", "theirs": "OCCT", "neither": "neither engine", "undecided": "no one (it cannot tell)"}
+
+
+def _face_referee(face, area: float, err: float, occt: float) -> dict:
+    """The referee on one face's area (:func:`propgeo_occ.occ.referee.rule`): its value, spread
+    and side, as FaceCheck fields."""
+    from ..occ.referee import rule
+
+    ruling = rule(face, "Area", area, err, occt)
+    ref = ruling.decisive
+    return dict(referee=float(ref.value) if ref is not None else math.nan,
+                referee_spread=float(ref.spread) if ref is not None else math.nan, referee_side=ruling.side)

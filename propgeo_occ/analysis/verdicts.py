@@ -57,14 +57,27 @@ def _verdict(rep: BodyReport, body, f: float):
     tol = {q: max(TOL.agree, 2 * err[q] / abs(getattr(rim, q))) for q in err}
     # OCCT integrates the faces open (between faces and within their loops): what that can do
     tol["volume"] = max(tol["volume"], 2 * rep.occt_open_allowance / abs(rim.volume))
+    closed = relative(rim.volume, rep.occt_adaptive.volume) if rep.occt_adaptive is not None else 0.0
+    band_v = rim.file_precision.volume / abs(rim.volume)
     if not cmp or all(cmp[q] <= tol[q] for q in tol):
-        return Verdict.PASS, "", None, None
+        if closed <= tol["volume"]:
+            return Verdict.PASS, "", None, None
+        if closed <= tol["volume"] + band_v:
+            # OCCT agrees with the faces integrated open about its vertex barycentre, not with the
+            # closed solid: the difference is the file's gaps, which the band holds
+            return Verdict.WITHIN_PRECISION, (
+                f"OCCT integrates the faces open (it agrees with them open about its vertex barycentre to "
+                f"{cmp['volume']:.1e}); the closed solid is {closed:.1e} from it in volume, inside the file's "
+                f"precision band ({band_v:.1e})"), None, None
+        cmp = {**(cmp or {}), "volume": closed}  # the closed solid is what is certified: judged below
     from ..occ.gprop import occ_mass_properties
 
     tight = occ_mass_properties(body.shape, eps=TOL.occt_eps_tight)
     vol, area = abs(tight.volume) * f**3, tight.area * f**2
     ours = rim.volume if rep.occt_open_volume is None else rep.occt_open_volume  # OCCT integrates the open faces
     again = {"volume": relative(ours, vol), "area": relative(rim.area, area)}
+    if closed > tol["volume"] + band_v:  # the closed solid's own distance, beyond what the file leaves open
+        again["volume"] = max(again["volume"], relative(rim.volume, vol))
     if all(again[q] <= tol[q] for q in tol):
         return Verdict.PASS, (f"OCCT adaptive at eps {TOL.occt_eps:g} was {max(cmp['volume'], cmp['area']):.1e} off; "
                               f"at {TOL.occt_eps_tight:g} it agrees ({max(again.values()):.1e}, within RIM's estimate)"), \

@@ -56,6 +56,19 @@ def occ_face_areas(shape, eps: float | None) -> list[float]:
     return out
 
 
+def occ_face_list(shape) -> list:
+    """The faces of ``shape`` in the order faces are converted (TopExp's)."""
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+
+    out = []
+    exp = TopExp_Explorer(shape, TopAbs_FACE)
+    while exp.More():
+        out.append(exp.Current())
+        exp.Next()
+    return out
+
+
 def face_edge_facts(shape) -> list[tuple[int, int]]:
     """(seam edges, degenerated edges) of each face of ``shape``, in conversion order."""
     from OCP.BRep import BRep_Tool

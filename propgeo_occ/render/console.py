@@ -185,5 +185,7 @@ def face_check_lines(b, u: str) -> list[str]:
         out.append(f"        face {c.index}: area {c.rim:.12g} {u}², OCCT {c.occt_tight:.12g} (default {c.occt_default:.12g});"
                    f" differ {c.difference:.2g}, RIM estimate {c.rim_error:.2g}"
                    f" ({'covers it' if c.covered else 'does not cover it'})"
+                   + (f", referee {c.referee:.12g} ± {c.referee_spread:.2g}" if c.referee_side and c.referee == c.referee
+                      else "")
                    + (f", moments {c.moment_difference:.1e}" if c.rim_moments else "") + f": {c.cause}")
     return out

@@ -62,9 +62,13 @@ def _values(p: MassProperties) -> dict[str, np.ndarray]:
 
 
 def _errors(p: MassProperties) -> dict[str, np.ndarray]:
-    e = p.error
-    return {"volume": np.array([e.volume]), "area": np.array([e.area]), "centroid": np.asarray(e.centroid),
-            "inertia": np.asarray(e.inertia).reshape(-1)}
+    """What the value leaves open, per component: our error estimate plus the file's precision
+    band (:class:`~propgeo_occ.properties.mass.FileBand`; round-off for exact CAD-as-code
+    shapes, what the tolerances allow for a read file), the same band the verdicts use."""
+    e, b = p.error, p.file_precision
+    return {"volume": np.array([e.volume + b.volume]), "area": np.array([e.area + b.area]),
+            "centroid": np.asarray(e.centroid) + np.asarray(b.centroid),
+            "inertia": (np.asarray(e.inertia) + np.asarray(b.inertia)).reshape(-1)}
 
 
 def occt_default_errors(x, ref: MassProperties) -> dict[str, float] | None:

@@ -302,13 +302,17 @@ def _model(x, units: str | None):
 
 def _differences(pa: MassProperties, pb: MassProperties, size: float, tol: float) -> tuple[Difference, ...]:
     """B's differences from A (the reference) as :mod:`propgeo_occ.properties.compare` defines
-    them, each with what the two results' own estimates allow, in the same measure."""
-    ea, eb = pa.error, pb.error
+    them, each with what the two results leave open (their estimates and the files' precision
+    bands, the band the verdicts use), in the same measure."""
+    ea, eb, fa, fb = pa.error, pb.error, pa.file_precision, pb.file_precision
     rel = relative_differences(pb, pa, size)
     i_scale = float(np.abs(pa.inertia).max()) or 1.0
-    allowed = {"volume": (ea.volume + eb.volume) / abs(pa.volume), "area": (ea.area + eb.area) / pa.area,
-               "centroid": float(np.abs(ea.centroid).max() + np.abs(eb.centroid).max()) / size,
-               "inertia": float(np.abs(ea.inertia).max() + np.abs(eb.inertia).max()) / i_scale}
+    allowed = {"volume": (ea.volume + eb.volume + fa.volume + fb.volume) / abs(pa.volume),
+               "area": (ea.area + eb.area + fa.area + fb.area) / pa.area,
+               "centroid": float(np.abs(ea.centroid).max() + np.abs(eb.centroid).max() + np.abs(fa.centroid).max()
+                                 + np.abs(fb.centroid).max()) / size,
+               "inertia": float(np.abs(ea.inertia).max() + np.abs(eb.inertia).max() + np.abs(fa.inertia).max()
+                                + np.abs(fb.inertia).max()) / i_scale}
     return tuple(Difference(q, rel[q], allowed[q], tol) for q in QUANTITIES)
 
 

@@ -45,3 +45,74 @@ def test_one_engine_gives_no_verdict(capsys):
     assert main(["props", str(BEAM), "--engine", "rim", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert "verdict" not in data and "verdict" not in data["solids"][0]
+
+
+# --- the file's precision and the referee ----------------------------------------------------------
+
+
+def _file(tmp_path, shape, name: str) -> Path:
+    from propgeo_occ.occ.step_io import write_step
+
+    return write_step(shape, tmp_path / f"{name}.step")
+
+
+def test_a_difference_inside_the_files_precision_is_a_pass_that_says_so(tmp_path):
+    """A box whose top face lies 0.05 above its side faces' edges (tolerance 0.1): OCCT integrates
+    the faces open, 3e-3 from the closed solid, inside the band; the verdict names it."""
+    from occ_builders import leaky_box
+
+    report = analyse_step(_file(tmp_path, leaky_box(0.05, "top"), "lifted"))
+    (body,) = report.bodies
+    assert body.verdict is Verdict.WITHIN_PRECISION and not body.verdict.is_failure
+    assert "inside the file's precision band" in body.reason and "OCCT integrates the faces open" in body.reason
+    assert report.verdict is Verdict.WITHIN_PRECISION
+
+
+def _judged_with(body_report, body, **rim_changes):
+    import dataclasses
+
+    from propgeo_occ.analysis.verdicts import judge_body
+
+    rim = dataclasses.replace(body_report.rim, **rim_changes)
+    return judge_body(dataclasses.replace(body_report, rim=rim, verdict=None, reason=""), body, 1.0)
+
+
+def test_a_disagreement_the_referee_does_not_confirm_is_uncertain_never_differs(tmp_path):
+    """Our volume made 1 % too large (as a wrong conversion would): OCCT, at both eps, and the
+    referee agree with each other, so ours is not certified: 'uncertain', our estimate widened
+    to cover the referee, the referee's opinion in the report."""
+    import propgeo_occ as pg
+    from propgeo_occ.analysis.files import analyse_body
+
+    model = pg.load_step(BEAM)
+    (body,) = model.bodies
+    good = analyse_body(body, eps=1e-9, engines=("rim", "occt"), f=1.0)
+    bad = _judged_with(good, body, volume=good.rim.volume * 1.01)
+    assert bad.verdict is Verdict.UNCERTAIN and bad.verdict.is_failure
+    assert "sides with OCCT" in bad.reason and "not certified" in bad.reason
+    assert bad.rim.error.volume >= 0.01 * good.rim.volume * 0.99
+    assert bad.referee["side"] == "theirs" and bad.to_dict()["referee"]["what"] == "Volume"
+
+
+def test_a_disagreement_the_referee_sides_with_us_on_is_differs(tmp_path, monkeypatch):
+    """OCCT's answers made 1 % too small at every eps (as its rule is on offset plates): the
+    referee (a tessellation) sides with RIM, so the verdict is 'differs', with OCCT off."""
+    import dataclasses
+
+    import propgeo_occ as pg
+    from propgeo_occ.analysis import files
+    from propgeo_occ.occ import gprop
+
+    real = gprop.occ_mass_properties
+
+    def off(shape, eps=None, **kw):
+        p = real(shape, eps=eps, **kw) if eps is not None else real(shape, **kw)
+        return dataclasses.replace(p, volume=0.99 * p.volume)
+
+    monkeypatch.setattr(gprop, "occ_mass_properties", off)
+    model = pg.load_step(BEAM)
+    (body,) = model.bodies
+    rep = files.analyse_body(body, eps=1e-9, engines=("rim", "occt"), f=1.0)
+    rep = dataclasses.replace(rep, occt_adaptive=dataclasses.replace(rep.occt_adaptive, volume=0.99 * rep.occt_adaptive.volume))
+    judged = _judged_with(rep, body)
+    assert judged.verdict is Verdict.DIFFERS and "sides with RIM: OCCT's volume is off" in judged.reason
