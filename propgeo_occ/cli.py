@@ -300,8 +300,10 @@ def build_parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("props", help="properties of the solids in STEP files (RIM, OCCT, the file's own values)")
     pr.add_argument("files", nargs="+", metavar="PART.step", help="STEP files (AP203, AP214, AP242)")
     pr.add_argument("--json", action="store_true", help="print JSON (one object for one file, else a list; null = not computed)")
-    pr.add_argument("--engine", choices=["rim", "occt", "all"], default="all",
-                    help="rim: our quadrature only; occt: OCCT's BRepGProp only; all (default): both, compared")
+    pr.add_argument("--engine", choices=["auto", "all", "rim", "occt"], default="auto",
+                    help="auto (default): our quadrature and OCCT's default rule, compared, with OCCT's adaptive rule, "
+                         "the referee and the per-face check only where they do not agree; all: OCCT's adaptive rule "
+                         "on every body too; rim: our quadrature only; occt: OCCT's BRepGProp only")
     pr.add_argument("--eps", type=_number("eps"), default=TOL.occt_eps, help=f"OCCT adaptive-mode eps (default {TOL.occt_eps:g})")
     pr.add_argument("--units", choices=units, default=None, help="unit of the results (default: the file's)")
     pr.add_argument("--faces", action="store_true",

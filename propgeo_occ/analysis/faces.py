@@ -160,8 +160,9 @@ def _moment_cause(area_ok: bool, rim: np.ndarray, occ, scales: np.ndarray) -> tu
     return diff, f"its volume and moments differ by {diff:.1e} of the solid's"
 
 
-def face_checks(body, shape=None) -> tuple[FaceCheck, ...]:
-    """The cross-check of every face of ``body`` (a read STEP body, lengths in mm)."""
+def face_checks(body, shape=None, *, referee: bool = True) -> tuple[FaceCheck, ...]:
+    """The cross-check of every face of ``body`` (a read STEP body, lengths in mm); with
+    ``referee``, the referee on every face where RIM and OCCT differ beyond RIM's estimate."""
     from ..occ.checks import face_edge_facts, occ_face_areas, occ_face_list
 
     shape = body.shape if shape is None else shape
@@ -189,7 +190,7 @@ def face_checks(body, shape=None) -> tuple[FaceCheck, ...]:
             extra = dict(rim_moments=tuple(float(x) for x in rim[k]),
                          occt_moments=tuple(float(x) for x in occ[k]) if k < len(occ) and occ[k] is not None else (),
                          moment_difference=mdiff, point=tuple(float(x) for x in o))
-        if diff > err and area > 0:  # beyond our estimate: the referee says who is off
+        if referee and diff > err and area > 0:  # beyond our estimate: the referee says who is off
             extra.update(_face_referee(occ_faces[k], area, err, tight[k]))
             cause = "; ".join(c for c in (cause, f"the referee sides with {_SIDES[extra['referee_side']]}") if c)
         out.append(FaceCheck(k + 1, f.name, area, err, tight[k], default[k], gap, f.tolerance, seams, degenerated,

@@ -35,13 +35,15 @@ class _Loaded:
     facts: BodyFacts | None
 
 
-def _load(bodies, *, eps: float, engines: tuple[str, ...], f: float) -> list[_Loaded]:
-    """The load stage after the file: our solids, then OCCT's findings, for every body at once."""
+def _load(bodies, *, eps: float, engines: tuple[str, ...], f: float, adaptive: bool = True) -> list[_Loaded]:
+    """The load stage after the file: our solids, then OCCT's findings, for every body at once
+    (its adaptive rule at ``eps`` too, with ``adaptive``; otherwise only where the references
+    stage finds it needed)."""
     from ..occ.body_facts import bodies_facts
     from ..occ.load import body_solids
 
     solids: list[Solid | str] = body_solids(bodies, f) if "rim" in engines else ["not asked"] * len(bodies)
-    facts = bodies_facts(bodies, f=f, eps=eps, engines=engines)
+    facts = bodies_facts(bodies, f=f, eps=eps, engines=engines, adaptive=adaptive)
     return [_Loaded(b, s, x) for b, s, x in zip(bodies, solids, facts)]
 
 
@@ -115,7 +117,8 @@ def _analyse_loaded(x: _Loaded, *, engines: tuple[str, ...], f: float, instances
                            if open_allowance > 1e-12 * abs(rim.volume) else ""))
         if rim is not None or "rim" not in engines:
             return BodyReport(status=status, diagnostics=tuple(diagnostics), rim=rim, occt_default=facts.default,
-                              occt_adaptive=facts.adaptive, reversed=reoriented, rim_seconds=rim_seconds,
+                              occt_adaptive=facts.adaptive, occt_analytic=facts.analytic, reversed=reoriented,
+                              rim_seconds=rim_seconds,
                               occt_seconds=facts.seconds, occt_open_volume=open_volume,
                               occt_open_allowance=open_allowance, **base)
     surface = scaled(surface_properties(body.faces), f) if "rim" in engines else None
@@ -129,10 +132,11 @@ def _failed(body: Body, exc: PropgeoError) -> BodyReport:
                       diagnostics=(str(exc),))
 
 
-def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False) -> BodyReport:
+def analyse_body(body: Body, *, eps: float, engines: tuple[str, ...], f: float, faces: bool = False,
+                 adaptive: bool = True) -> BodyReport:
     """One body's report in the unit ``f`` (output units per mm) converts to; ``faces``: with
     the per-face cross-check against OCCT (:mod:`~propgeo_occ.analysis.faces`)."""
-    (x,) = _load([body], eps=eps, engines=engines, f=f)
+    (x,) = _load([body], eps=eps, engines=engines, f=f, adaptive=adaptive)
     rep = _analyse_loaded(x, engines=engines, f=f)
     return _with_face_checks(rep, body, engines, f) if faces else rep
 
@@ -141,11 +145,14 @@ def _with_face_checks(rep: BodyReport, body: Body, engines: tuple[str, ...], f: 
     if body.faces and not body.diagnostics and "rim" in engines:
         from .faces import face_checks
 
-        rep = dataclasses.replace(rep, face_checks=tuple(c.scaled(f) for c in face_checks(body)))
+        rep = dataclasses.replace(rep, face_checks=tuple(c.scaled(f) for c in face_checks(body, referee=True)))
     return rep
 
 
-def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "all",
+ENGINES = ("auto", "all", "rim", "occt")
+
+
+def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "auto",
                  model=None, faces: bool = False, progress: bool = False) -> FileReport:
     """Everything ``propgeo props`` reports for one file.
 
@@ -153,8 +160,10 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     ----------
     path : the STEP file
     units : unit of the results (mm, cm, m, in; default the file's)
-    eps : OCCT's adaptive-mode eps
-    engine : "rim", "occt" or "all"
+    eps : OCCT's adaptive-mode eps (engine "all", and "occt")
+    engine : "auto" (RIM and OCCT's default rule; OCCT's adaptive rule, the referee and the
+        per-face check only where those do not settle RIM's result), "all" (RIM and OCCT's
+        default and adaptive rules on every body), "rim" or "occt"
     model : the file already read with :func:`~propgeo_occ.occ.load.load_step`
     faces : add the per-face cross-check (RIM vs OCCT at eps 1e-12 and default, with causes)
     progress : solids done, the one running and an ETA on stderr when it is a terminal
@@ -166,12 +175,15 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     """
     from ..occ.load import load_step
 
-    engines = ("rim", "occt") if engine == "all" else (engine,)
+    if engine not in ENGINES:
+        raise PropgeoError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    engines = ("rim", "occt") if engine in ("all", "auto") else (engine,)
     model = model or load_step(path, units)
     f = 1.0 / model.unit[1]
     # the stages in order, none visited twice: load (the file, then OCCT's findings on each
-    # body), analyse (RIM, numpy only), judge (the file's own values, then the verdicts)
-    loaded = _load(model.bodies, eps=eps, engines=engines, f=f)
+    # body), analyse (RIM, numpy only), references (what OCCT must add where its default rule
+    # does not settle RIM's result), judge (the file's own values, then the verdicts)
+    loaded = _load(model.bodies, eps=eps, engines=engines, f=f, adaptive=engine != "auto")
     instances: dict = {}  # a part placed several times is integrated once
     rows = []
     bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1)
@@ -192,8 +204,12 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     for body, rep in rows:
         if rep.mass is not None:
             products.setdefault(body.product, []).append(rep.mass)
-    report = FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows),
-                        {k: combined(v) for k, v in products.items()}, total,
+    per_product = {k: combined(v) for k, v in products.items()}
+    if set(engines) == {"rim", "occt"}:  # what OCCT must add where its default rule does not settle RIM's result
+        from .references import referenced
+
+        rows = list(zip([b for b, _ in rows], referenced(rows, f, faces=faces)))
+    report = FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows), per_product, total,
                         tuple(match_validation(model, rows, f, eps=eps, rim="rim" in engines)))
     if set(engines) != {"rim", "occt"}:
         return report  # a verdict weighs RIM against OCCT: with one engine there is none

@@ -127,8 +127,8 @@ def _totals(group, f: float, which: str) -> _Totals:
         to, _ = _to_frame(inst.body.frames[k] if k < len(inst.body.frames) else np.eye(4), f)
         rep = inst.rep
         size = max(size, rep.size)
-        if rep.kind.has_volume and (rep.rim if which == "rim" else rep.occt_adaptive) is not None:
-            m = rep.rim if which == "rim" else rep.occt_adaptive
+        if rep.kind.has_volume and (rep.rim if which == "rim" else rep.occt_best) is not None:
+            m = rep.rim if which == "rim" else rep.occt_best
             v = abs(m.volume)
             vols.append(v)
             vcs.append(v * to(m.centroid))
@@ -403,8 +403,8 @@ def _face_group(p, base, insts, rows, f: float, eps: float, rim: bool, tol: floa
     if p.kind == "volume":
         if len(set(idx)) != len(body.faces) or inst.rep.mass is None:
             return _not_compared(base, f"a volume attached to {where}, which bound no volume", where)
-        return _compare(p, base, abs(inst.rep.mass.volume), abs(inst.rep.occt_adaptive.volume)
-                        if inst.rep.occt_adaptive is not None else None, 1.0, where)
+        occt = inst.rep.occt_best
+        return _compare(p, base, abs(inst.rep.mass.volume), abs(occt.volume) if occt is not None else None, 1.0, where)
     if p.kind not in ("area", "centroid"):
         return _not_compared(base, f"a {p.kind} of a face group is not compared", where)
     mine = None

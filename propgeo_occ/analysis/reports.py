@@ -5,15 +5,18 @@ They are serialised only at the edges (``to_dict`` for JSON, the results store, 
 from __future__ import annotations
 
 import dataclasses
-
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .faces import FaceCheck
 from ..properties import MassProperties, SurfaceProperties
 from ..properties.compare import relative_differences
+from .faces import FaceCheck
+
+if TYPE_CHECKING:
+    from ..occ.referee import Ruling
 
 
 class BodyKind(StrEnum):
@@ -133,18 +136,29 @@ class BodyReport:
     # integrates the open faces, so this, not our closed volume, is what its volume must match
     occt_open_volume: float | None = None
     occt_open_allowance: float = 0.0  # what the faces' own open loops can add to OCCT's volume there
-    # the judgement (analysis/verdicts.py), when both engines ran: the verdict, its reason in
-    # words, and RIM against OCCT at the tight eps when the run's eps did not settle it
+    # the references OCCT was asked for when its default rule did not settle RIM's result (the
+    # references stage of analysis/files.py): its adaptive rule at ``occt_eps`` (in ``occt_adaptive``)
+    # and at the tight eps, the referee's ruling beyond the file's band, and what could not be had
+    occt_eps: float = 0.0
+    occt_analytic: bool = False  # every face analytic (lines and circles in its parameters): OCCT's default rule is exact
+    occt_tight: MassProperties | None = None
+    referee: "Ruling | None" = None
+    references_note: str = ""
+    # the judgement (analysis/verdicts.py), when both engines ran: the verdict and its reason in words
     verdict: "Verdict | None" = None
     reason: str = ""
-    occt_tight: dict[str, float] | None = None
-    referee: dict | None = None  # who the referee sided with, and its opinions (a disagreement beyond the band)
 
     @property
     def mass(self) -> MassProperties | None:
         """The body's mass properties as reported: the RIM's, or with ``--engine occt`` OCCT's
         adaptive ones."""
         return self.rim if self.rim is not None else self.occt_adaptive
+
+    @property
+    def occt_best(self) -> MassProperties | None:
+        """OCCT's most accurate result for the body: its adaptive rule at the tight eps, else at
+        the eps asked for, else its default rule."""
+        return self.occt_tight or self.occt_adaptive or self.occt_default
 
     def occt(self) -> dict[str, MassProperties]:
         """OCCT's results by mode name ("occt_default", "occt_adaptive")."""
@@ -180,7 +194,10 @@ class BodyReport:
         if self.rim is not None and occ:
             d["comparison"] = self.comparison()
             if self.occt_tight is not None:
-                d["comparison"]["occt_1e-12"] = self.occt_tight
+                d["comparison"]["occt_1e-12"] = relative_differences(self.rim, self.occt_tight, self.size)
+                d["occt"]["occt_1e-12"] = mass_dict(self.occt_tight)
+            if self.occt_eps:
+                d["occt_eps"] = self.occt_eps
             if self.occt_open_volume is not None:
                 d["occt_open_volume"] = self.occt_open_volume
                 d["occt_open_allowance"] = self.occt_open_allowance
@@ -189,7 +206,9 @@ class BodyReport:
         if self.verdict is not None:
             d["verdict"], d["reason"] = str(self.verdict), self.reason
         if self.referee is not None:
-            d["referee"] = self.referee
+            d["referee"] = self.referee.to_dict()
+        if self.references_note:
+            d["references_note"] = self.references_note
         if self.face_checks:
             d["face_checks"] = [c.to_dict() for c in self.face_checks]
         if self.rim_surface is not None:

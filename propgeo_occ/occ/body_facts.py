@@ -14,7 +14,7 @@ import numpy as np
 from ..properties import MassProperties, scaled
 from ..properties.mass import moved, placement_between
 from ..settings import TOL
-from .checks import occ_surface_properties, shape_checks
+from .checks import analytic, occ_surface_properties, shape_checks
 from .gprop import occ_mass_properties, occt_apex
 
 
@@ -39,6 +39,7 @@ class BodyFacts:
     seconds: tuple[float, float] = (0.0, 0.0)
     surface: tuple[float, tuple[float, ...]] | None = None
     error: str = ""  # what stopped OCCT on this body (then the rest is empty)
+    analytic: bool = False  # every face analytic with line and circle p-curves: OCCT's default rule is exact on it
 
 
 def _negated(p: MassProperties) -> MassProperties:
@@ -46,27 +47,34 @@ def _negated(p: MassProperties) -> MassProperties:
                                principal_moments=-p.principal_moments[::-1])
 
 
-def body_facts(shape, *, f: float, eps: float, occt: bool, has_volume: bool, apex: bool) -> BodyFacts:
+def body_facts(shape, *, f: float, eps: float, occt: bool, has_volume: bool, apex: bool,
+               adaptive: bool = True) -> BodyFacts:
     """OCCT's findings on ``shape`` in the unit ``f`` (units per mm) converts to. ``occt``: run
-    its properties (adaptive at ``eps``); ``apex``: find its vertex barycentre."""
+    its properties (the default rule, and with ``adaptive`` the adaptive one at ``eps``);
+    ``apex``: find its vertex barycentre."""
     checks, size = shape_checks(shape, TOL.tolerance_dominated)
     facts = BodyFacts(tuple(checks), size * f, apex=f * occt_apex(shape) if apex else None)
     if not occt:
         return facts
+    facts = dataclasses.replace(facts, analytic=analytic(shape))
     if not has_volume:
         area, c = occ_surface_properties(shape, eps)
         return dataclasses.replace(facts, surface=(area * f * f, tuple(x * f for x in c)))
     t0 = time.perf_counter()
     default = occ_mass_properties(shape)
     t1 = time.perf_counter()
-    adaptive = occ_mass_properties(shape, eps=eps)
-    t2 = time.perf_counter()
     if default.volume < 0:  # OCCT sums reversed solids as negative
-        default, adaptive = _negated(default), _negated(adaptive)
-    return dataclasses.replace(facts, default=scaled(default, f), adaptive=scaled(adaptive, f), seconds=(t1 - t0, t2 - t1))
+        default = _negated(default)
+    if not adaptive:
+        return dataclasses.replace(facts, default=scaled(default, f), seconds=(t1 - t0, 0.0))
+    ad = occ_mass_properties(shape, eps=eps)
+    t2 = time.perf_counter()
+    if ad.volume < 0:
+        ad = _negated(ad)
+    return dataclasses.replace(facts, default=scaled(default, f), adaptive=scaled(ad, f), seconds=(t1 - t0, t2 - t1))
 
 
-def bodies_facts(bodies, *, f: float, eps: float, engines: tuple[str, ...]) -> list[BodyFacts | None]:
+def bodies_facts(bodies, *, f: float, eps: float, engines: tuple[str, ...], adaptive: bool = True) -> list[BodyFacts | None]:
     """OCCT's findings on every body of a file (None: a body with no face read), one visit for
     them all. A body read in part gets its checks only; the vertex barycentre is found when both
     engines run (RIM's open faces are weighed at it)."""
@@ -85,7 +93,8 @@ def bodies_facts(bodies, *, f: float, eps: float, engines: tuple[str, ...]) -> l
             continue
         try:
             facts = body_facts(body.shape, f=f, eps=eps, occt="occt" in engines and complete,
-                               has_volume=body.has_volume, apex=complete and body.has_volume and set(engines) == {"rim", "occt"})
+                               has_volume=body.has_volume, apex=complete and body.has_volume and set(engines) == {"rim", "occt"},
+                               adaptive=adaptive or "rim" not in engines)
         except PropgeoError as exc:
             facts = BodyFacts((), 0.0, error=str(exc))
         out.append(facts)

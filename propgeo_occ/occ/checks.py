@@ -134,3 +134,33 @@ def occ_face_moments(shape, point, eps: float) -> list:
         except Exception:  # OCCT raises Standard_Failure subclasses on faces it cannot integrate
             out.append(None)
     return out
+
+
+ANALYTIC_SURFACES = ("GeomAbs_Plane", "GeomAbs_Cylinder", "GeomAbs_Cone", "GeomAbs_Sphere", "GeomAbs_Torus")
+ANALYTIC_CURVES = ("GeomAbs_Line", "GeomAbs_Circle")
+
+
+def analytic(shape) -> bool:
+    """Every face of ``shape`` is a plane, cylinder, cone, sphere or torus trimmed by lines and
+    circles in its parameters: what OCCT's default rule integrates exactly (to round-off)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    faces = TopExp_Explorer(shape, TopAbs_FACE)
+    while faces.More():  # over faces and their edges (a handful of OCCT calls each)
+        face = TopoDS.Face_s(faces.Current())
+        faces.Next()
+        if BRepAdaptor_Surface(face, False).GetType().name not in ANALYTIC_SURFACES:
+            return False
+        edges = TopExp_Explorer(face, TopAbs_EDGE)
+        while edges.More():
+            edge = TopoDS.Edge_s(edges.Current())
+            edges.Next()
+            if BRep_Tool.Degenerated_s(edge):
+                continue
+            if BRepAdaptor_Curve2d(edge, face).GetType().name not in ANALYTIC_CURVES:
+                return False
+    return True

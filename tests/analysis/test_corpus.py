@@ -35,7 +35,7 @@ pytestmark = pytest.mark.skipif(not ENTRIES, reason=f"no corpus at {CORPUS} (set
 
 def _analysis(name, eps=1e-9, model=None):
     try:
-        return analyse_step(CORPUS / name, eps=eps, model=model).to_dict()
+        return analyse_step(CORPUS / name, eps=eps, model=model, engine="all").to_dict()
     except PropgeoError as exc:
         return {"error": str(exc)}
 

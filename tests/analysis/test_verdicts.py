@@ -69,12 +69,16 @@ def test_a_difference_inside_the_files_precision_is_a_pass_that_says_so(tmp_path
 
 
 def _judged_with(body_report, body, **rim_changes):
+    """The references stage (what OCCT adds: its tight eps, the referee) and the judge, on a
+    report whose RIM result is changed as given."""
     import dataclasses
 
+    from propgeo_occ.analysis.references import referenced
     from propgeo_occ.analysis.verdicts import judge_body
 
     rim = dataclasses.replace(body_report.rim, **rim_changes)
-    return judge_body(dataclasses.replace(body_report, rim=rim, verdict=None, reason=""), body, 1.0)
+    (rep,) = referenced([(body, dataclasses.replace(body_report, rim=rim, verdict=None, reason=""))], 1.0)
+    return judge_body(rep, body, 1.0)
 
 
 def test_a_disagreement_the_referee_does_not_confirm_is_uncertain_never_differs(tmp_path):
@@ -91,7 +95,7 @@ def test_a_disagreement_the_referee_does_not_confirm_is_uncertain_never_differs(
     assert bad.verdict is Verdict.UNCERTAIN and bad.verdict.is_failure
     assert "sides with OCCT" in bad.reason and "not certified" in bad.reason
     assert bad.rim.error.volume >= 0.01 * good.rim.volume * 0.99
-    assert bad.referee["side"] == "theirs" and bad.to_dict()["referee"]["what"] == "Volume"
+    assert bad.referee.side == "theirs" and bad.to_dict()["referee"]["what"] == "Volume"
 
 
 def test_a_disagreement_the_referee_sides_with_us_on_is_differs(tmp_path, monkeypatch):
@@ -113,6 +117,7 @@ def test_a_disagreement_the_referee_sides_with_us_on_is_differs(tmp_path, monkey
     model = pg.load_step(BEAM)
     (body,) = model.bodies
     rep = files.analyse_body(body, eps=1e-9, engines=("rim", "occt"), f=1.0)
-    rep = dataclasses.replace(rep, occt_adaptive=dataclasses.replace(rep.occt_adaptive, volume=0.99 * rep.occt_adaptive.volume))
+    rep = dataclasses.replace(rep, occt_adaptive=dataclasses.replace(rep.occt_adaptive, volume=0.99 * rep.occt_adaptive.volume),
+                              occt_default=dataclasses.replace(rep.occt_default, volume=0.99 * rep.occt_default.volume))
     judged = _judged_with(rep, body)
     assert judged.verdict is Verdict.DIFFERS and "sides with RIM: OCCT's volume is off" in judged.reason

@@ -1,5 +1,5 @@
-"""The walk of ``propgeo props FILE`` (scripts/walk.py): load → analyse → judge → render, each
-room once, whatever the number of bodies (one body and an 18-solid assembly)."""
+"""The walk of ``propgeo props FILE`` (scripts/walk.py): load → analyse → references → judge →
+render, each room once, whatever the number of bodies (one body and an 18-solid assembly)."""
 
 import importlib.util
 from pathlib import Path
@@ -23,6 +23,6 @@ def test_props_walks_load_analyse_judge_render_without_a_return(path):
         pytest.skip(f"{path.name} is not here (the corpus is beside the repository)")
     w = _walk()
     stays = w.walk(str(path))
-    assert stays == ["occ.load", "occ.body_facts", "properties.mass", "analysis.matching", "analysis.verdicts",
-                     "render.console"]
+    assert stays == ["occ.load", "occ.body_facts", "properties.mass", "analysis.references", "analysis.matching",
+                     "analysis.verdicts", "render.console"]
     assert w.figures(stays)["returns"] == 0

@@ -223,7 +223,7 @@ def test_repeated_instances_are_converted_and_integrated_once(tmp_path):
     asm.save(str(path))
     bodies = [b for b in load_step(path).bodies if b.kind == "solid"]
     assert len(bodies) == 4 and len({b.definition for b in bodies}) == 1 and bodies[0].definition
-    report = analyse_step(path)
+    report = analyse_step(path, engine="all")  # OCCT's adaptive rule on every body, as the checks below read it
     for b, rep in zip(bodies, [r for r in report.bodies if r.kind == "solid"]):
         direct = mass_properties(Solid(b.faces, "direct"))
         assert rep.rim.volume == pytest.approx(direct.volume, rel=1e-13)
