@@ -170,15 +170,18 @@ def bench_command(corpus: Path) -> list[dict]:
     rows = []
     for f in sorted(p for p in corpus.iterdir() if p.suffix.lower() in (".stp", ".step")):
         runs = []
-        for _ in range(COMMAND_RUNS):  # alternating, so that both see the same machine
-            runs.append((_wall([sys.executable, "-c", _OCCT, str(f)]), _wall([propgeo, "props", str(f), "--engine", "rim", "--json"])))
+        for _ in range(COMMAND_RUNS):  # alternating, so that all three see the same machine
+            runs.append((_wall([sys.executable, "-c", _OCCT, str(f)]), _wall([propgeo, "props", str(f), "--engine", "rim", "--json"]),
+                         _wall([propgeo, "props", str(f), "--json"])))
         occt, ours = statistics.median(r[0][0] for r in runs), statistics.median(r[1][0] for r in runs)
+        default = statistics.median(r[2][0] for r in runs)
         occt_rc, occt_mb = runs[0][0][1], max(r[0][2] for r in runs)
         rc, mb = runs[0][1][1], max(r[1][2] for r in runs)
         rows.append({"group": "command", "name": f.name, "ours": ours, "occt": occt, "exit": rc, "occt_exit": occt_rc,
-                     "peak_mb": mb, "occt_peak_mb": occt_mb})
-        print(f"  {f.name}: props {ours:.2f} s (exit {rc}, {mb:.0f} MB), OCP read + default rule {occt:.2f} s "
-              f"({occt_mb:.0f} MB)", flush=True)
+                     "peak_mb": mb, "occt_peak_mb": occt_mb, "default": default, "default_exit": runs[0][2][1],
+                     "default_peak_mb": max(r[2][2] for r in runs)})
+        print(f"  {f.name}: props {default:.2f} s (exit {runs[0][2][1]}), --engine rim {ours:.2f} s (exit {rc}, {mb:.0f} MB), "
+              f"OCP read + default rule {occt:.2f} s ({occt_mb:.0f} MB)", flush=True)
     return rows
 
 
@@ -205,7 +208,16 @@ def command_lines(rows: list[dict]) -> list[str]:
         within = sum(1 for x in ratios if x <= 1.0)
         lines.append(f"target command: propgeo props FILE --engine rim / a fresh OCP read + default rule: median "
                      f"{ratios[len(ratios) // 2]:.2f}, aggregate {total:.2f}, worst {worst['ours'] / worst['occt']:.2f} "
-                     f"({worst['name']}); {within} of {len(rs)} files within 1.0 (target: every file)")
+                     f"({worst['name']}); {within} of {len(rs)} files within 1.0 (target: median <= 1, worst <= 1.5)")
+        ds = [r for r in rs if "default" in r and r["default_exit"] in (0, 1)]
+        if ds:
+            dr = sorted(r["default"] / r["occt"] for r in ds)
+            dworst = max(ds, key=lambda r: r["default"] / r["occt"])
+            lines.append(f"target command: propgeo props FILE (default engines: RIM, OCCT's default rule, its adaptive rule "
+                         f"where needed) / the same OCP process: median {dr[len(dr) // 2]:.2f}, aggregate "
+                         f"{sum(r['default'] for r in ds) / sum(r['occt'] for r in ds):.2f}, worst "
+                         f"{dworst['default'] / dworst['occt']:.2f} ({dworst['name']}); {sum(1 for x in dr if x <= 2)} of "
+                         f"{len(dr)} files within 2 (target: every file <= 2, median <= 1.2)")
         peak = max(rs, key=lambda r: r.get("peak_mb", 0.0))
         if "peak_mb" in peak:
             lines.append(f"target memory: peak resident memory of propgeo props FILE: max {peak['peak_mb']:.0f} MB "

@@ -55,14 +55,36 @@ def mass_properties(x, density: float = 1.0, **options) -> MassProperties:
     :func:`propgeo_occ.properties.mass_properties` (gauss_points, rtol, closure_tol, refine).
     An empty compound has zeros (as OCCT gives); a shape that bounds no volume (a face, an open
     shell, edges) is a :class:`~propgeo_occ.errors.NoVolumeError` that names what gives its
-    area or length instead."""
+    area or length instead. A CAD shape is converted once and its result kept with it: asked
+    again (the same shape, density and options), it is not recomputed."""
     from ..properties import mass_properties as _mass
     from ..properties.mass import empty_mass_properties
 
-    if _empty(x):
-        return empty_mass_properties(density)
+    memo, key = None, None
+    if _is_cad(x):
+        if _empty(x):
+            return empty_mass_properties(density)
+        from ..occ.shapes import converted
+
+        try:
+            key = ("mass", float(density), tuple(sorted((k, _hashable(v)) for k, v in options.items())))
+            memo = converted(x).memo
+        except TypeError:  # an option that cannot be a key (an array origin): computed afresh
+            memo = None
+        if memo is not None and key in memo:
+            return memo[key]
     parts = [_mass(s, density, **options) for s in solids_of(x)]
-    return parts[0] if len(parts) == 1 else combined(parts)
+    out = parts[0] if len(parts) == 1 else combined(parts)
+    if memo is not None:
+        memo[key] = out
+    return out
+
+
+def _hashable(v):
+    if isinstance(v, (list, tuple)):
+        return tuple(_hashable(x) for x in v)
+    hash(v)  # TypeError for what cannot be a key
+    return v
 
 
 def surface_properties(x, *, gauss_points: int | None = None) -> SurfaceProperties:
@@ -83,8 +105,15 @@ def surface_properties(x, *, gauss_points: int | None = None) -> SurfaceProperti
                                                item.faces if isinstance(item, Solid) else _cad_faces(item)))
     elif _is_model(x):
         faces = tuple(f for b in x.bodies for f in b.faces)
-    else:
-        faces = _cad_faces(x)
+    else:  # a CAD shape: converted once, its properties kept with it (asked again, they are not recomputed)
+        from ..occ.shapes import converted
+
+        memo = converted(x).memo
+        key = ("surface", gauss_points)
+        if key not in memo:
+            cad_faces = _cad_faces(x)
+            memo[key] = _surface(cad_faces, gauss_points=gauss_points) if cad_faces else empty_surface()
+        return memo[key]
     if not faces:
         return empty_surface()
     return _surface(faces, gauss_points=gauss_points)

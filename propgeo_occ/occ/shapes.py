@@ -5,6 +5,8 @@ assembly placements are honoured (they are on the shapes)."""
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from dataclasses import dataclass, field
 from os import PathLike
 
 import numpy as np
@@ -54,12 +56,46 @@ def occ_shape_of(x):
                        "cadquery shape, a cadquery Workplane or Assembly, or an OCP TopoDS_Shape")
 
 
-def bodies_of(x) -> list[Body]:
-    """The bodies (solids, closed and open shells, free faces) of a CAD object, converted."""
+@dataclass
+class _Converted:
+    """One CAD shape as converted: the shape itself (to confirm a hit), its bodies, our solids of
+    them (which keep their quadrature plans and moment sums) and what else was asked of it."""
+
+    shape: object
+    name: str
+    bodies: list[Body]
+    solids: list[Solid] | None = None
+    faces: tuple[TrimmedFace, ...] | None = None
+    memo: dict = field(default_factory=dict)
+
+
+CACHE_SIZE = 128  # shapes kept converted (a test suite asks Volume, Area and Center of one shape in turn)
+_CACHE: OrderedDict[int, _Converted] = OrderedDict()
+
+
+def converted(x) -> _Converted:
+    """The conversion of a CAD object, once per shape: a shape asked about again (the same
+    definition, location and orientation: OCCT's IsEqual) is not converted again, and its solids
+    keep what was integrated on them. The last ``CACHE_SIZE`` shapes are kept."""
     shape, name = occ_shape_of(x)
+    key = hash(shape)
+    hit = _CACHE.get(key)
+    if hit is not None and hit.name == name and hit.shape.IsEqual(shape):
+        _CACHE.move_to_end(key)
+        return hit
     out: list[Body] = []
     _bodies_of(shape, name, out)
-    return out
+    entry = _Converted(shape, name, out)
+    _CACHE[key] = entry
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return entry
+
+
+def bodies_of(x) -> list[Body]:
+    """The bodies (solids, closed and open shells, free faces) of a CAD object, converted (once
+    per shape: :func:`converted`)."""
+    return converted(x).bodies
 
 
 def _counts(shape) -> dict[str, int]:
@@ -83,13 +119,17 @@ def _what(x, counts: dict[str, int]) -> str:
 
 
 def is_empty(x) -> bool:
-    """Whether a CAD object holds no solid, face or edge (an empty compound)."""
+    """Whether a CAD object holds no solid, face or edge (an empty compound); asked of a shape
+    already converted, answered from its conversion."""
     try:
-        shape, _ = occ_shape_of(x)
+        shape, name = occ_shape_of(x)
     except PropgeoError as exc:
         if "is empty" in str(exc):
             return True
         raise
+    hit = _CACHE.get(hash(shape))
+    if hit is not None and hit.name == name and hit.shape.IsEqual(shape) and hit.bodies:
+        return False
     return not any(_counts(shape).values())
 
 
@@ -97,13 +137,17 @@ def solids_of(x) -> list[Solid]:
     """Our solids of a CAD object (its solids and closed shells); a body whose faces could not
     all be converted is an error naming them. A shape that bounds no volume (a face, an open
     shell, edges) is a :class:`NoVolumeError` naming what would give its properties."""
+    entry = converted(x)
+    if entry.solids:
+        return list(entry.solids)
     out = []
-    for b in bodies_of(x):
+    for b in entry.bodies:
         if not b.has_volume:
             continue
         if b.diagnostics:
             raise PropgeoError(f"{b.name}: " + "; ".join(b.diagnostics))
         out.append(Solid(b.faces, b.name))
+    entry.solids = out
     if not out:
         counts = _counts(occ_shape_of(x)[0])
         instead = ("pg.surface_properties gives its area and centroid" if counts["faces"]
@@ -116,8 +160,11 @@ def faces_of(x) -> tuple[TrimmedFace, ...]:
     """Every face of a CAD object (of its solids, shells and free faces), converted; a face that
     could not be converted is an error naming it, and a shape without faces a
     :class:`NoAreaError` (``()`` for an empty one)."""
+    entry = converted(x)
+    if entry.faces is not None:
+        return entry.faces
     faces: list[TrimmedFace] = []
-    for b in bodies_of(x):
+    for b in entry.bodies:
         if b.diagnostics:
             raise PropgeoError(f"{b.name}: " + "; ".join(b.diagnostics))
         faces += b.faces
@@ -126,7 +173,8 @@ def faces_of(x) -> tuple[TrimmedFace, ...]:
         if any(counts.values()):
             raise NoAreaError(f"{_what(x, counts)} has no faces, so no area: pg.linear_properties gives the length and "
                               "centroid of its edges")
-    return tuple(faces)
+    entry.faces = tuple(faces)
+    return entry.faces
 
 
 def curves_of(x) -> list:

@@ -421,6 +421,11 @@ def _holes(plan, co: _CoEdges, a: np.ndarray, b: np.ndarray):
     # the points of every node
     lam = np.tile([0.0, 1.0], k)
     pts, _ = _coedge_points(plan, co, np.arange(k).repeat(2), lam)
+    linked = succ >= 0
+    if linked.all():  # faces that meet to round-off at every corner and ribbon end leave no hole to fill
+        scale = float(np.abs(pts).max(initial=0.0)) + float(np.linalg.norm(np.ptp(pts, axis=0)))
+        if np.linalg.norm(pts[succ] - pts, axis=1).max(initial=0.0) <= 8 * EPS * scale:
+            return np.zeros((0, 3)), np.zeros(1, int), 0
     # cycles (a walk over the topology's nodes, not over quadrature points)
     seen = np.zeros(2 * k, bool)
     cycles, broken = [], 0
@@ -524,6 +529,9 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
         tol = 1e-15 * solid.size**dims
     tol = np.asarray(tol, dtype=float)
     all_a, all_b = a, b
+    if a.size and not refine and not closest:  # edges whose two faces meet to round-off need no ribbon
+        live = ~_meeting(index, co, a, b)
+        a, b = a[live], b[live]
     if a.size:
         rib, l0, l1 = _ribbon_intervals(co, a, b)
         for _ in range(refine):
@@ -586,7 +594,7 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
             l0 = a0 + (a1 - a0) * (k / n)
             l1 = np.where(k + 1 == n, a1, a0 + (a1 - a0) * ((k + 1) / n))
             rib, depth, prev = rib[bad][owner], depth[bad][owner] + j[owner], e[owner]
-        widths, areas = np.zeros(n_ribbons), np.zeros(n_ribbons)
+        widths, areas = np.zeros(a.size), np.zeros(a.size)
         for lo, hi, keep_lo, keep_hi, good, owner in done:
             for rule, (pts, keep) in enumerate(((lo, keep_lo), (hi, keep_hi))):
                 xs.append(pts[0][:, keep])
@@ -619,6 +627,22 @@ def closure_surface(solid, plan: SolidPlan, *, refine: int = 0, closest: bool = 
     closed = open_edges == 0 and bad_edges == 0 and open_holes == 0
     return ClosureSurface(x, n, w, r, np.concatenate(shape_pts).T, np.concatenate(shape_w), area, widest, closed,
                           open_edges, bad_edges, open_holes, n_ribbons, int(n_patches), defects)
+
+
+MEETING_NODES = 9  # points along an edge at which its two images are compared before any ribbon is built
+
+
+def _meeting(plan, co: _CoEdges, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(ribbons,) bool: the two faces' images of the edge coincide to round-off of the
+    coordinates (8 ulps) at MEETING_NODES equally spaced edge parameters (most edges of most
+    files: one analytic curve on both faces): such an edge is closed as it is."""
+    lam = np.tile(np.linspace(0.0, 1.0, MEETING_NODES), a.size)
+    alpha = _coedge_points(plan, co, np.repeat(a, MEETING_NODES), lam)[0]
+    beta = _coedge_points(plan, co, np.repeat(b, MEETING_NODES), lam)[0]
+    mid = 0.5 * (alpha + beta)
+    scale = float(np.abs(mid).max(initial=0.0)) + float(np.linalg.norm(np.ptp(mid, axis=0)))
+    width = np.linalg.norm(beta - alpha, axis=1).reshape(a.size, MEETING_NODES).max(axis=1)
+    return width <= 8 * EPS * scale
 
 
 DEFECT_NODES = 17  # points along a ribbon at which its two images' true distance is measured
