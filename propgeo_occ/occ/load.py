@@ -13,6 +13,7 @@ from ..brep import Solid
 from ..stepfile import FileProperty, Part21, Part21Error, length_unit, read_part21, validation_properties
 from ..faults import FAULT_ENV, inject
 from ..stepfile.part21 import MALFORMED, check_assembly, check_references
+from ..stepfile.sanity import SHELLS, check_geometry, face_problem, lost_faces, taken_anyway
 from ..stepfile.structure import label_strings
 from .step_io import StepReadError, unit_factor
 from .step_read import Body, read_bodies
@@ -74,6 +75,7 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
         p21 = read_part21(path)
         check_references(p21)
         check_assembly(p21)
+        check_geometry(p21)
         file_unit = length_unit(p21)
         props = tuple(validation_properties(p21))
     except Part21Error as exc:
@@ -85,5 +87,51 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     children: dict = {}
     bodies = read_bodies(path, list(p21.raw), children, label_strings(p21))
     if not bodies:
-        raise StepReadError(f"{path}: the file holds no geometry")
-    return StepModel(str(path), file_unit, unit, tuple(bodies), props, p21, children)
+        raise StepReadError(f"{path}: the file holds no geometry{_why_none(p21)}")
+    return StepModel(str(path), file_unit, unit, tuple(_with_lost_faces(p21, bodies)), props, p21, children)
+
+
+def _why_none(p21: Part21) -> str:
+    """Why OCCT read no body, when the file's faces tell: the first face it could not take."""
+    try:
+        for face in p21.of_type("ADVANCED_FACE") + p21.of_type("FACE_SURFACE"):
+            why = face_problem(p21, face)
+            if why:
+                return f" OCCT could read: entity #{face} (a face) was dropped, {why}"
+    except MALFORMED:
+        pass
+    return ""
+
+
+def _with_lost_faces(p21: Part21, bodies) -> list[Body]:
+    """The bodies, each that lost faces of its shell in OCCT's reading saying which and why: a
+    solid that lost a face is never reported as if it had been read whole (its volume would be
+    a shell's, or none)."""
+    import dataclasses
+
+    from ..stepfile.part21 import attributes
+
+    read = {f for b in bodies for f in b.face_entities if f is not None}
+    try:
+        lost = lost_faces(p21, read)
+        invalid = taken_anyway(p21, read)
+    except MALFORMED:  # an entity we cannot follow: nothing more to say than OCCT's reading
+        return list(bodies)
+    if not lost and not invalid:
+        return list(bodies)
+    shell_of = {}
+    for shell in lost:
+        for kind in SHELLS:
+            args = attributes(p21.get(shell), kind)
+            if len(args) > 1 and isinstance(args[1], tuple):
+                shell_of.update({r.id: shell for r in args[1] if hasattr(r, "id")})
+    out = []
+    for b in bodies:
+        shells = {shell_of[f] for f in b.face_entities if f in shell_of}
+        notes = [f"face #{face} of its shell #{shell} was not read ({why}): the body is incomplete"
+                 for shell in sorted(shells) for face, why in lost[shell]]
+        notes += [f"face #{face} was read although {why}: what OCCT made of it is not the file's geometry, so "
+                  "the body is incomplete" for face in b.face_entities if face in invalid
+                  for why in (invalid[face],)]
+        out.append(dataclasses.replace(b, diagnostics=tuple(b.diagnostics) + tuple(notes)) if notes else b)
+    return out

@@ -308,10 +308,29 @@ def read_part21(path: str | Path) -> Part21:
     _check_numbers(path, blank, codes)
     _check_nesting(path, blank, codes)
     source = _uncommented(body) if "/*" in body else body  # comments inside statements dropped (lengths kept)
-    raw, types, refs = _instances(path, source, blank, codes)
+    sections = list(_NEXT_DATA.finditer(blank))
+    if sections:  # more DATA sections: one id space (ISO 10303-21, 10), so read as one and refuse an id twice
+        chars = bytearray(source.encode("latin-1", "replace"))
+        for m in sections:
+            a, b = m.start() + 1, m.end()  # keep the ';' that ends the statement before
+            codes[a:b] = 32
+            chars[a:b] = b" " * (b - a)
+        blank = codes.tobytes().decode("latin-1")
+        source = chars.decode("latin-1")
+    try:
+        raw, types, refs = _instances(path, source, blank, codes)
+    except Part21Error as exc:
+        if sections and "is defined twice" in str(exc):
+            raise Part21Error(f"{exc} (the file has {len(sections) + 1} DATA sections, and an id may be used once in "
+                              "all of them: a section repeated would count its bodies twice)") from None
+        raise
     if not raw:
         raise Part21Error(f"{path}: the DATA section holds no entity instances")
     return Part21(str(path), header, raw, _types=types, refs=refs)
+
+
+# the end of one DATA section and the start of the next, from the ';' before ENDSEC
+_NEXT_DATA = re.compile(r";[ \t\r\n\f]*ENDSEC[ \t\r\n\f]*;[ \t\r\n\f]*DATA[ \t\r\n\f]*(\([^;]*\))?[ \t\r\n\f]*;")
 
 
 # a statement's head, found at the ';' before it: "#id =" and its type name ("(" for a complex instance)
