@@ -18,6 +18,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+MAX_COUNT = 100_000  # the most of anything counted on the command line (workers, points, faces)
+
+
 def _number(kind: str):
     """An argparse type for a finite number, positive where ``kind`` says so; a bad value is a
     one-line usage error (exit 2) that names the option's value."""
@@ -25,11 +28,20 @@ def _number(kind: str):
         import math
 
         try:
-            value = int(text) if kind in ("count", "megabytes") else float(text)
+            value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+        if kind in ("count", "megabytes"):  # 1e12 is a whole number too
+            if not value.is_integer():
+                raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
+            if kind == "megabytes" and value >= 1 << 43:
+                raise argparse.ArgumentTypeError(f"{text!r} MB is more than a 64-bit address space holds (at most "
+                                                 f"{(1 << 43) - 1})")
+            if kind == "count" and value > MAX_COUNT:
+                raise argparse.ArgumentTypeError(f"{text!r} is more than {MAX_COUNT}")
+            value = int(value)
         if kind in ("positive", "count", "megabytes") and value <= 0:
             raise argparse.ArgumentTypeError(f"{text!r} must be positive")
         if kind == "eps" and not 0 < value < 1e-3:
@@ -603,6 +615,11 @@ def _run(args) -> int:
     except KeyboardInterrupt:
         print("propgeo: interrupted", file=sys.stderr)
         return 130
+    except MemoryError as exc:  # the environment's limit, not the file: said as such
+        files = ", ".join(_safe(x) for x in _inputs(args)) or "the command"
+        print(f"propgeo: error: {files}: out of memory{f' ({_safe(str(exc))})' if str(exc) else ''}; free memory or "
+              "raise the limit (ulimit -v) and run it again", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as exc:  # noqa: BLE001 - the promise is one line, never a traceback
         if args.debug:
             raise

@@ -265,3 +265,61 @@ def box_with_a_moved_vertex(d: float, a: float = 40.0, b: float = 20.0, h: float
                 builder.UpdateVertex(v, tol)
         exp.Next()
     return solid
+
+
+def grid_cube(n: int, side: float = 10.0):
+    """A closed polyhedron: a cube whose sides are each an n × n grid of planar quadrilateral
+    faces (6 n² faces, shared edges and vertices, outward), volume side³: the many-faced solid
+    of a scale test."""
+    import numpy as np
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.gp import gp_Pnt
+    from OCP.TopAbs import TopAbs_REVERSED
+
+    index: dict = {}
+    vertices: list = []
+
+    def vertex(p) -> int:
+        key = tuple(p)
+        if key not in index:
+            index[key] = len(vertices)
+            vertices.append(BRepBuilderAPI_MakeVertex(gp_Pnt(*(float(c) * side / n for c in key))).Vertex())
+        return index[key]
+
+    edges: dict = {}
+
+    def edge(a: int, b: int):
+        key = (min(a, b), max(a, b))
+        if key not in edges:
+            edges[key] = BRepBuilderAPI_MakeEdge(vertices[key[0]], vertices[key[1]]).Edge()
+        return edges[key]
+
+    builder, shell = BRep_Builder(), TopoDS_Shell()
+    builder.MakeShell(shell)
+    for axis in range(3):
+        u, v = (axis + 1) % 3, (axis + 2) % 3
+        for sign in (0, 1):
+            normal = np.zeros(3)
+            normal[axis] = 1.0 if sign else -1.0
+            for i in range(n):
+                for j in range(n):
+                    corners = []
+                    for a, b in ((i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)):
+                        p = [0, 0, 0]
+                        p[axis], p[u], p[v] = sign * n, a, b
+                        corners.append(vertex(p))
+                    wire = BRepBuilderAPI_MakeWire()
+                    for k in range(4):
+                        wire.Add(edge(corners[k], corners[(k + 1) % 4]))
+                    face = BRepBuilderAPI_MakeFace(wire.Wire(), True).Face()
+                    ad = BRepAdaptor_Surface(face)
+                    um, vm = 0.5 * (ad.FirstUParameter() + ad.LastUParameter()), 0.5 * (ad.FirstVParameter() + ad.LastVParameter())
+                    nrm = BRepLProp_SLProps(ad, um, vm, 1, 1e-9).Normal()
+                    outward = nrm.X() * normal[0] + nrm.Y() * normal[1] + nrm.Z() * normal[2]
+                    if (outward < 0) != (face.Orientation() == TopAbs_REVERSED):
+                        face.Reverse()
+                    builder.Add(shell, face)
+    shell.Closed(True)
+    return BRepBuilderAPI_MakeSolid(shell).Solid()

@@ -19,6 +19,8 @@ from .discover import discover_all
 from .store import ENVIRONMENT_FAILURES, Heartbeat, Store, code_fingerprint, file_hash, result_key
 
 
+MAX_WORKERS = 1024  # worker processes on one machine, at most
+
 
 @dataclass
 class BatchSummary:
@@ -47,7 +49,13 @@ def _check_run(run: BatchSettings, report_dir: Path) -> None:
         raise PropgeoError(f"--timeout {run.timeout!r}: must be a finite number of seconds above 0")
     if run.max_memory_mb is not None and not (isinstance(run.max_memory_mb, int) and run.max_memory_mb > 0):
         raise PropgeoError(f"--max-memory {run.max_memory_mb!r}: must be a positive number of MB")
+    if run.workers is not None and not (isinstance(run.workers, int) and 0 < run.workers <= MAX_WORKERS):
+        raise PropgeoError(f"--workers {run.workers!r}: must be a whole number from 1 to {MAX_WORKERS}")
     check_memory_limit(run.max_memory_mb)
+    if run.scheduler:
+        from .cluster import parse_address
+
+        parse_address(run.scheduler)
     try:
         report_dir.mkdir(parents=True, exist_ok=True)
         probe = report_dir / f".propgeo-write-test-{os.getpid()}"
@@ -66,9 +74,9 @@ REPORT_FILES = ("report.html", "report.md", "report.json", "report.csv", "compar
 class _Gate:
     """Leases for runs sharing a store: a file is computed by the run that claims it."""
 
-    def __init__(self, store: Store, retry: bool):
-        self.store, self.retry = store, retry
-        self.since = time.time()  # failures stored after this were found by a run alongside ours: kept
+    def __init__(self, store: Store, retry: bool, force: bool = False):
+        self.store, self.retry, self.force = store, retry, force
+        self.since = time.time()  # rows stored after this were written by a run alongside ours: kept
 
     def claim(self, task: dict) -> bool:
         return self.store.claim(task["id"])
@@ -79,7 +87,9 @@ class _Gate:
         if state is None:
             return False
         status, created = state
-        return not (self.retry and status in ENVIRONMENT_FAILURES and created < self.since)
+        if created >= self.since:
+            return True
+        return not self.force and not (self.retry and status in ENVIRONMENT_FAILURES)
 
 
 def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | Path, db: str | Path | None = None,
@@ -139,7 +149,7 @@ def dispatch(tasks: list[dict], on_result, store: Store, run: BatchSettings, rep
         return
     from .pool import run_dask, run_local
 
-    gate = _Gate(store, run.retry)
+    gate = _Gate(store, run.retry, run.force)
     if run.scheduler:
         run_dask(tasks, on_result, address=run.scheduler, timeout=run.timeout, max_memory_mb=run.max_memory_mb,
                  gate=gate)

@@ -66,9 +66,9 @@ def _guarded(path: str, work) -> dict:
         out = work()
     except PropgeoError as exc:
         out = {"status": "bad input", "verdict": str(Verdict.BAD_INPUT), "error": str(exc)}
-    except MemoryError:
+    except MemoryError as exc:  # numpy's, or OCCT's std::bad_alloc (see occ.step_io.raise_if_out_of_memory)
         out = {"status": "out of memory", "verdict": str(Verdict.OUT_OF_MEMORY),
-               "error": "the worker ran out of memory (--max-memory)"}
+               "error": "the worker ran out of memory (--max-memory)" + (f": {exc}" if str(exc) else "")}
     except Exception as exc:  # noqa: BLE001 - every file gets a result
         out = {"status": "failed", "verdict": str(Verdict.FAILED), "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(limit=8)}

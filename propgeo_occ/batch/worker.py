@@ -69,13 +69,20 @@ def _slow_start(spec: str) -> float:
 
 
 def main() -> int:
+    import faulthandler
+
     out = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)  # anything printed to stdout (OCCT messages) lands in the log
+    faulthandler.enable()  # a crash in OCCT leaves its Python stack in the log: the worker's last words
     dog = Watchdog(os.getppid())
     dog.start()
     from .task import process_task, warm_up
 
     warm_up()  # every heavy import before "ready": a task's time limit counts only its work
+    if os.environ.get("PROPGEO_FAULT"):  # the tests' start-up faults
+        from ..faults import start_fault
+
+        start_fault(os.environ["PROPGEO_FAULT"])
     slow = _slow_start(os.environ.get("PROPGEO_FAULT", ""))
     if slow:  # the tests' fault injection: a start-up as slow as a loaded machine's
         time.sleep(slow)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .bounds import shape_diagonal
+from .step_io import raise_if_out_of_memory
 
 
 def shape_checks(shape, tolerance_dominated: float) -> tuple[list[str], float]:
@@ -131,7 +132,8 @@ def occ_face_moments(shape, point, eps: float) -> list:
             prod = [0.5 * (ii[0] + ii[1]) - ii[3], 0.5 * (ii[1] + ii[2]) - ii[4], 0.5 * (ii[0] + ii[2]) - ii[5]]
             row = [vol, *m1, *sq, *prod]
             out.append(row if all(math.isfinite(x) for x in row) else None)
-        except Exception:  # OCCT raises Standard_Failure subclasses on faces it cannot integrate
+        except Exception as exc:  # OCCT raises Standard_Failure subclasses on faces it cannot integrate
+            raise_if_out_of_memory(exc, "OCCT's integration of a face")
             out.append(None)
     return out
 

@@ -44,6 +44,7 @@ from ..brep import CoEdge, TrimmedFace
 from ..solids.revolve import revolved_surface
 from ..settings import TOL
 from .approximate import Converted, approximated, equivalent_offset, measured, offset_fit
+from .step_io import raise_if_out_of_memory
 
 
 
@@ -249,7 +250,8 @@ def pcurve_as_nurbs(curve2d, first: float, last: float, size: float) -> tuple[Nu
     kept = True
     try:
         bs = Geom2dConvert.CurveToBSplineCurve_s(trimmed)
-    except Exception:  # offset and other curves: approximate (the region, not the surface)
+    except Exception as exc:  # offset and other curves: approximate (the region, not the surface)
+        raise_if_out_of_memory(exc, "a p-curve's conversion")
         approx = Geom2dConvert_ApproxCurve(trimmed, 1e-10 * size, GeomAbs_C2, 200, 14)
         if not approx.HasResult():
             raise GeometryError("a p-curve cannot be represented as NURBS") from None
@@ -466,7 +468,8 @@ def edge_tolerances(face) -> tuple[float, float, float, list]:
             check = BRepLib_ValidateEdge(reference, on_face.CurveOnSurface(), BRep_Tool.SameParameter_s(edge))
             check.Process()
             measured = check.GetMaxDistance() if check.IsDone() else tol
-        except Exception:  # OCCT raises Standard_Failure subclasses: take the file's bound
+        except Exception as exc:  # OCCT raises Standard_Failure subclasses: take the file's bound
+            raise_if_out_of_memory(exc, "an edge's tolerance check")
             length, measured = float("nan"), tol
         largest = max(largest, measured)  # a file may break its own tolerance
         uses.append((2 * measured, length, allowed))

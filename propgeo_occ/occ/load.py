@@ -128,8 +128,13 @@ def _with_lost_faces(p21: Part21, bodies) -> list[Body]:
     out = []
     for b in bodies:
         shells = {shell_of[f] for f in b.face_entities if f in shell_of}
+        # faces OCCT's healing remade (split, rebuilt) are no longer mapped to their entity: as
+        # many of them as entities missing, and the missing faces are those, not lost ones (a
+        # face lost beside them leaves the solid open, which the closure then says)
+        remade = sum(1 for f in b.face_entities if f is None)
+        missing = sum(len(lost[shell]) for shell in shells)
         notes = [f"face #{face} of its shell #{shell} was not read ({why}): the body is incomplete"
-                 for shell in sorted(shells) for face, why in lost[shell]]
+                 for shell in sorted(shells) for face, why in lost[shell]] if remade < missing else []
         notes += [f"face #{face} was read although {why}: what OCCT made of it is not the file's geometry, so "
                   "the body is incomplete" for face in b.face_entities if face in invalid
                   for why in (invalid[face],)]

@@ -45,6 +45,14 @@ class ValidationProperties:
         return ValidationProperties(self.volume * factor**3, self.area * factor**2, np.asarray(self.centroid) * factor)
 
 
+def raise_if_out_of_memory(exc: BaseException, where: str) -> None:
+    """Raise :class:`MemoryError` naming ``where`` when ``exc`` is an allocation failure inside
+    OCCT (std::bad_alloc, which pybind11 makes a MemoryError, or Standard_OutOfMemory): the
+    environment failed, not the file, and a batch retries it."""
+    if isinstance(exc, MemoryError) or type(exc).__name__ == "Standard_OutOfMemory" or "bad_alloc" in str(exc):
+        raise MemoryError(f"{where}: out of memory inside OCCT ({type(exc).__name__})") from None
+
+
 def unit_factor(unit: str) -> float:
     """Size of ``unit`` in millimetres."""
     try:

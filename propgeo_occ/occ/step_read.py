@@ -18,7 +18,7 @@ from ..errors import PropgeoError
 from ..brep import Solid, TrimmedFace
 from .face_convert import face_as_trimmed
 from .bounds import shape_diagonal
-from .step_io import StepReadError, quiet_occt
+from .step_io import StepReadError, quiet_occt, raise_if_out_of_memory
 
 if TYPE_CHECKING:
     from OCP.TopoDS import TopoDS_Shape
@@ -138,6 +138,7 @@ def _convert_faces(shape, body_name: str, size: float, numbered: bool = False):
         except PropgeoError as exc:
             problems.append(str(exc))
         except Exception as exc:  # OCCT raises Standard_Failure subclasses
+            raise_if_out_of_memory(exc, where)
             problems.append(f"{where}: OCCT failed to convert it ({type(exc).__name__}: {exc})")
         exp.Next()
     return tuple(faces), tuple(problems)
@@ -154,21 +155,54 @@ class EntityIndex:
         model = reader.StepModel()
         self.ids = ids if ids is not None and model.NbEntities() == len(ids) else None
         self._model = model
-        self._index: dict | None = None
+        self._by_hash: dict | None = None
+
+    def _results(self) -> dict:
+        """The shapes the transfer made from representation items (faces, shells, solids ...),
+        by their hash (TShape and location: orientation aside), with the entity's number in the
+        model, in the transfer's order: one pass over the transfer (STEPConstruct.FindShape,
+        ~1 µs an entity), where OCCT's EntityFromShapeResult walks all of it for each shape."""
+        if self._by_hash is None:
+            from OCP.STEPConstruct import STEPConstruct
+            from OCP.StepRepr import StepRepr_RepresentationItem
+
+            tp, m = self.tr.TransientProcess(), self._model
+            # the model's entities by identity (pybind gives one wrapper per entity while it
+            # lives; the model's own Number() gives 0 through OCP)
+            self._number = {m.Value(i): i for i in range(1, m.NbEntities() + 1)}
+            out: dict = {}
+            for j in range(1, tp.NbMapped() + 1):
+                ent = tp.Mapped(j)
+                if isinstance(ent, StepRepr_RepresentationItem):
+                    shape = STEPConstruct.FindShape_s(tp, ent)
+                    if not shape.IsNull():
+                        out.setdefault(hash(shape), []).append((shape, self._number.get(ent, 0)))
+            self._by_hash = out
+        return self._by_hash
 
     def of(self, shape) -> int | None:
+        """The file id of the entity ``shape`` was made from, as OCCT's
+        ``EntityFromShapeResult(shape, 1)`` finds it: a face from the map of representation
+        items (the first result equal to it, same orientation too, else the last that is the
+        same shape); a body or an assembly component (a few a file, and possibly made from a
+        representation rather than an item) is asked of OCCT."""
+        from OCP.TopAbs import TopAbs_FACE
+
         if self.ids is None or shape is None or shape.IsNull():
             return None
         try:
-            ent = self.tr.EntityFromShapeResult(shape, 1)
+            k = None
+            if shape.ShapeType() == TopAbs_FACE:  # many: from the map (bodies, few, as OCCT says)
+                found = self._results().get(hash(shape), ())
+                k = next((n for sh, n in found if sh.IsEqual(shape)), None)
+                if k is None:
+                    k = next((n for sh, n in reversed(found) if sh.IsSame(shape)), None)
+            if k is None:
+                self._results()
+                ent = self.tr.EntityFromShapeResult(shape, 1)
+                k = self._number.get(ent) if ent is not None else None
         except Exception:  # OCCT raises Standard_Failure subclasses
             return None
-        if ent is None:
-            return None
-        if self._index is None:  # the model's entities by identity (pybind gives one wrapper per entity)
-            m = self._model
-            self._index = {m.Value(i): i for i in range(1, m.NbEntities() + 1)}
-        k = self._index.get(ent)
         return self.ids[k - 1] if k else None
 
 
@@ -363,6 +397,7 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
         try:
             status = reader.ReadFile(str(path))
         except Exception as exc:
+            raise_if_out_of_memory(exc, str(path))
             raise StepReadError(f"{path}: OCCT cannot parse it ({exc})") from None
         if status != IFSelect_RetDone:
             why = console.reason()
@@ -370,6 +405,7 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
         try:
             ok = reader.Transfer(doc)
         except Exception as exc:
+            raise_if_out_of_memory(exc, str(path))
             raise StepReadError(f"{path}: OCCT failed while transferring the shapes ({exc})") from None
         if not ok:
             raise StepReadError(f"{path}: the file holds no geometry (OCCT found no shape to transfer)")

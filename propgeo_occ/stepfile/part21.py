@@ -183,10 +183,17 @@ class Statements(Mapping):
         self._order = np.argsort(ids, kind="stable")
         self._sorted = ids[self._order]
         self._begin, self._end = begin, end
+        top = int(self._sorted[-1]) if len(ids) else -1
+        self._dense: np.ndarray | None = None  # id → position, where ids are not too sparse for it
+        if 0 <= top <= 4 * len(ids) + 1024 and (not len(ids) or self._sorted[0] >= 0):
+            self._dense = np.full(top + 1, -1, np.int64)
+            self._dense[ids] = np.arange(len(ids))
 
     def _index(self, ident) -> int:
         if not isinstance(ident, (int, np.integer)):
             return -1
+        if self._dense is not None:
+            return int(self._dense[ident]) if 0 <= ident < len(self._dense) else -1
         k = int(np.searchsorted(self._sorted, ident))
         return int(self._order[k]) if k < len(self._sorted) and self._sorted[k] == ident else -1
 
@@ -205,6 +212,10 @@ class Statements(Mapping):
     def __len__(self) -> int:
         return len(self.ids)
 
+    def items(self):  # type: ignore[override]  # in file order, without a lookup per instance
+        text = self._text
+        return ((i, text[b:e]) for i, b, e in zip(self.ids.tolist(), self._begin.tolist(), self._end.tolist()))
+
 
 @dataclass
 class Part21:
@@ -217,6 +228,7 @@ class Part21:
 
     last: int | None = None  # the instance read last: where a malformed one is named
     _types: dict | None = field(default=None, repr=False)  # type name → ids (of_type's index)
+    _complex: dict | None = field(default=None, repr=False)  # name → ids of complex instances holding it
     refs: tuple | None = field(default=None, repr=False)  # (using instance, referenced id) arrays, from the read
     _by_target: tuple | None = field(default=None, repr=False)  # the references sorted by referenced id
 
@@ -262,9 +274,9 @@ class Part21:
         what = {RecursionError: "nests its references too deep"}.get(type(exc), "does not have the parameters its type needs")
         return f"{where}{f' ({kind})' if kind else ''} {what}"
 
-    def of_type(self, name: str):
-        """Ids of instances of type ``name``: simple instances by their type name (an index
-        built once), complex ones ``(A(...) B(...))`` when they name it."""
+    def _index_types(self) -> dict:
+        """type name → ids, built once: simple instances by their type name, complex ones
+        ``(A(...) B(...))`` under "(" (and, in :meth:`_index_complex`, under every name)."""
         if self._types is None:
             index: dict[str, list[int]] = {}
             for i, body in self.raw.items():
@@ -272,9 +284,34 @@ class Part21:
                 key = "(" if head.startswith("(") else head.split("(", 1)[0].strip().upper()
                 index.setdefault(key, []).append(i)
             self._types = index
+        return self._types
+
+    def _index_complex(self) -> dict:
+        """name → ids of the complex instances that hold it (as a partial type or a typed
+        parameter), built once."""
+        if self._complex is None:
+            index: dict[str, list[int]] = {}
+            for i in self._index_types().get("(", []):
+                for word in set(_WORD.findall(_STRING.sub("''", self.raw[i]).upper())):
+                    index.setdefault(word, []).append(i)
+            self._complex = index
+        return self._complex
+
+    def of_type(self, name: str):
+        """Ids of instances of type ``name``: simple instances by their type name, complex
+        ones ``(A(...) B(...))`` when they name it (indexes built once)."""
         name = name.upper()
-        complex_ = [i for i in self._types.get("(", []) if name in self.raw[i].upper()]
-        return sorted(self._types.get(name, []) + complex_)
+        return sorted(self._index_types().get(name, []) + self._index_complex().get(name, []))
+
+    def is_a(self, ident: int, name: str) -> bool:
+        """Instance ``ident`` is of type ``name`` (simple, or a complex one that names it)."""
+        body = self.raw.get(ident)
+        if body is None:
+            return False
+        head = body.lstrip()
+        if head.startswith("("):
+            return name.upper() in _WORD.findall(_STRING.sub("''", head).upper())
+        return head.split("(", 1)[0].strip().upper() == name.upper()
 
 
 def read_part21(path: str | Path) -> Part21:
@@ -448,6 +485,7 @@ def _refuse_statements(path, blank: str, ends: np.ndarray, stop: int | None) -> 
 
 _STRING = re.compile(r"'(?:[^']|'')*'")
 _REF = re.compile(r"#(\d+)")
+_WORD = re.compile(r"[A-Z_][A-Z0-9_]*")  # a type name (upper case, as Part 21 writes them)
 _INSTANCE = re.compile(r"#(\d+)\s*=")
 # an exponent of 100 or more (a negative one, however long, gives a finite value)
 _EXPONENT3 = re.compile(r"[eE]\+?0*[1-9]\d\d")

@@ -8,6 +8,7 @@ the body that lost the face can say so instead of being reported as if it were w
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -53,35 +54,75 @@ def check_geometry(p21: Part21) -> None:
         return ident in used
 
     for ident in p21.of_type("DIRECTION"):
-        args = attributes(p21.get(ident), "DIRECTION")
-        ratios = args[1] if len(args) > 1 and isinstance(args[1], tuple) else ()
-        try:
-            values = [float(x) for x in ratios]
-        except (TypeError, ValueError):
-            raise Part21Error(f"{p21.path}: entity #{ident} (DIRECTION) has direction ratios that are not numbers") from None
+        values = _ratios(p21, ident)
+        if values is None:
+            raise Part21Error(f"{p21.path}: entity #{ident} (DIRECTION) has direction ratios that are not numbers")
         if (not values or not all(math.isfinite(v) for v in values) or math.fsum(v * v for v in values) == 0.0) \
                 and ours(ident):
             raise Part21Error(f"{p21.path}: entity #{ident} (DIRECTION) has no direction (its ratios are "
                               f"{tuple(values)}): the geometry that uses it is undefined")
     for kind, slots in (("AXIS2_PLACEMENT_3D", (2, 3)), ("AXIS1_PLACEMENT", (2,)), ("AXIS2_PLACEMENT_2D", (2,))):
         for ident in p21.of_type(kind):
-            args = attributes(p21.get(ident), kind)
+            args = _refs(p21, ident, kind)
             for k in slots:
                 ref = args[k] if len(args) > k else None
-                if isinstance(ref, Ref) and "DIRECTION" not in p21.get(ref) and ours(ident):
+                if isinstance(ref, Ref) and not p21.is_a(ref.id, "DIRECTION") and ours(ident):
                     what = next(iter(p21.get(ref)), "nothing")
                     raise Part21Error(f"{p21.path}: entity #{ident} ({kind}) has #{ref.id} ({what}) where a DIRECTION "
                                       "must be: its frame is undefined")
     for ident in p21.of_type("VECTOR"):
-        args = attributes(p21.get(ident), "VECTOR")
-        ref = args[1] if len(args) > 1 else None
-        magnitude = args[2] if len(args) > 2 else None
-        if isinstance(ref, Ref) and "DIRECTION" not in p21.get(ref) and ours(ident):
+        ref, magnitude = _vector(p21, ident)
+        if isinstance(ref, Ref) and not p21.is_a(ref.id, "DIRECTION") and ours(ident):
             raise Part21Error(f"{p21.path}: entity #{ident} (VECTOR) has #{ref.id} ({next(iter(p21.get(ref)), 'nothing')}) "
                               "where its DIRECTION must be")
         if not (isinstance(magnitude, float) and math.isfinite(magnitude) and magnitude >= 0) and ours(ident):
             raise Part21Error(f"{p21.path}: entity #{ident} (VECTOR) has a magnitude that is not a finite, non-negative "
                               f"number ({magnitude!r})")
+
+
+# the simple instances as writers write them, read without the full parser (a file holds tens of
+# thousands of each); anything else takes the parser
+_NAME = r"\s*'(?:[^']|'')*'\s*"
+_DIRECTION = re.compile(rf"\s*DIRECTION\s*\({_NAME},\s*\(([^()'#$*]*)\)\s*\)\s*")
+_PLACEMENT = re.compile(rf"\s*[A-Z0-9_]+\s*\({_NAME}((?:,\s*(?:#\d+|\$)\s*)+)\)\s*")
+_VECTOR = re.compile(rf"\s*VECTOR\s*\({_NAME},\s*#(\d+)\s*,\s*([-+]?\d*\.\d*(?:[Ee][-+]?\d+)?)\s*\)\s*")
+
+
+def _ratios(p21: Part21, ident: int) -> list[float] | None:
+    """A DIRECTION's ratios; None when they are not numbers."""
+    m = _DIRECTION.fullmatch(p21.raw.get(ident, ""))
+    if m:
+        try:
+            return [float(x) for x in m.group(1).split(",")] if m.group(1).strip() else []
+        except ValueError:
+            pass
+    args = attributes(p21.get(ident), "DIRECTION")
+    ratios = args[1] if len(args) > 1 and isinstance(args[1], tuple) else ()
+    try:
+        return [float(x) for x in ratios]
+    except (TypeError, ValueError):
+        return None
+
+
+def _refs(p21: Part21, ident: int, kind: str) -> tuple:
+    """A placement's parameters (its name first), references as :class:`Ref`."""
+    m = _PLACEMENT.fullmatch(p21.raw.get(ident, ""))
+    if m and p21.raw[ident].lstrip().upper().startswith(kind):
+        items = [x.strip() for x in m.group(1).split(",")[1:]]
+        return ("",) + tuple(Ref(int(x[1:])) if x.startswith("#") else None for x in items)
+    return attributes(p21.get(ident), kind)
+
+
+def _vector(p21: Part21, ident: int) -> tuple:
+    """A VECTOR's (direction reference, magnitude)."""
+    m = _VECTOR.fullmatch(p21.raw.get(ident, ""))
+    if m:
+        try:
+            return Ref(int(m.group(1))), float(m.group(2))
+        except ValueError:
+            pass
+    args = attributes(p21.get(ident), "VECTOR")
+    return (args[1] if len(args) > 1 else None), (args[2] if len(args) > 2 else None)
 
 
 def _counts(x) -> list:
