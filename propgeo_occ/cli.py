@@ -97,12 +97,12 @@ def _list_faces(args) -> int:
             {"face": f.number, "body": f.body, "area": f.area, "normal": list(f.normal), "centroid": list(f.centroid)}
             for f in faces]}))
         return EXIT_OK
-    print(f"{args.file}: {len(faces)} planar face(s) (areas in {unit}², centroids in {unit}); use --face N")
+    print(_safe(f"{args.file}: {len(faces)} planar face(s) (areas in {unit}², centroids in {unit}); use --face N"))
     print(f"  {'face':>5s} {'area':>16s}  {'outward normal':30s}  {'area centroid':36s}  body")
     for f in faces:
         n = ", ".join(f"{x: .4f}" for x in f.normal)
         c = ", ".join(f"{x:.6g}" for x in f.centroid)
-        print(f"  {f.number:5d} {f.area:16.10g}  ({n})  ({c})  {f.body}")
+        print(_safe(f"  {f.number:5d} {f.area:16.10g}  ({n})  ({c})  {f.body}"))
     return EXIT_OK
 
 
@@ -447,12 +447,12 @@ def _stamp_command(args) -> int:
                                   "centroid": list(s.centroid), "entities": list(s.entities)} for s in rep.stamped]}))
     else:
         u = rep.unit
-        print(f"{rep.target}: {len(rep.stamped)} products stamped" + (f", {rep.replaced} entities replaced" if rep.replaced else ""))
+        print(_safe(f"{rep.target}: {len(rep.stamped)} products stamped" + (f", {rep.replaced} entities replaced" if rep.replaced else "")))
         for s in rep.stamped:
-            print(f"  {s.product} ({s.kind}): volume {s.volume:.12g} {u}³, area {s.area:.12g} {u}², centroid "
-                  f"({', '.join(f'{c:.10g}' for c in s.centroid)}) {u}")
+            print(_safe(f"  {s.product} ({s.kind}): volume {s.volume:.12g} {u}³, area {s.area:.12g} {u}², centroid "
+                        f"({', '.join(f'{c:.10g}' for c in s.centroid)}) {u}"))
         for k in rep.skipped:
-            print(f"  note: {k}")
+            print(_safe(f"  note: {k}"))
     return EXIT_OK
 
 
@@ -473,9 +473,10 @@ def _compare_command(args) -> int:
     from .translation.pairs import compare
     from .render.comparison import comparison_dict, comparison_text, write_comparison
 
+    from .io import regular_file
+
     for x in (args.a, args.b):
-        if not Path(x).is_file():
-            raise PropgeoError(f"{x}: no such file" if not Path(x).exists() else f"{x}: not a STEP file but a folder")
+        regular_file(x, "STEP file")  # missing, a folder, a device: named
     result = compare(args.a, args.b, _compare_settings(args))
     if args.report:
         write_comparison(result, Path(args.report), pictures=not args.no_pictures)
@@ -520,6 +521,11 @@ def main(argv: list[str] | None = None) -> int:
     word. Called with ``argv`` (tests, scripts), it runs in the caller's process."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if not args.debug:  # numpy's floating-point warnings name our source, not the problem: results are checked finite
+        import warnings
+
+        warnings.filterwarnings("ignore", message=r"(overflow|invalid value|divide by zero|underflow) encountered",
+                                category=RuntimeWarning)
     if args.debug:  # OCCT's own console text too (occ/step_io.quiet_occt keeps it off otherwise)
         os.environ["PROPGEO_DEBUG"] = "1"
     if argv is None and args.command in IN_PROCESS and hasattr(os, "fork") and not os.environ.get("PROPGEO_NO_FORK"):
@@ -578,9 +584,12 @@ def _in_child(args) -> int:
 
 
 def _safe(text: str) -> str:
-    """Text as it can be printed on one line: control characters (a newline in a file name
-    could forge a line of ours) shown escaped, everything else as it is."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    """Text as it can be printed on one line: control and bidirectional characters (a newline in
+    a file name could forge a line of ours, ESC recolour the terminal) shown escaped, everything
+    else as it is (:func:`propgeo_occ.text.visible`)."""
+    from .text import visible
+
+    return visible(text)
 
 
 def _run(args) -> int:

@@ -51,8 +51,10 @@ class Progress:
 
     def begin(self, name: str) -> None:
         """``name`` is the item now running (shown on a terminal, and on the first line)."""
+        from .text import visible
+
         with self._lock:
-            self._current = name
+            self._current = visible(name)
             if self.enabled and (self.tty or self.done == 0):
                 self._show(force_line=self.done == 0 and self._last_tenth < 0)
 

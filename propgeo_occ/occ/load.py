@@ -87,7 +87,9 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     children: dict = {}
     bodies = read_bodies(path, list(p21.raw), children, label_strings(p21))
     if not bodies:
-        raise StepReadError(f"{path}: the file holds no geometry{_why_none(p21)}")
+        why = _why_none(p21)
+        raise StepReadError(f"{path}: the file holds no geometry{why}" if why else
+                            f"{path}: the file holds no solid, shell or face (nothing with an area or a volume)")
     return StepModel(str(path), file_unit, unit, tuple(_with_lost_faces(p21, bodies)), props, p21, children)
 
 

@@ -102,7 +102,10 @@ def planar_faces(path: str | Path, units: str | None = None) -> tuple[list[Plana
             if aff is None:
                 continue
             n = np.cross(aff[1][:, 0], aff[1][:, 1]) * face.sign
-            sp = surface_properties((face,))
+            try:
+                sp = surface_properties((face,))
+            except GeometryError as exc:  # a face of no area: named, with its file
+                raise SectionError(f"{path}: face {number} ({face.name}): {exc}") from None
             out.append(PlanarFace(number, body.name, sp.area * f * f, tuple(float(x) for x in n / np.linalg.norm(n)),
                                   tuple(float(x) * f for x in sp.centroid)))
     return out, model.unit[0]

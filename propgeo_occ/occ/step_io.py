@@ -53,6 +53,46 @@ def raise_if_out_of_memory(exc: BaseException, where: str) -> None:
         raise MemoryError(f"{where}: out of memory inside OCCT ({type(exc).__name__})") from None
 
 
+OCCT_HEADER_STRING = 16_000  # OCCT's STEP scanner fails on a longer string in the header (16384: its buffer)
+
+
+@contextlib.contextmanager
+def readable_by_occt(path: Path):
+    """``path``, or, when its header holds a string longer than OCCT's scanner takes (a valid
+    file: Part 21 sets no limit), a temporary copy whose long header strings are cut to that
+    length (the header names and describes the file: nothing OCCT reads geometry from; the
+    file schema is never that long). Our own reading keeps the strings whole."""
+    import re
+    import shutil
+    import tempfile
+
+    with open(path, "rb") as f:
+        head = f.read(1 << 20)
+        m = re.search(rb"\bDATA\s*(\([^;]*\))?\s*;", head)
+        while m is None and len(head) % (1 << 20) == 0 and head:  # a header over 1 MB: read on to DATA
+            more = f.read(1 << 20)
+            if not more:
+                break
+            head += more
+            m = re.search(rb"\bDATA\s*(\([^;]*\))?\s*;", head)
+    if m is None:
+        yield path
+        return
+    header = head[:m.start()]
+    long_string = re.compile(rb"'(?:[^']|''){%d,}'" % OCCT_HEADER_STRING)
+    if not long_string.search(header):
+        yield path
+        return
+    cut = long_string.sub(lambda s: s.group(0)[:OCCT_HEADER_STRING].rstrip(b"'") + b"'", header)
+    with tempfile.TemporaryDirectory(prefix="propgeo-occt-") as tmp:
+        copy = Path(tmp) / Path(path).name
+        with open(path, "rb") as src, open(copy, "wb") as dst:
+            dst.write(cut)
+            src.seek(m.start())
+            shutil.copyfileobj(src, dst, 1 << 20)
+        yield copy
+
+
 def unit_factor(unit: str) -> float:
     """Size of ``unit`` in millimetres."""
     try:
@@ -87,8 +127,16 @@ class OcctConsole:
         for line in self.text().splitlines():
             line = re.sub(r"\x1b\[[0-9;]*m", "", line).strip(" *\t")
             if "ERR" in line or "Fail" in line or "rror" in line:
-                return re.sub(r"^ERR\s*StepFile\s*:\s*", "", line).strip()
+                return occt_text(re.sub(r"^ERR\s*StepFile\s*:\s*", "", line))
         return ""
+
+
+def occt_text(text: str) -> str:
+    """OCCT's message as we print it: without the memory address it starts with
+    (``0x55d1c2a3 : Standard_Failure: ...``), its dots and surrounding blanks."""
+    import re
+
+    return re.sub(r"0x[0-9a-fA-F]+\s*:\s*", "", str(text)).strip(" .\t")
 
 
 def _flush_c_stdio() -> None:
@@ -257,8 +305,8 @@ def occt_reads(path: str | Path) -> bool:
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPControl import STEPControl_Reader
 
-    with quiet_occt():
-        return STEPControl_Reader().ReadFile(str(path)) == IFSelect_RetDone
+    with quiet_occt(), readable_by_occt(Path(path)) as given:
+        return STEPControl_Reader().ReadFile(str(given)) == IFSelect_RetDone
 
 
 def read_step(path: str | Path) -> StepContents:
@@ -277,11 +325,11 @@ def read_step(path: str | Path) -> StepContents:
         raise StepReadError(f"{path}: no such file")
     doc = TDocStd_Document(TCollection_ExtendedString("MDTV-XCAF"))
     XCAFApp_Application.GetApplication_s().InitDocument(doc)
-    with quiet_occt():
+    with quiet_occt(), readable_by_occt(path) as given:
         reader = STEPCAFControl_Reader()
         reader.SetPropsMode(True)
         reader.SetNameMode(True)
-        if reader.ReadFile(str(path)) != IFSelect_RetDone:
+        if reader.ReadFile(str(given)) != IFSelect_RetDone:
             raise StepReadError(f"{path}: OCCT cannot read this file as STEP")
         if not reader.Transfer(doc):
             raise StepReadError(f"{path}: the file holds no geometry (OCCT found no shape to transfer)")

@@ -18,7 +18,7 @@ from ..errors import PropgeoError
 from ..brep import Solid, TrimmedFace
 from .face_convert import face_as_trimmed
 from .bounds import shape_diagonal
-from .step_io import StepReadError, quiet_occt, raise_if_out_of_memory
+from .step_io import StepReadError, occt_text, quiet_occt, raise_if_out_of_memory, readable_by_occt
 
 if TYPE_CHECKING:
     from OCP.TopoDS import TopoDS_Shape
@@ -390,15 +390,15 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
     path = Path(path)
     doc = TDocStd_Document(TCollection_ExtendedString("MDTV-XCAF"))
     XCAFApp_Application.GetApplication_s().InitDocument(doc)
-    with quiet_occt() as console:
+    with quiet_occt() as console, readable_by_occt(path) as given:
         reader = STEPCAFControl_Reader()
         reader.SetNameMode(True)
         reader.SetPropsMode(False)  # we read validation properties ourselves
         try:
-            status = reader.ReadFile(str(path))
+            status = reader.ReadFile(str(given))
         except Exception as exc:
             raise_if_out_of_memory(exc, str(path))
-            raise StepReadError(f"{path}: OCCT cannot parse it ({exc})") from None
+            raise StepReadError(f"{path}: OCCT cannot parse it ({occt_text(exc)})") from None
         if status != IFSelect_RetDone:
             why = console.reason()
             raise StepReadError(f"{path}: OCCT cannot read this file as STEP" + (f" ({why})" if why else ""))
@@ -406,7 +406,7 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
             ok = reader.Transfer(doc)
         except Exception as exc:
             raise_if_out_of_memory(exc, str(path))
-            raise StepReadError(f"{path}: OCCT failed while transferring the shapes ({exc})") from None
+            raise StepReadError(f"{path}: OCCT failed while transferring the shapes ({occt_text(exc)})") from None
         if not ok:
             raise StepReadError(f"{path}: the file holds no geometry (OCCT found no shape to transfer)")
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())

@@ -204,11 +204,17 @@ def _derived(m: np.ndarray, origin: np.ndarray, density: float) -> dict:
     return {
         "volume": vol, "area": m[..., 0], "mass": density * vol, "centroid": centroid,
         "inertia": inertia, "inertia_origin": inertia_o,
-        "principal_moments": np.linalg.eigvalsh(0.5 * (inertia + np.swapaxes(inertia, -1, -2))),
+        "principal_moments": (np.linalg.eigvalsh(0.5 * (inertia + np.swapaxes(inertia, -1, -2)))
+                              if np.all(np.isfinite(inertia)) else np.full(inertia.shape[:-1], np.nan)),
     }
 
 
 def principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Principal moments (ascending) and axes (rows, right-handed, signs fixed) of an inertia
+    tensor. Raises :class:`GeometryError` for a tensor that is not finite (geometry whose
+    integrals overflow double precision: no axes to give)."""
+    if not np.all(np.isfinite(inertia)):
+        raise GeometryError("the inertia tensor is not finite: the solid's integrals overflow double precision")
     vals, vecs = np.linalg.eigh(0.5 * (inertia + inertia.T))
     axes = vecs.T.copy()
     # Deterministic signs: largest component positive; then make the set right-handed.

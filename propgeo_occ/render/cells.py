@@ -9,6 +9,8 @@ import html
 import io
 import math
 
+from ..text import visible, visible_lines  # noqa: F401 - the reports' too
+
 
 def shared_digits(values) -> int:
     """Significant digits enough to tell the values apart: those the closest two share, plus
@@ -50,8 +52,9 @@ _MD_SPECIAL = str.maketrans({c: "\\" + c for c in "\\`*_[]|~!#"})
 
 def md_escape(text: str) -> str:
     """A table cell that Markdown renders as the text it is: HTML escaped (no tag from a file or
-    product name reaches the page), Markdown punctuation backslash-escaped, one line."""
-    one_line = " ".join(str(text).split())
+    product name reaches the page), Markdown punctuation backslash-escaped, control and
+    bidirectional characters shown as escapes (:func:`visible`), one line."""
+    one_line = " ".join(visible(text).split())
     return html.escape(one_line, quote=False).translate(_MD_SPECIAL)
 
 
@@ -60,10 +63,11 @@ _CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
 
 def csv_cell(v):
     """OWASP's CSV-injection rule: a text cell that a spreadsheet would read as a formula
-    (starting with = + - @ tab or CR) gets a leading apostrophe. Numbers stay numbers."""
+    (starting with = + - @ tab or CR) gets a leading apostrophe; control and bidirectional
+    characters are shown as escapes (:func:`visible`). Numbers stay numbers."""
     if isinstance(v, str) and v.startswith(_CSV_FORMULA):
-        return "'" + v
-    return v
+        return "'" + visible(v)
+    return visible(v) if isinstance(v, str) else v
 
 
 def csv_text(rows: list[dict], keys: list[str]) -> str:

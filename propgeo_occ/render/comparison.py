@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..io import dumps, write_atomic
 from ..translation.pairs import Comparison, PairReport, PairVerdict
-from .cells import g3 as _g
+from .cells import g3 as _g, visible_lines
 from .html import esc, page, png, table
 
 
@@ -78,7 +78,7 @@ def comparison_text(c: Comparison) -> str:
         lines += _face_text(p)
     for x in c.unmatched:
         lines.append(f"  only in {x.side}: {x.name}: {x.why}")
-    return "\n".join(lines)
+    return visible_lines(lines)
 
 
 def _deviation_dict(d) -> dict:

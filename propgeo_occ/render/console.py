@@ -8,6 +8,7 @@ import numpy as np
 from ..analysis.reports import ValueVerdict
 from ..io import dumps
 from ..stepfile.validation import format_value
+from .cells import visible_lines
 
 
 def props_table(props, title: str) -> str:
@@ -27,7 +28,7 @@ def props_table(props, title: str) -> str:
         lines += [f"    {fmt(row)}" for row in props.principal_axes]
     else:
         lines.append("  principal axes: not unique (two or more principal moments are equal within their estimate)")
-    return "\n".join(lines)
+    return visible_lines(lines)
 
 
 def props_json(props) -> str:
@@ -84,7 +85,7 @@ def section_text(figure, props, in_part: dict | None = None, plot=None) -> str:
         lines.append(f"  note: {props.note}")
     if plot:
         lines.append(f"  plot: {plot}")
-    return "\n".join(lines)
+    return visible_lines(lines)
 
 
 def what_differs(result: dict) -> str:
@@ -156,7 +157,7 @@ def props_report_text(rep) -> str:
     if rep.verdict is not None:
         lines.append(f"  verdict: {rep.verdict} (RIM against OCCT, and the file's own validation properties; as "
                      "propgeo validate gives it)")
-    return "\n".join(lines)
+    return visible_lines(lines)
 
 
 def validation_line(v) -> str:

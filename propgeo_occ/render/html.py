@@ -14,9 +14,11 @@ BASE_CSS = (
 
 
 def esc(value) -> str:
-    """Text as HTML (quotes included): no tag from a file or product name reaches the page.
-    None shows as nothing."""
-    return "" if value is None else _html.escape(str(value))
+    """Text as HTML (quotes included): no tag from a file or product name reaches the page, and
+    no control or bidirectional character acts on it (shown as escapes). None shows as nothing."""
+    from .cells import visible
+
+    return "" if value is None else _html.escape(visible(value))
 
 
 def page(title: str, body: Iterable[str], css: str = "") -> str:

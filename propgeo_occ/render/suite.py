@@ -4,6 +4,7 @@ on the HTML report."""
 from __future__ import annotations
 
 from .html import table
+from .cells import visible_lines
 
 
 SHORT = {
@@ -68,7 +69,7 @@ def markdown_report(rows: list[dict], header: dict) -> str:
             ok = "yes" if r["errors"]["rim"][q] <= r["tolerance"] else "NO"
             lines.append(f"| {q} | {ref:.15g} | " + " | ".join(cells) + f" | {ok} |")
         lines.append("")
-    return "\n".join(lines)
+    return visible_lines(lines)
 
 
 def sections_markdown(rows: list[dict], tolerance: float) -> list[str]:
@@ -107,4 +108,4 @@ def suite_table(cases: list[dict]) -> str:
              "occt_nurbs_adaptive, the same on our NURBS solid handed to OCCT; each cell the worst relative error over "
              "volume, area, centroid and inertia against the closed form.</p><p>Below: the suite's exported STEP files "
              "read back and validated like any user file.</p>")
-    return "\n".join(h)
+    return visible_lines(h)

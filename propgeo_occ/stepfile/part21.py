@@ -229,6 +229,7 @@ class Part21:
     last: int | None = None  # the instance read last: where a malformed one is named
     _types: dict | None = field(default=None, repr=False)  # type name → ids (of_type's index)
     _complex: dict | None = field(default=None, repr=False)  # name → ids of complex instances holding it
+    int_exponents: np.ndarray | None = field(default=None, repr=False)  # where an integer has an exponent (6E0)
     refs: tuple | None = field(default=None, repr=False)  # (using instance, referenced id) arrays, from the read
     _by_target: tuple | None = field(default=None, repr=False)  # the references sorted by referenced id
 
@@ -336,7 +337,8 @@ def read_part21(path: str | Path) -> Part21:
     if not re.search(r"END-ISO-10303-21\s*;", text[-4000:] if len(text) > 4000 else text):
         raise Part21Error(f"{path}: truncated (no END-ISO-10303-21;)")
     header = text[: m_data.start()]
-    body = text[m_data.end() - 1:]  # from the ';' that closes the DATA header
+    end = _END.search(text, m_data.end())  # what follows END-ISO-10303-21; is no part of the file (OCCT ignores it too)
+    body = text[m_data.end() - 1:end.end() if end else len(text)]  # from the ';' that closes the DATA header
     del text
     codes = _blanked(body)  # the bytes, strings and comments blanked, for the vectorised scans
     blank = codes.tobytes().decode("latin-1")  # the same as text, for the regular expressions
@@ -363,9 +365,10 @@ def read_part21(path: str | Path) -> Part21:
         raise
     if not raw:
         raise Part21Error(f"{path}: the DATA section holds no entity instances")
-    return Part21(str(path), header, raw, _types=types, refs=refs)
+    return Part21(str(path), header, raw, _types=types, refs=refs, int_exponents=_integer_exponents(codes))
 
 
+_END = re.compile(r"ENDSEC[ \t\r\n\f]*;[ \t\r\n\f]*END-ISO-10303-21[ \t\r\n\f]*;")
 # the end of one DATA section and the start of the next, from the ';' before ENDSEC
 _NEXT_DATA = re.compile(r";[ \t\r\n\f]*ENDSEC[ \t\r\n\f]*;[ \t\r\n\f]*DATA[ \t\r\n\f]*(\([^;]*\))?[ \t\r\n\f]*;")
 
@@ -489,6 +492,32 @@ _WORD = re.compile(r"[A-Z_][A-Z0-9_]*")  # a type name (upper case, as Part 21 w
 _INSTANCE = re.compile(r"#(\d+)\s*=")
 # an exponent of 100 or more (a negative one, however long, gives a finite value)
 _EXPONENT3 = re.compile(r"[eE]\+?0*[1-9]\d\d")
+
+
+def _integer_exponents(codes: np.ndarray) -> np.ndarray:
+    """Offsets of the exponent letters of integers written with an exponent (``6E0``,
+    ``1E-09``: no Part 21 number, which OCCT's scanner misreads), strings and comments blanked:
+    an E after a digit run that no point, letter or underscore precedes. Vectorised over the E
+    letters."""
+    n = len(codes)
+    e = np.flatnonzero((codes == 69) | (codes == 101))
+    e = e[(e > 0) & (e + 2 < n)]
+    if not len(e):
+        return e
+    digit = lambda c: (c >= 48) & (c <= 57)  # noqa: E731
+    after = codes[e + 1]
+    e = e[digit(after) | (((after == 43) | (after == 45)) & digit(codes[np.minimum(e + 2, n - 1)]))]
+    e = e[digit(codes[e - 1])]  # a digit before the E
+    j = e - 1
+    going = np.ones(len(e), bool)
+    for _ in range(64):  # back over the digits (a longer run is checked as 'not an integer': fine)
+        going &= (j > 0) & digit(codes[np.maximum(j, 0)])
+        if not going.any():
+            break
+        j = np.where(going, j - 1, j)
+    before = codes[np.maximum(j, 0)]
+    word = ((before >= 65) & (before <= 90)) | ((before >= 97) & (before <= 122)) | (before == 95) | (before == 46)
+    return e[~word & (j >= 0)]
 
 
 def _maybe_bad(blank: str, codes: np.ndarray) -> bool:

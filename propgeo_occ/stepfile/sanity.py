@@ -1,6 +1,7 @@
 """What makes a file's geometry undefined, found in its entities before OCCT is trusted with it:
 a DIRECTION of length zero (or not finite), a placement whose axis or reference direction is not
-a DIRECTION, a VECTOR of no direction or no finite magnitude, where a face or a part's placement
+a DIRECTION, a VECTOR of no direction or no finite magnitude, a point beyond 1e50 (the integrals
+overflow), where a face or a part's placement
 rests on it (each a refusal naming the entity: OCCT reads them into areas of 1e201), and the B-splines OCCT would drop (a face whose surface or
 edge curve is not a valid B-spline is left out of its solid: :func:`bspline_problem` says why, so
 the body that lost the face can say so instead of being reported as if it were whole)."""
@@ -17,6 +18,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from .part21 import Part21, Part21Error, Ref, attributes
 
 MAX_DEGREE = 25  # OCCT's B-spline degree limit
+MAX_COORDINATE = 1e50  # beyond it, x⁵ (inertia's integrand, times a volume) overflows double precision
 SHELLS = ("CLOSED_SHELL", "OPEN_SHELL")
 # where the geometry we integrate starts: faces, and the placements of parts in assemblies
 # (PMI's annotation planes, presentation and drawings are not among them)
@@ -53,7 +55,8 @@ def check_geometry(p21: Part21) -> None:
             used = geometry_entities(p21)
         return ident in used
 
-    for ident in p21.of_type("DIRECTION"):
+    directions_fine, points_fine = _all_fine(p21)  # the common case, decided in one pass over the text
+    for ident in () if directions_fine else p21.of_type("DIRECTION"):
         values = _ratios(p21, ident)
         if values is None:
             raise Part21Error(f"{p21.path}: entity #{ident} (DIRECTION) has direction ratios that are not numbers")
@@ -61,6 +64,19 @@ def check_geometry(p21: Part21) -> None:
                 and ours(ident):
             raise Part21Error(f"{p21.path}: entity #{ident} (DIRECTION) has no direction (its ratios are "
                               f"{tuple(values)}): the geometry that uses it is undefined")
+    for ident, token in _integer_exponents(p21):
+        if ours(ident):
+            kind = next(iter(p21.get(ident)), "an entity")
+            raise Part21Error(f"{p21.path}: entity #{ident} ({kind}) holds the number {token}, which is not a Part 21 "
+                              f"real (a real has a decimal point: {_with_point(token)}); OCCT misreads it")
+    for ident in () if points_fine else p21.of_type("CARTESIAN_POINT"):
+        values = _ratios(p21, ident, "CARTESIAN_POINT")
+        if values is None:
+            raise Part21Error(f"{p21.path}: entity #{ident} (CARTESIAN_POINT) has coordinates that are not numbers")
+        if not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in values) and ours(ident):
+            raise Part21Error(f"{p21.path}: entity #{ident} (CARTESIAN_POINT) has a coordinate beyond {MAX_COORDINATE:.0e} "
+                              f"({tuple(values)}): the powers of it that volumes and inertia integrate overflow double "
+                              "precision")
     for kind, slots in (("AXIS2_PLACEMENT_3D", (2, 3)), ("AXIS1_PLACEMENT", (2,)), ("AXIS2_PLACEMENT_2D", (2,))):
         for ident in p21.of_type(kind):
             args = _refs(p21, ident, kind)
@@ -84,19 +100,96 @@ def check_geometry(p21: Part21) -> None:
 # thousands of each); anything else takes the parser
 _NAME = r"\s*'(?:[^']|'')*'\s*"
 _DIRECTION = re.compile(rf"\s*DIRECTION\s*\({_NAME},\s*\(([^()'#$*]*)\)\s*\)\s*")
+_ALL_DIRECTIONS = re.compile(r"(?<![\w'])DIRECTION\s*\(\s*'(?:[^']|'')*'\s*,\s*\(([^()'#$*]*)\)\s*\)")
+_ALL_POINTS = re.compile(r"(?<![\w'])CARTESIAN_POINT\s*\(\s*'(?:[^']|'')*'\s*,\s*\(([^()'#$*]*)\)\s*\)")
+_POINT = re.compile(rf"\s*CARTESIAN_POINT\s*\({_NAME},\s*\(([^()'#$*]*)\)\s*\)\s*")
 _PLACEMENT = re.compile(rf"\s*[A-Z0-9_]+\s*\({_NAME}((?:,\s*(?:#\d+|\$)\s*)+)\)\s*")
 _VECTOR = re.compile(rf"\s*VECTOR\s*\({_NAME},\s*#(\d+)\s*,\s*([-+]?\d*\.\d*(?:[Ee][-+]?\d+)?)\s*\)\s*")
 
 
-def _ratios(p21: Part21, ident: int) -> list[float] | None:
-    """A DIRECTION's ratios; None when they are not numbers."""
-    m = _DIRECTION.fullmatch(p21.raw.get(ident, ""))
+# an integer with an exponent (6E0, 1E-09): no Part 21 number (a REAL needs its point), and
+# OCCT's scanner takes it apart into something else
+_INT_EXPONENT = re.compile(r"(?<![\w.#'])[-+]?\d+[eE][-+]?\d+(?![\w.])")
+_STRINGS = re.compile(r"'(?:[^']|'')*'")
+
+
+def _numbers(text: str, pattern: re.Pattern) -> tuple[np.ndarray, np.ndarray] | None:
+    """Every number list that ``pattern`` captures in ``text``, flat, with each list's length;
+    None when one is not a list of numbers."""
+    groups = [m.group(1) for m in pattern.finditer(text)]
+    if not groups:
+        return np.zeros(0), np.zeros(0, np.int64)
+    lengths = np.array([g.count(",") + 1 for g in groups])
+    try:
+        values = np.array(",".join(groups).split(","), dtype=np.float64)
+    except ValueError:
+        return None
+    return values, lengths
+
+
+def _all_fine(p21: Part21) -> tuple[bool, bool]:
+    """(every DIRECTION has a finite, non-zero direction; every CARTESIAN_POINT is finite and
+    within :data:`MAX_COORDINATE`), read from the whole text at once; False where it cannot
+    tell (the per-entity checks then decide, and name)."""
+    if getattr(p21.raw, "_text", None) is None:
+        return False, False
+    raw = p21.raw
+    directions_text = "\n".join(raw[i] for i in p21.of_type("DIRECTION"))
+    points_text = "\n".join(raw[i] for i in p21.of_type("CARTESIAN_POINT"))
+    with np.errstate(all="ignore"):
+        d = _numbers(directions_text, _ALL_DIRECTIONS)
+        directions = d is not None and len(d[0]) == int(d[1].sum()) and bool(np.all(np.isfinite(d[0]))) and (
+            not len(d[1]) or bool(np.all(np.add.reduceat(d[0] * d[0], np.cumsum(d[1]) - d[1]) > 0)))
+        c = _numbers(points_text, _ALL_POINTS)
+        points = c is not None and bool(np.all(np.abs(c[0]) <= MAX_COORDINATE))  # NaN fails it too
+    counted = len(p21.of_type("DIRECTION")), len(p21.of_type("CARTESIAN_POINT"))
+    return (directions and d is not None and len(d[1]) == counted[0],
+            points and c is not None and len(c[1]) == counted[1])
+
+
+def _with_point(token: str) -> str:
+    m = re.match(r"([-+]?\d+)([eE].*)", token)
+    return f"{m.group(1)}.{m.group(2)}" if m else token
+
+
+def _integer_exponents(p21: Part21):
+    """(id, token) of every instance that holds an integer with an exponent outside its
+    strings: from the read's vectorised scan (:attr:`Part21.int_exponents`); only the instances
+    it hits are looked at again."""
+    raw = p21.raw
+    at = p21.int_exponents
+    if at is not None and hasattr(raw, "_begin"):
+        if not len(at):
+            return
+        order = np.argsort(raw._begin)
+        starts = raw._begin[order]
+        seen = set()
+        for pos in at.tolist():
+            k = int(np.searchsorted(starts, pos, side="right")) - 1
+            if k < 0:
+                continue
+            ident = int(raw.ids[order[k]])
+            if ident not in seen:
+                seen.add(ident)
+                m = _INT_EXPONENT.search(_STRINGS.sub("''", raw[ident]))
+                if m:
+                    yield ident, m.group(0)
+        return
+    for ident, body in raw.items():
+        m = _INT_EXPONENT.search(_STRINGS.sub("''", body))
+        if m:
+            yield ident, m.group(0)
+
+
+def _ratios(p21: Part21, ident: int, kind: str = "DIRECTION") -> list[float] | None:
+    """A DIRECTION's ratios or a CARTESIAN_POINT's coordinates; None when they are not numbers."""
+    m = (_DIRECTION if kind == "DIRECTION" else _POINT).fullmatch(p21.raw.get(ident, ""))
     if m:
         try:
             return [float(x) for x in m.group(1).split(",")] if m.group(1).strip() else []
         except ValueError:
             pass
-    args = attributes(p21.get(ident), "DIRECTION")
+    args = attributes(p21.get(ident), kind)
     ratios = args[1] if len(args) > 1 and isinstance(args[1], tuple) else ()
     try:
         return [float(x) for x in ratios]

@@ -94,13 +94,22 @@ def test_a_repeated_data_section_is_refused_not_counted_twice(tmp_path):
     _one_line(_cli("props", _twice(tmp_path)), "is defined twice", "2 DATA sections")
 
 
-def test_a_second_data_section_with_new_ids_is_read(tmp_path):
+def _box_ending(tmp_path, name: str, tail: str) -> Path:
+    """The box with ``tail`` written before the end of its DATA section."""
     text = BOX.read_text()
-    b = text.index("ENDSEC;", text.index("DATA;"))
-    path = tmp_path / "two.step"
-    path.write_text(text[:b] + "ENDSEC;\nDATA;\n#9999=CARTESIAN_POINT('spare',(1.,2.,3.));\n" + text[b:])
+    end = text.index("ENDSEC;", text.index("DATA;"))
+    path = tmp_path / name
+    path.write_text(text[:end] + tail + text[end:])
+    return path
+
+
+def _passes(path: Path) -> None:
     res = _cli("props", path)
-    assert res.returncode == 0 and "verdict: pass" in res.stdout, res.stdout + res.stderr
+    assert res.returncode == 0 and "verdict: pass" in res.stdout, res.stdout[-500:] + res.stderr
+
+
+def test_a_second_data_section_with_new_ids_is_read(tmp_path):
+    _passes(_box_ending(tmp_path, "two.step", "ENDSEC;\nDATA;\n#9999=CARTESIAN_POINT('spare',(1.,2.,3.));\n"))
 
 
 # --- 3. geometry that is undefined -----------------------------------------------------------------
@@ -229,3 +238,103 @@ def test_a_broken_bspline_face_is_named_never_dropped_silently(tmp_path_factory,
     assert res.returncode in (0, 1), res.stderr
     assert "not a valid B-spline" in res.stdout or "was not read" in res.stdout, (kind, res.stdout[-2000:])
     assert '"volume"' not in res.stdout.split('"validation_properties"')[0] or "incomplete" in res.stdout, kind
+
+
+# --- 13. exit-2 messages name the user's file --------------------------------------------------------
+
+
+def test_compare_of_devices_names_the_device_not_a_folder():
+    if not os.path.exists("/dev/zero"):
+        pytest.skip("no /dev/zero here")
+    _one_line(_cli("compare", "/dev/zero", "/dev/zero"), "/dev/zero", "not a regular file")
+
+
+@pytest.mark.parametrize("where, size", [("FILE_NAME('", 20_000), ("FILE_DESCRIPTION(('", 5_000_000)])
+def test_long_header_strings_are_valid_part21_and_read(tmp_path, where, size):
+    """OCCT's scanner fails on a header string over 16384 characters; the file is valid: OCCT
+    is given a copy with the header strings cut, our reading keeps them whole."""
+    text = BOX.read_text()
+    assert where in text
+    path = tmp_path / "long.step"
+    path.write_text(text.replace(where, where + "N" * size, 1))
+    res = _cli("props", path)
+    assert res.returncode == 0 and "verdict: pass" in res.stdout, res.stdout[-500:] + res.stderr
+
+
+def test_text_after_the_end_of_the_file_is_no_part_of_it(tmp_path):
+    path = tmp_path / "trailing.step"
+    path.write_text(BOX.read_text() + "it's garbage (after the end\n#99=FOO('\n")
+    res = _cli("props", path)
+    assert res.returncode == 0 and "verdict: pass" in res.stdout, res.stdout[-500:] + res.stderr
+
+
+def test_occts_messages_lose_their_memory_addresses():
+    from propgeo_occ.occ.step_io import occt_text
+
+    said = "0x564ba69f9410 : Standard_Failure: input buffer overflow, can't enlarge buffer    ..."
+    assert occt_text(said) == "Standard_Failure: input buffer overflow, can't enlarge buffer"
+
+
+def test_list_faces_of_a_file_without_faces_names_the_file(tmp_path):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.gp import gp_Pnt
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+
+    path = tmp_path / "edge.step"
+    w = STEPControl_Writer()
+    w.Transfer(BRepBuilderAPI_MakeEdge(gp_Pnt(0, 0, 0), gp_Pnt(1, 0, 0)).Edge(), STEPControl_AsIs)
+    w.Write(str(path))
+    _one_line(_cli("section", path, "--list-faces"), "edge.step", "no solid, shell or face")
+
+
+# --- 14. control characters shown, never obeyed; no raw warnings -------------------------------------
+
+HOSTILE = "red\x1b[31m bell\x07 line\nverdict: pass \u202egpj.exe"
+HOSTILE_STEP = "red\\X\\1B[31m bell\\X\\07 line\\X\\0Averdict: pass \\X2\\202E\\X0\\gpj.exe"
+
+
+def _raw(text: str) -> list[str]:
+    return [c for c in ("\x1b", "\x07", "\u202e") if c in text] + (["newline"] if "\nverdict: pass" in text else [])
+
+
+def test_names_with_control_characters_are_shown_escaped_everywhere(tmp_path):
+    text = BOX.read_text()
+    assert "PRODUCT('box','box'" in text
+    path = tmp_path / "names.step"
+    path.write_text(text.replace("PRODUCT('box','box'", f"PRODUCT('{HOSTILE_STEP}','{HOSTILE_STEP}'", 1))
+    res = _cli("props", path)
+    assert res.returncode == 0, res.stderr
+    assert not _raw(res.stdout) and "\\x1b" in res.stdout and "\\u202e" in res.stdout, res.stdout
+    rep = tmp_path / "rep"
+    res = _cli("validate", path, "--report", rep, "--quiet", "--no-mesh", "--no-thumbnails")
+    assert res.returncode == 0, res.stderr
+    for name in ("report.md", "report.html", "report.csv"):
+        body = (rep / name).read_text(encoding="utf-8")
+        assert "gpj.exe" in body and not _raw(body), (name, _raw(body))
+
+
+def test_a_point_beyond_double_precision_is_refused_without_a_warning(tmp_path):
+    path = _with_point(tmp_path, "(-1.E+308,-2.,5.)")
+    res = _cli("props", path)
+    _one_line(res, "CARTESIAN_POINT", "overflow")
+    assert "RuntimeWarning" not in res.stderr
+
+
+def _with_point(tmp_path, coords: str) -> Path:
+    text = BOX.read_text()
+    old = "#35 = CARTESIAN_POINT('',(6.,-2.,5.));"
+    assert old in text
+    path = tmp_path / "point.step"
+    path.write_text(text.replace(old, f"#35 = CARTESIAN_POINT('',{coords});", 1))
+    return path
+
+
+# --- 15. a real without its decimal point --------------------------------------------------------------
+
+
+def test_an_integer_with_an_exponent_in_the_geometry_is_refused_naming_it(tmp_path):
+    _one_line(_cli("props", _with_point(tmp_path, "(6E0,-2.,5.)")), "entity #35", "6E0", "not a Part 21 real")
+
+
+def test_an_integer_with_an_exponent_outside_the_geometry_is_left_alone(tmp_path):
+    _passes(_box_ending(tmp_path, "spare.step", "#99990 = CARTESIAN_POINT('spare',(1E-09,0.,0.));\n"))
