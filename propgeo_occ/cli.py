@@ -10,7 +10,18 @@ from pathlib import Path
 
 from .io import dumps
 
+from .text import count
+
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+_BAD = "2 bad input (one line on stderr names it and where); 3 internal error (a bug: please report it)."
+COMMAND_EXITS = {
+    "": f"Exit codes: 0 done; {_BAD}",
+    "props": f"Exit codes: 0 every body has its numbers; 1 a body's analysis failed (no numbers: named in its notes); {_BAD}",
+    "validate": "Exit codes: 0 every file (or built-in case) passes; 1 something differs, is uncertain or failed "
+                "(timed out, crashed, out of memory: the report names it); 2 bad input (a path that is no STEP file "
+                "or folder, a folder without STEP files, a file that is not STEP; one line on stderr); 3 internal error.",
+    "compare": f"Exit codes: 0 every pair matches within the tolerances; 1 something differs or is unmatched; {_BAD}",
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -206,7 +217,7 @@ def _batch_command(args) -> int:
         print(f"report: {summary.report_dir / 'report.html'} (and report.md, report.json, report.csv; "
               f"store {args.db or summary.report_dir / 'results.sqlite'})")
         copies = f", {summary.copies} identical copies" if summary.copies else ""
-        print(f"{summary.files} files ({summary.computed} computed, {summary.reused} from the store{copies}) in "
+        print(f"{count(summary.files, 'file')} ({summary.computed} computed, {summary.reused} from the store{copies}) in "
               f"{summary.seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
         _name_failures(summary.rows)
     from .analysis.reports import Verdict
@@ -246,7 +257,7 @@ def _validate_command(args) -> int:
         print(f"  {r['name']:22s} {worst[1]['relative_error']:8.1e} ({worst[0]})  {r['verdict']}")
     if suite.report_dir is not None:
         print(f"report: {suite.report_dir / 'report.html'} (and report.md, report.json, batch.*, step/)")
-    print(f"{suite.passed} of {len(suite.rows)} cases pass: RIM within {args.tolerance:.0e} of the closed form with an "
+    print(f"{suite.passed} of {count(len(suite.rows), 'case')} pass: RIM within {args.tolerance:.0e} of the closed form with an "
           "estimate that holds, twins agree")
     print(f"{suite.sections_passed} of {len(suite.sections)} sections pass: torsion and shear within "
           f"{suite.sections[0]['tolerance'] if suite.sections and 'tolerance' in suite.sections[0] else 1e-10:.0e} "
@@ -256,6 +267,7 @@ def _validate_command(args) -> int:
 
 def _props_command(args) -> int:
     from .analysis.files import analyse_step
+    from .analysis.reports import NO_NUMBERS
     from .errors import PropgeoError
     from .render import console
 
@@ -275,7 +287,10 @@ def _props_command(args) -> int:
             print(console.props_report_text(rep))
     for _, msg in failures:
         print(f"propgeo: error: {_safe(msg)}", file=sys.stderr)
-    return EXIT_BAD_INPUT if failures else EXIT_OK
+    if failures:
+        return EXIT_BAD_INPUT
+    # a body whose analysis failed has no numbers: as validate, props says so in its exit code
+    return EXIT_FAIL if any(b.status in NO_NUMBERS for r in reports for b in r.bodies) else EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -288,8 +303,14 @@ def build_parser() -> argparse.ArgumentParser:
                        "failed; 2 bad input (one line on stderr names it); 3 internal error.")
     p.add_argument("--version", action="version", version=f"propgeo {__version__}")
     p.add_argument("--debug", action="store_true", help="show a traceback on internal errors, and OCCT's console messages")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    subparsers = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     units = ["mm", "cm", "m", "in"]
+
+    class sub:  # every subcommand's --help: its description and its exit codes
+        @staticmethod
+        def add_parser(name, help):
+            return subparsers.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".",
+                                         epilog=COMMAND_EXITS.get(name, COMMAND_EXITS[""]))
 
     def solid_opts(sp):
         sp.add_argument("section", help="section JSON file: {points, segments[, units]}")
@@ -427,7 +448,7 @@ def _quadrature_command(args) -> int:
         print(dumps(summary))
     else:
         u = model.unit[0]
-        print(f"{out}: {len(q)} points on {len(q.face_names)} faces ({summary['closing_points']} on closing pieces); "
+        print(f"{out}: {count(len(q), 'point')} on {count(len(q.face_names), 'face')} ({summary['closing_points']} on closing pieces); "
               f"Σw = area {summary['area']:.12g} {u}² (± {summary['area_error']:.1e}), Σw (x·n)/3 = volume "
               f"{summary['volume']:.12g} {u}³; weights signed (min {float(np.min(q.weights)):.3g})")
     return EXIT_OK
@@ -447,7 +468,7 @@ def _stamp_command(args) -> int:
                                   "centroid": list(s.centroid), "entities": list(s.entities)} for s in rep.stamped]}))
     else:
         u = rep.unit
-        print(_safe(f"{rep.target}: {len(rep.stamped)} products stamped" + (f", {rep.replaced} entities replaced" if rep.replaced else "")))
+        print(_safe(f"{rep.target}: {count(len(rep.stamped), 'product')} stamped" + (f", {count(rep.replaced, 'entity', 'entities')} replaced" if rep.replaced else "")))
         for s in rep.stamped:
             print(_safe(f"  {s.product} ({s.kind}): volume {s.volume:.12g} {u}³, area {s.area:.12g} {u}², centroid "
                         f"({', '.join(f'{c:.10g}' for c in s.centroid)}) {u}"))
@@ -503,8 +524,8 @@ def _compare_collection(args) -> int:
                      "verdicts": summary.verdicts, "unpaired": [str(u) for u in unpaired], "report": str(report)}))
     else:
         print(f"report: {report / 'compare.html'} (and compare.json, compare.csv)")
-        print(f"{summary.files} pairs ({summary.computed} computed, {summary.reused} from the store), "
-              f"{len(unpaired)} files without a partner: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
+        print(f"{count(summary.files, 'pair')} ({summary.computed} computed, {summary.reused} from the store), "
+              f"{count(len(unpaired), 'file')} without a partner: " + ", ".join(f"{k} {v}" for k, v in sorted(summary.verdicts.items())))
         _name_failures(summary.rows)
     if any(r["status"] == "bad input" for r in summary.rows):
         return EXIT_BAD_INPUT
@@ -595,21 +616,14 @@ def _safe(text: str) -> str:
 def _run(args) -> int:
     from .errors import PropgeoError
 
+    from .progress import Activity
+
+    commands = {"extrude": _solid_command, "revolve": _solid_command, "props": _props_command,
+                "section": _section_command, "compare": _compare_command, "stamp": _stamp_command,
+                "quadrature": _quadrature_command, "validate": _validate_command}
     try:
-        if args.command in ("extrude", "revolve"):
-            code = _solid_command(args)
-        elif args.command == "props":
-            code = _props_command(args)
-        elif args.command == "section":
-            code = _section_command(args)
-        elif args.command == "compare":
-            code = _compare_command(args)
-        elif args.command == "stamp":
-            code = _stamp_command(args)
-        elif args.command == "quadrature":
-            code = _quadrature_command(args)
-        else:
-            code = _validate_command(args)
+        with Activity(f"propgeo {args.command}"):  # a terminal never waits in silence
+            code = commands[args.command](args)
         sys.stdout.flush()  # a reader that went away (``| head``) is met here, not at exit
         return code
     except BrokenPipeError:

@@ -36,3 +36,8 @@ def visible_lines(lines) -> str:
     """Lines of a console report joined, each made :func:`visible` (a name's newline is shown as
     ``\\n``, so it cannot forge a line of ours)."""
     return "\n".join(visible(line) for line in lines)
+
+
+def count(n: int, one: str, many: str | None = None) -> str:
+    """``1 file``, ``2 files``; ``many`` for a plural that is not ``one + "s"`` (body, bodies)."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import NotClosedError, PropgeoError
-from ..progress import Progress
+from ..progress import Progress, stage
 from ..brep import Solid
 from ..properties import MassProperties, combined, mass_properties, scaled, surface_properties
 from ..properties.mass import moved, open_faces_volume, placement_between
@@ -186,7 +186,9 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     loaded = _load(model.bodies, eps=eps, engines=engines, f=f, adaptive=engine != "auto")
     instances: dict = {}  # a part placed several times is integrated once
     rows = []
-    bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1)
+    bar = Progress(len(model.bodies), f"solids of {Path(path).name}", enabled=progress and len(model.bodies) > 1,
+                   work=sum(len(b.faces) + 1 for b in model.bodies))
+    stage(f"{Path(path).name}: integrating {len(model.bodies)} bodies")
     for x in loaded:
         body = x.body
         bar.begin(f"{body.name} ({len(body.faces)} faces)")
@@ -196,8 +198,11 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
             rep = _failed(body, exc)
         if faces:
             rep = _with_face_checks(rep, body, engines, f)
+        if body.placement is not None:
+            rep = dataclasses.replace(rep, position=tuple(float(v) * f for v in body.placement[:3, 3]))
         rows.append((body, rep))
-        bar.update(rep.status != BodyStatus.ERROR)
+        bar.update(rep.status != BodyStatus.ERROR, work=len(body.faces) + 1)
+    bar.close()
     solids = [r.mass for _, r in rows if r.mass is not None]
     total = combined(solids) if solids else None
     products: dict[str, list] = {}

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..properties import MassProperties, SurfaceProperties
 from ..properties.compare import relative_differences
+from ..units import units_block
 from .faces import FaceCheck
 
 if TYPE_CHECKING:
@@ -40,6 +41,9 @@ class BodyStatus(StrEnum):
     INCOMPLETE = "incomplete"  # faces could not be read: no numbers (they would be wrong)
     UNREADABLE = "unreadable"  # no face at all could be read
     ERROR = "error"  # an analysis step failed (named in the diagnostics)
+
+
+NO_NUMBERS = frozenset({BodyStatus.INCOMPLETE, BodyStatus.UNREADABLE, BodyStatus.ERROR})  # props exits 1 on them
 
 
 class Verdict(StrEnum):
@@ -131,6 +135,7 @@ class BodyReport:
     reversed: bool = False
     rim_seconds: float = 0.0
     occt_seconds: tuple[float, float] = (0.0, 0.0)
+    position: tuple[float, float, float] | None = None  # where the assembly placed it (its origin; None: not moved)
     face_checks: tuple[FaceCheck, ...] = ()  # the per-face cross-check, when asked for (props --faces)
     # the volume of the faces alone about OCCT's vertex barycentre (None: they close): OCCT
     # integrates the open faces, so this, not our closed volume, is what its volume must match
@@ -180,6 +185,8 @@ class BodyReport:
         d: dict = {"name": self.name, "product": self.product, "kind": str(self.kind), "faces": self.faces,
                    "approximated_faces": self.approximated_faces, "diagnostics": list(self.diagnostics),
                    "status": str(self.status)}
+        if self.position is not None:
+            d["position"] = list(self.position)
         if self.size:
             d["size"] = self.size
         if self.rim is not None:
@@ -291,7 +298,7 @@ class FileReport:
 
     def to_dict(self) -> dict:
         return {
-            "file": self.path, "file_unit": self.file_unit, "unit": self.unit,
+            "file": self.path, "file_unit": self.file_unit, "unit": self.unit, "units": units_block(self.unit, self.file_unit),
             **({"verdict": str(self.verdict)} if self.verdict is not None else {}),
             "solids": [b.to_dict() for b in self.bodies],
             "products": {k: mass_dict(v) for k, v in self.products.items()},

@@ -77,7 +77,10 @@ def discover_all(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
+            before = len(files) + len(problems)
             _walk(p, files, problems)
+            if len(files) + len(problems) == before:
+                problems[p.absolute()] = "a folder with no STEP file (*.step, *.stp) under it"
         elif os.path.lexists(p):
             why = _problem(p)
             if why is None:
@@ -86,6 +89,10 @@ def discover_all(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
                 problems[p.absolute()] = why
         else:
             raise PropgeoError(f"{p}: no such file or folder")
+    empty = [p for p, why in problems.items() if why.startswith("a folder with no STEP file")]
+    if not files and len(empty) == len(problems) and empty:  # nothing at all to validate: bad input, no report
+        raise PropgeoError(f"{empty[0]}: no STEP file (*.step, *.stp) under it" if len(empty) == 1 else
+                           f"no STEP file (*.step, *.stp) under any of the {len(empty)} folders given ({empty[0]}, ...)")
     return sorted(files), sorted(problems.items())
 
 

@@ -117,8 +117,9 @@ def run_batch(paths, run: BatchSettings = BatchSettings(), *, report_dir: str | 
     """
     t0 = time.perf_counter()
     report_dir = Path(report_dir)
+    found = discover_all(paths)  # nothing to validate is bad input before any store or report is made
     with opened_store(run, report_dir, db) as store:
-        return _run(paths, run, store, store.run_id, report_dir, reports, preface, batch_name, t0)
+        return _run(found, run, store, store.run_id, report_dir, reports, preface, batch_name, t0)
 
 
 @contextmanager
@@ -172,10 +173,18 @@ def summarise(rows: list[dict], keys: list[str], computed: set[str], code: str, 
     return summary
 
 
-def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0) -> BatchSummary:
+def _size(path: str) -> float:
+    try:
+        return float(os.path.getsize(path)) + 1.0
+    except OSError:
+        return 1.0
+
+
+def _run(found, run, store, run_id, report_dir, reports, preface, batch_name, t0) -> BatchSummary:
+    """``found``: the files and the problem entries (:func:`discover_all`)."""
     settings = run.result_settings()
     code = code_fingerprint()
-    files, problems = discover_all(paths)
+    files, problems = found
     path_keys: list[tuple[str, str]] = []
     tasks, hashes, queued = [], {}, set()
     computed: set[str] = set()  # keys whose result this run wrote
@@ -201,16 +210,20 @@ def _run(paths, run, store, run_id, report_dir, reports, preface, batch_name, t0
         if wanted(store, key, run) and key not in queued:  # identical copies run once; every path gets its row
             queued.add(key)
             tasks.append({"id": key, "path": str(f), "settings": settings})
-    bar = Progress(len(tasks), "files", enabled=run.progress, always=True)
+    sizes = {t["id"]: _size(t["path"]) for t in tasks}  # the ETA weighs files by their bytes
+    bar = Progress(len(tasks), "files", enabled=run.progress, always=True, work=sum(sizes.values()))
 
     def on_result(task, result):
         result["path"] = task["path"]
         store.put(task["id"], sha256=hashes[task["id"]], settings=settings, version=code,
                   path=task["path"], result=result, run_id=run_id)
         computed.add(task["id"])
-        bar.update(result.get("status") == "ok")
+        bar.update(result.get("status") == "ok", work=sizes[task["id"]])
 
-    dispatch(tasks, on_result, store, run, report_dir)
+    try:
+        dispatch(tasks, on_result, store, run, report_dir)
+    finally:
+        bar.close()
     stored = {r["key"]: r for r in store.rows(list(dict.fromkeys(k for _, k in path_keys)))}
     rows = []
     for path, key in path_keys:  # one row per path, pointing at the (possibly shared) result

@@ -12,6 +12,7 @@ import numpy as np
 from ..brep import Solid
 from ..stepfile import FileProperty, Part21, Part21Error, length_unit, read_part21, validation_properties
 from ..faults import FAULT_ENV, inject
+from ..progress import stage
 from ..stepfile.part21 import MALFORMED, check_assembly, check_references
 from ..stepfile.sanity import SHELLS, check_geometry, face_problem, lost_faces, taken_anyway
 from ..stepfile.structure import label_strings
@@ -68,11 +69,13 @@ def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
     if not isinstance(path, (str, PathLike)):
         raise StepReadError(f"load_step takes the path of a STEP file, got {type(path).__name__}")
     path = Path(path)
+    stage(f"reading {path.name}")
     if os.environ.get(FAULT_ENV):  # the tests' fault injection (a crash inside the reader)
         inject(str(path), os.environ[FAULT_ENV])
     p21 = None
     try:
         p21 = read_part21(path)
+        stage(f"reading {path.name}: OCCT transfers it, its faces become trimmed NURBS")
         check_references(p21)
         check_assembly(p21)
         check_geometry(p21)

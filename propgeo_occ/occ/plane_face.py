@@ -17,6 +17,7 @@ from ..brep import Solid, TrimmedFace
 from ..errors import GeometryError, SectionError
 from ..nurbs import NurbsCurve, make_line
 from ..nurbs.surface import affine_map
+from ..text import count
 from ..sections.figure import PlaneFigure
 from .bounds import shape_diagonal
 from .face_convert import face_as_trimmed
@@ -69,7 +70,7 @@ def step_face_figure(path: str | Path, number: int, units: str | None = None) ->
     model = load_step(path, units)
     faces = [f for b in model.bodies for f in b.faces]
     if not 1 <= number <= len(faces):
-        raise SectionError(f"{path}: no face {number} (the file has {len(faces)} faces)")
+        raise SectionError(f"{path}: no face {number} (the file has {count(len(faces), 'face')})")
     face = faces[number - 1]
     return figure_from_face(_scaled(face, 1.0 / model.unit[1]), source=f"{path} face {number}", units=model.unit[0])
 

@@ -419,4 +419,26 @@ def read_bodies(path: str | Path, ids: list[int] | None = None, children: dict |
     for i in range(1, labels.Length() + 1):
         _walk(tool, labels.Value(i), TopLoc_Location(), [], out, index, (), (), children, decoded=decoded,
               definitions=definitions)
+    return unique_names(out)
+
+
+def unique_names(bodies: list[Body]) -> list[Body]:
+    """Every body named apart: instances of one part whose occurrence paths read the same (the
+    same usage name under two parents of one name) get their instance index, ``... solid 1 #2``,
+    in their faces' names and notes too, so that every report, the store and stamp tell them apart."""
+    total: dict[str, int] = {}
+    for b in bodies:
+        total[b.name] = total.get(b.name, 0) + 1
+    seen: dict[str, int] = {}
+    out = []
+    for b in bodies:
+        if total[b.name] == 1:
+            out.append(b)
+            continue
+        seen[b.name] = seen.get(b.name, 0) + 1
+        name = f"{b.name} #{seen[b.name]}"
+        faces = tuple(dataclasses.replace(f, name=f.name[: -len(b.name)] + name) if f.name.endswith(f" of {b.name}") else f
+                      for f in b.faces)
+        out.append(dataclasses.replace(b, name=name, faces=faces,
+                                       diagnostics=tuple(d.replace(b.name, name) for d in b.diagnostics)))
     return out

@@ -34,6 +34,7 @@ from ..errors import NotClosedError
 from ..quadrature.moments import second_moment_pairs
 from ..quadrature.solid import SolidSums
 from ..settings import TOL
+from ..text import count
 
 
 class ClosureKind(enum.Enum):
@@ -76,7 +77,7 @@ class Closure:
                     "band (file_precision), not in the error estimate")
         if self.kind is ClosureKind.GAPS_CLOSED:
             return (f"faces meet only within {self.widest:.2g} (file precision {self.precision:.2g}); the gaps are "
-                    f"closed by ribbons along {self.edges} edges and vertex patches ({self.closing_area:.2g} in area, "
+                    f"closed by ribbons along {count(self.edges, 'edge')} and vertex patches ({self.closing_area:.2g} in area, "
                     f"{self.closing_area / self.area:.1e} of it); the closed volume's shape is uncertain by "
                     f"{self.volume_effect:.1e} relative (in the error estimate)")
         if self.kind is ClosureKind.WITHIN_PRECISION:

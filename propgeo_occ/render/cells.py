@@ -34,6 +34,7 @@ def fmt(v, relative: bool = False) -> str:
     if isinstance(v, bool):
         return "yes" if v else "NO"
     if isinstance(v, float):
+        v += 0.0  # no -0
         if relative:
             return f"{v:.2e}"
         return f"{v:.3e}" if (v != 0 and abs(v) < 1e-3) else f"{v:.10g}"

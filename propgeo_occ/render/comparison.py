@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..io import dumps, write_atomic
 from ..translation.pairs import Comparison, PairReport, PairVerdict
+from ..text import count
 from .cells import g3 as _g, visible_lines
 from .html import esc, page, png, table
 
@@ -38,16 +39,16 @@ def _face_lines(p: PairReport) -> list[str]:
     block(f.merged, lambda r: f"face {r[0] + 1} of B merges faces {', '.join(str(i + 1) for i in r[1])} of A")
     num = lambda i: str(i + 1)  # noqa: E731
     if f.missing_in_b:
-        out.append(f"{len(f.missing_in_b)} faces of A with no counterpart in B within {tol}: {_listed(f.missing_in_b, num)}")
+        out.append(f"{count(len(f.missing_in_b), 'face')} of A with no counterpart in B within {tol}: {_listed(f.missing_in_b, num)}")
     if f.missing_in_a:
-        out.append(f"{len(f.missing_in_a)} faces of B with no counterpart in A within {tol}: {_listed(f.missing_in_a, num)}")
+        out.append(f"{count(len(f.missing_in_a), 'face')} of B with no counterpart in A within {tol}: {_listed(f.missing_in_a, num)}")
     if f.partly_b:
-        out.append(f"{len(f.partly_b)} faces of A that differ from B in part (beyond {tol} on at most half their area): "
+        out.append(f"{count(len(f.partly_b), 'face')} of A that differ from B in part (beyond {tol} on at most half their area): "
                    + _listed(f.partly_b, num))
     if f.partly_a:
-        out.append(f"{len(f.partly_a)} faces of B that differ from A in part: " + _listed(f.partly_a, num))
+        out.append(f"{count(len(f.partly_a), 'face')} of B that differ from A in part: " + _listed(f.partly_a, num))
     if f.not_sampled:
-        out.append(f"{f.not_sampled} faces not sampled (time budget)")
+        out.append(f"{count(f.not_sampled, 'face')} not sampled (time budget)")
     return out
 
 
@@ -59,7 +60,7 @@ def _face_text(p: PairReport) -> list[str]:
 def comparison_text(c: Comparison) -> str:
     u = c.unit
     lines = [f"A: {c.path_a}", f"B: {c.path_b}",
-             f"{len(c.pairs)} bodies matched (by {c.matched_by}), {sum(x.side == 'A' for x in c.unmatched)} only in A, "
+             f"{count(len(c.pairs), 'body', 'bodies')} matched (by {c.matched_by}), {sum(x.side == 'A' for x in c.unmatched)} only in A, "
              f"{sum(x.side == 'B' for x in c.unmatched)} only in B; lengths in {u}; verdict: {c.verdict} "
              f"({c.seconds:.1f} s)"]
     lines += [f"note: {n}" for n in c.notes]
@@ -134,7 +135,7 @@ def comparison_html(c: Comparison, pictures: bool = True) -> str:
 
     e = esc
     h = [f"<p>A: {e(c.path_a)}<br>B: {e(c.path_b)}</p>",
-         f"<p class='verdict'>verdict: <b id='verdict'>{e(c.verdict)}</b> — {len(c.pairs)} bodies matched by "
+         f"<p class='verdict'>verdict: <b id='verdict'>{e(c.verdict)}</b> — {count(len(c.pairs), 'body', 'bodies')} matched by "
          f"{e(c.matched_by)}, {sum(x.side == 'A' for x in c.unmatched)} only in A, "
          f"{sum(x.side == 'B' for x in c.unmatched)} only in B; lengths in {e(c.unit)}; {c.seconds:.1f} s</p>"]
     h += [f"<p>note: {e(n)}</p>" for n in c.notes]

@@ -8,12 +8,14 @@ import numpy as np
 from ..analysis.reports import ValueVerdict
 from ..io import dumps
 from ..stepfile.validation import format_value
+from ..units import units_phrase
+from ..text import count
 from .cells import visible_lines
 
 
 def props_table(props, title: str) -> str:
     e = props.error
-    fmt = lambda a: "  ".join(f"{x: .15g}" for x in np.ravel(a))
+    fmt = lambda a: "  ".join(f"{x + 0.0: .15g}" for x in np.ravel(a))  # + 0.0: no -0
     lines = [
         title,
         f"  volume             {props.volume:.15g}   (± {e.volume:.1e})",
@@ -39,6 +41,8 @@ def props_json(props) -> str:
         out["principal_axes"] = None  # not unique: equal principal moments
     return dumps(out, indent=2)
 
+
+ROUND_OFF_DEG = 64 * 90 * 2.0 ** -52  # an angle this small is round-off of the axes' computation
 
 SECTION_ROWS = (
     ("area", "area"), ("perimeter", "perimeter (outer)"), ("boundary_length", "boundary length (all loops)"),
@@ -74,7 +78,10 @@ def section_text(figure, props, in_part: dict | None = None, plot=None) -> str:
         for name, v in (in_part or {}).items():
             lines.append(f"  {name.replace('_', ' ') + ' in the part':28s} ({', '.join(f'{x:.15g}' for x in v)})")
     for key, label in SECTION_ROWS:
-        lines.append(f"  {label:28s} {getattr(props, key): .15g}   (± {props.errors[key]:.1e})")
+        value = getattr(props, key) + 0.0  # + 0.0: no -0
+        if key == "phi" and abs(value) <= props.errors[key] + ROUND_OFF_DEG:
+            value = 0.0  # an angle of round-off size is no angle: 0, with its estimate
+        lines.append(f"  {label:28s} {value: .15g}   (± {props.errors[key]:.1e})")
     if props.torsion is not None:
         t = props.torsion
         frame = "the plane frame" if figure.frame is not None else "the figure's axes"
@@ -109,11 +116,12 @@ def what_differs(result: dict) -> str:
 def props_report_text(rep) -> str:
     """The console form of a :class:`~propgeo_occ.analysis.reports.FileReport`."""
     u = rep.unit
-    lines = [f"{rep.path}  (file unit {rep.file_unit}; lengths in {u}, areas in {u}², volumes in {u}³)"]
+    lines = [f"{rep.path}  ({units_phrase(u, rep.file_unit)})"]
     for b in rep.bodies:
         src = b.rim if b.rim is not None else b.occt_adaptive
         engine = "RIM" if b.rim is not None else "OCCT adaptive"
-        lines.append(f"  {b.name}  [{b.kind}, {b.faces} faces, {b.status}]")
+        at = f", placed at ({', '.join(f'{x:.6g}' for x in b.position)}) {u}" if b.position is not None else ""
+        lines.append(f"  {b.name}  [{b.kind}, {count(b.faces, 'face')}, {b.status}{at}]")
         if src is not None:
             e = src.error
             c = ", ".join(f"{x:.10g}" for x in src.centroid)

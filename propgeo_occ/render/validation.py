@@ -11,6 +11,7 @@ from ..analysis.reports import ValueVerdict, Verdict
 from ..io import dumps, png_base64, write_atomic
 from ..properties.compare import QUANTITIES
 from ..stepfile.validation import format_value
+from ..units import dimension, units_block, units_phrase, with_unit
 from .cells import csv_text, fmt, md_escape, shared_digits
 from .html import esc, facts, page, png, table, verdict_class
 
@@ -34,21 +35,25 @@ def _file_rows(r: dict) -> list[dict]:
     out = []
     res = r["result"]
     path = res.get("path", r["path"])
-    base = {"file": Path(path).name, "path": path, "file_status": r["status"], "file_verdict": r["verdict"],
-            "file_seconds": res.get("seconds"), "file_faces": res.get("faces")}
     report = res.get("report")
+    base = {"file": Path(path).name, "path": path, "file_status": r["status"], "file_verdict": r["verdict"],
+            "unit": (report or {}).get("unit", ""), "file_seconds": res.get("seconds"), "file_faces": res.get("faces")}
     if not report or not report.get("solids"):
         out.append({**base, "solid": "", "verdict": r["verdict"], "reason": res.get("error", "")})
         return out
     vps = report.get("validation_properties", [])
     for s in report["solids"]:
-        row = {**base, "solid": s.get("name", ""), "kind": s.get("kind", ""), "faces": s.get("faces"),
+        row = {**base, "solid": s.get("name", ""), "position": s.get("position"), "kind": s.get("kind", ""), "faces": s.get("faces"),
                "status": s.get("status", ""), "verdict": s.get("verdict", ""), "reason": s.get("reason", "")}
         rim = s.get("rim") or s.get("rim_surface")
         if rim:
             row["rim_volume"] = rim.get("volume")
             row["rim_area"] = rim.get("area")
             row["rim_centroid"] = rim.get("centroid")
+            for q in ("volume", "area"):  # what is known of it: our estimate and the file's band
+                known = [(rim.get(part) or {}).get(q) for part in ("error", "file_precision")]
+                if any(isinstance(x, (int, float)) for x in known):
+                    row[f"rim_{q}_known"] = sum(x for x in known if isinstance(x, (int, float)))
         for k in ("occt_default", "occt_adaptive"):
             occ = (s.get("occt") or {}).get(k)
             if occ:
@@ -88,15 +93,40 @@ def _file_rows(r: dict) -> list[dict]:
 ENGINES = ("rim", "occt_default", "occt_adaptive")  # columns of one quantity by several engines
 
 
-def _cell(r: dict, k: str):
-    """A row's value for column k, with the engines' values of one quantity shown to the digits
-    that tell them apart (where RIM and the OCCT rules differ, and two more)."""
+def column_digits(srows: list[dict]) -> dict[str, int]:
+    """Significant digits per quantity for a whole table, from what is known of it: the
+    largest relative estimate (ours plus the file's band) over the column's rows, and one more
+    digit (3 to 16). One column, one style; the Δ columns say where engines differ."""
+    out = {}
+    for q in ("volume", "area"):
+        rel = [r[f"rim_{q}_known"] / abs(r[f"rim_{q}"]) for r in srows
+               if isinstance(r.get(f"rim_{q}"), (int, float)) and r.get(f"rim_{q}") and r.get(f"rim_{q}_known") is not None]
+        worst = max(rel, default=None)
+        out[q] = 10 if worst is None else 16 if worst <= 1e-16 else max(3, min(16, math.ceil(-math.log10(worst)) + 1))
+    return out
+
+
+def grouped(text: str) -> str:
+    """A number's integer digits in groups of three (narrow no-break spaces), for pages."""
+    sign, rest = (text[0], text[1:]) if text[:1] in "-+" else ("", text)
+    head = rest.split(".")[0].split("e")[0]
+    if not head.isdigit() or len(head) < 5:
+        return text
+    groups = [head[max(0, i - 3):i] for i in range(len(head), 0, -3)][::-1]
+    return sign + "\u202f".join(groups) + rest[len(head):]
+
+
+def _cell(r: dict, k: str, digits: dict[str, int] | None = None, page: bool = False):
+    """A row's value for column k: the engines' values of one quantity to the column's digits
+    (:func:`column_digits`), digit groups on a page."""
     v = r.get(k)
     if k.endswith("_watertight") and isinstance(v, bool):  # trimesh on OCCT's tessellation, not the solid
         return "yes" if v else "no (OCCT meshed its faces apart: seams, not a gap in the solid)"
     for q in ("volume", "area"):
         if k in (f"{e}_{q}" for e in ENGINES) and isinstance(v, float):
-            return f"{v:.{shared_digits([r.get(f'{e}_{q}') for e in ENGINES])}g}"
+            d = (digits or {}).get(q) or shared_digits([r.get(f'{e}_{q}') for e in ENGINES])
+            text = f"{v + 0.0:.{d}g}"
+            return grouped(text) if page else text
     return fmt(v, relative="_vs_" in k or "diff" in k)
 
 
@@ -144,7 +174,7 @@ def plots(srows: list[dict], rows: list[dict]) -> dict[str, str]:
     return out
 
 
-COLUMNS = [("file", "file"), ("solid", "solid"), ("faces", "faces"), ("verdict", "verdict"),
+COLUMNS = [("file", "file"), ("solid", "solid"), ("position", "placed at"), ("faces", "faces"), ("verdict", "verdict"),
            ("rim_volume", "RIM volume"), ("occt_default_volume", "OCCT default volume"),
            ("occt_adaptive_volume", "OCCT adaptive volume"), ("rim_area", "RIM area"),
            ("file_values", "file's validation values"), ("rim_vs_occt_adaptive_volume", "Δ vol RIM/OCCT ad."),
@@ -155,9 +185,22 @@ COLUMNS = [("file", "file"), ("solid", "solid"), ("faces", "faces"), ("verdict",
            ("reason", "reason / diagnostics")]
 
 
+def common_unit(srows: list[dict]) -> str | None:
+    """The one length unit of every row with numbers, or None when the files' units differ."""
+    units = {r["unit"] for r in srows if r.get("unit")}
+    return units.pop() if len(units) == 1 else None
+
+
+def _units_item(srows) -> tuple[str, str]:
+    u = common_unit(srows)
+    if u is not None:
+        return ("units", units_phrase(u) + "; mass: none (no density); Δ: relative differences")
+    return ("units", "each file's own (the unit column); areas in its square, volumes in its cube; Δ: relative differences")
+
+
 def _summary_items(summary, srows) -> list[tuple[str, str]]:
     solids = [r for r in srows if r.get("solid")]
-    return [("files", str(summary.files)), ("computed this run", str(summary.computed)),
+    return [_units_item(srows), ("files", str(summary.files)), ("computed this run", str(summary.computed)),
             ("taken from the store", str(summary.reused)),
             ("identical copies (one result, a row each)", str(getattr(summary, "copies", 0))),
             ("solids", str(len(solids))),
@@ -188,19 +231,24 @@ PAGE_COLUMNS = (("t", "", "3.5em"), ("part", "file · solid (faces)", "15%"), ("
                 ("other", "Δ vs OCCT def. · file · meshes", "11%"))
 
 
-def _stack(r: dict, parts) -> str:
+def _stack(r: dict, parts, digits: dict[str, int] | None = None) -> str:
     """Numbers one above the other in a cell, each with its small label."""
     out = []
     for key, label in parts:
-        text = _cell(r, key)
+        text = _cell(r, key, digits, page=True)
         if text:
             out.append(f"<div><span class='k'>{esc(label)}</span> {esc(text)}</div>")
     return "".join(out)
 
 
-def _page_cells(r: dict, thumbs: dict) -> list[str]:
+def _page_cells(r: dict, thumbs: dict, own_unit: bool = False, digits: dict[str, int] | None = None) -> list[str]:
+    """``own_unit``: the files' units differ, so each row names its own; ``digits``: per quantity."""
     thumb = thumbs.get(r.get("path"))
     faces = f" ({r['faces']})" if r.get("faces") else ""
+    if r.get("position"):
+        faces += " at (" + ", ".join(f"{x:.6g}" for x in r["position"]) + ")"
+    if own_unit and r.get("unit"):
+        faces += f" [{r['unit']}]"
     part = f"<b>{esc(r.get('file', ''))}</b><br>{esc(r.get('solid', ''))}{faces}"
     verdict = f"<b>{esc(r.get('verdict', ''))}</b>"
     if r.get("reason"):
@@ -209,8 +257,8 @@ def _page_cells(r: dict, thumbs: dict) -> list[str]:
         verdict += f"<details><summary>diagnostics</summary>{esc(r['diagnostics'])}</details>"
     if r.get("file_values"):
         verdict += f"<details><summary>the file's validation values</summary>{esc(r['file_values'])}</details>"
-    vol = _stack(r, (("rim_volume", "RIM"), ("occt_default_volume", "def."), ("occt_adaptive_volume", "ad.")))
-    area = _stack(r, (("rim_area", "RIM"), ("occt_default_area", "def."), ("occt_adaptive_area", "ad.")))
+    vol = _stack(r, (("rim_volume", "RIM"), ("occt_default_volume", "def."), ("occt_adaptive_volume", "ad.")), digits)
+    area = _stack(r, (("rim_area", "RIM"), ("occt_default_area", "def."), ("occt_adaptive_area", "ad.")), digits)
     delta = _stack(r, (("rim_vs_occt_adaptive_volume", "vol"), ("rim_vs_occt_adaptive_area", "area"),
                        ("rim_vs_occt_adaptive_centroid", "centroid"), ("rim_vs_occt_adaptive_inertia", "inertia")))
     other = _stack(r, (("rim_vs_occt_default_volume", "def. vol"), ("rim_vs_file", "file"),
@@ -223,7 +271,10 @@ def _page_cells(r: dict, thumbs: dict) -> list[str]:
 
 def html_report(rows, srows, summary, pics, preface: str = "") -> str:
     thumbs = {r["result"].get("path", r["path"]): r["result"].get("thumbnail") for r in rows}
-    results = table([t for _, t, _ in PAGE_COLUMNS], [_page_cells(r, thumbs) for r in srows], id="results",
+    unit = common_unit(srows)
+    titles = [t for _, t in _titled([(k, t) for k, t, _ in PAGE_COLUMNS], unit)]
+    digits = column_digits(srows)
+    results = table(titles, [_page_cells(r, thumbs, unit is None, digits) for r in srows], id="results",
                     row_classes=[verdict_class(r.get("verdict")) for r in srows], widths=[w for _, _, w in PAGE_COLUMNS],
                     column_classes=("t", "", "v", "n", "n", "n", "n"), escape=False)
     parts = []
@@ -239,19 +290,29 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
             "<h2>Files and solids</h2><p>Δ: relative differences (volume and area to themselves, "
             "centroid to the part's bounding-box diagonal, inertia to its largest entry) of RIM against OCCT's "
             "adaptive mode (ad.), its default rule (def.), the file's own validation values, and meshes "
-            "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Values are shown to the digits that tell "
-            "the engines apart; report.csv has every column.</p>" + results,
+            "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Each column shows the digits that are "
+            "known (from the largest estimate in it, ours plus the file's band); report.csv has every digit.</p>" + results,
             "<h2>Parts</h2><div class='thumbs'>" + "".join(parts) + "</div>"]
     return page("propgeo validation report", body, PAGE_CSS)
 
 
+def _titled(columns, unit: str | None):
+    """Column titles with their units (the common one, or 'unit' pointing at the unit column)."""
+    u = unit or "unit"
+    power = {"volume": "³", "area": "²", "length": ""}
+    return [(k, f"{t} [{u}{power[d]}]" if (d := dimension(k)) in power else t) for k, t in columns]
+
+
 def markdown_report(srows, summary) -> str:
+    unit = common_unit(srows)
+    columns = _titled(COLUMNS if unit else COLUMNS[:2] + [("unit", "unit")] + COLUMNS[2:], unit)
     lines = ["# propgeo validation report", ""] + [f"- {k}: {md_escape(v)}" for k, v in _summary_items(summary, srows)]
-    lines += ["", "| " + " | ".join(t for _, t in COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines += ["", "| " + " | ".join(t for _, t in columns) + " |", "|" + "---|" * len(columns)]
+    digits = column_digits(srows)
     for r in srows:
         vals = []
-        for k, _ in COLUMNS:
-            text = _cell(r, k)
+        for k, _ in columns:
+            text = _cell(r, k, digits)
             if k == "reason":
                 text = " ".join(x for x in (r.get("reason"), r.get("diagnostics")) if x)
             vals.append(md_escape(text[:200]))
@@ -268,7 +329,11 @@ def write_reports(rows: list[dict], out: Path, summary, *, preface: str = "", ba
     write_atomic(out / f"{batch_name}.md", markdown_report(srows, summary))
     slim = [{k: v for k, v in r.items() if k != "result"} | {"result": {k: v for k, v in r["result"].items() if k != "thumbnail"}}
             for r in rows]
-    write_atomic(out / f"{batch_name}.json", dumps({"summary": dict(_summary_items(summary, srows)), "files": slim}))
+    unit = common_unit(srows)
+    units = units_block(unit) if unit else {"length": "each file's: files[].result.report.units"}
+    write_atomic(out / f"{batch_name}.json", dumps({"units": units, "summary": dict(_summary_items(summary, srows)),
+                                                    "files": slim}))
     keys = list(dict.fromkeys(k for r in srows for k in r))
-    flat = [{k: dumps(v, indent=None) if isinstance(v, list) else v for k, v in r.items()} for r in srows]
-    write_atomic(out / f"{batch_name}.csv", csv_text(flat, keys))
+    heads = {k: with_unit(k, unit or "unit") for k in keys}
+    flat = [{heads[k]: dumps(v, indent=None) if isinstance(v, list) else v for k, v in r.items()} for r in srows]
+    write_atomic(out / f"{batch_name}.csv", csv_text(flat, [heads[k] for k in keys]))

@@ -436,8 +436,8 @@ def format_value(v, digits: int = 10) -> str:
     if isinstance(v, (tuple, list)) and v and isinstance(v[0], (tuple, list)):
         return " .. ".join(format_value(c, digits) for c in v)
     if isinstance(v, (tuple, list)):
-        return "(" + ", ".join(f"{float(x):.{digits}g}" for x in v) + ")"
+        return "(" + ", ".join(f"{float(x) + 0.0:.{digits}g}" for x in v) + ")"  # + 0.0: no -0
     if isinstance(v, float):
-        return f"{v:.{digits + 2}g}"
+        return f"{v + 0.0:.{digits + 2}g}"
     return str(v)
 

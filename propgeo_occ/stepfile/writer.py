@@ -12,7 +12,7 @@ from .part21 import MAX_ID, Part21, _blank
 
 def real(x: float) -> str:
     """A REAL parameter that reads back as the same float64."""
-    return f"{float(x):.17E}"
+    return f"{float(x) + 0.0:.17E}"  # + 0.0: never -0 (the same number, without a sign that means nothing)
 
 
 def string(s: str) -> str:

@@ -93,8 +93,10 @@ def _table(rows: list[Row], occt: dict | None) -> str:
         ["OCCT default off by"] if occt else [])
     cells = []
     for r in rows:
-        c = [r.name, f"{r.expected:.17g}", f"{r.got:.17g}", f"{r.difference:.3g}", f"{r.relative:.3g}", f"{r.estimate:.3g}",
-             f"{r.allowed:.3g}"]
+        # a component that is zero to within its estimate has no size to be relative to
+        about_zero = max(abs(r.expected), abs(r.got)) <= r.estimate
+        c = [r.name, f"{r.expected:.17g}", f"{r.got:.17g}", f"{r.difference:.3g}",
+             "— (≈ 0)" if about_zero else f"{r.relative:.3g}", f"{r.estimate:.3g}", f"{r.allowed:.3g}"]
         if occt is not None:
             c.append(f"{occt[r.quantity]:.3g}" + (" (would not have seen it)" if not r.ok and occt[r.quantity] >= r.difference
                                                   else ""))
@@ -140,7 +142,10 @@ def _check(got: MassProperties, expected: dict, rtol, atol, err_b: dict | None =
         if exp.shape != gv[q].shape:
             raise ValueError(f"{q}: expected {gv[q].size} numbers, got {exp.size}")
         est = ge[q] + (np.asarray(err_b[q], float).reshape(-1) if err_b is not None and q in err_b else 0.0)
-        scale = np.full(exp.shape, np.max(np.abs(exp))) if q in ("centroid", "inertia") else np.abs(exp)
+        # a centroid is judged against the part's own length (its volume's cube root) as well as
+        # where it lies: a centroid at the origin by symmetry has no scale of its own
+        size = abs(got.volume) ** (1 / 3) if q == "centroid" and np.isfinite(got.volume) else 0.0
+        scale = (np.full(exp.shape, max(np.max(np.abs(exp)), size)) if q in ("centroid", "inertia") else np.abs(exp))
         allowed = at[q] + rt[q] * scale + est
         diff = np.abs(gv[q] - exp)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -26,6 +26,8 @@ from . import (COMPONENTS, DEFAULT_RTOL, PropertiesMismatch, _check, _errors, _s
                mass_properties, occt_default_errors)
 
 SNAPSHOT_DIR = "__propgeo_snapshots__"
+WRITTEN = "propgeo snapshot"  # a test's user property: (WRITTEN, "created PATH" | "updated PATH")
+_written: list[str] = []  # in this process (the controller's, under xdist: from the test reports)
 
 
 def pytest_addoption(parser):
@@ -69,8 +71,10 @@ class Snapshot:
         record = {"propgeo": __version__, "occt": _occt_version(), "density": density,
                   "values": {q: _named(q, values[q]) for q in qs}, "estimates": {q: _named(q, estimates[q]) for q in qs}}
         if self.update or not path.exists():
+            what = "updated" if path.exists() else "created"
             path.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(path, json.dumps(record, indent=2, allow_nan=False) + "\n")
+            self.request.node.user_properties.append((WRITTEN, f"{what}: {path}"))
             return got
         stored = json.loads(path.read_text())
         expected = {q: _unnamed(q, v) for q, v in stored["values"].items() if q in qs}
@@ -99,6 +103,19 @@ def _unnamed(q: str, v) -> np.ndarray:
     if isinstance(v, dict):
         return np.array([v[n] for n in COMPONENTS[q]], float)
     return np.asarray(v, float).reshape(-1)
+
+
+def pytest_runtest_logreport(report):
+    """Snapshots written by a test (its report carries them, from an xdist worker too)."""
+    if report.when == "call":
+        _written.extend(v for k, v in report.user_properties if k == WRITTEN)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Every snapshot this run wrote, one line each: a new snapshot is never made in silence."""
+    for item in _written:
+        terminalreporter.write_line(f"propgeo: snapshot {item}")
+    _written.clear()
 
 
 @pytest.fixture

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..brep import Solid
 from ..errors import PropgeoError
+from ..progress import stage
 from ..properties import MassProperties, mass_properties
 from ..settings import LENGTH_UNITS, CompareSettings
 from .deviation import Deviation, DistanceField, deviation
@@ -375,6 +376,7 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     bodies_b, skip_b = _bodies(mb, f, "B")
     boxes = np.array([bd.solid.control_box() for bd in bodies_a or bodies_b]).reshape(-1, 2, 3)  # A's size (B may be scaled)
     size = float(np.linalg.norm(boxes[:, 1].max(0) - boxes[:, 0].min(0))) if len(boxes) else 1.0
+    stage(f"compare: matching {len(bodies_a)} bodies of A to {len(bodies_b)} of B")
     m = match_bodies([Item(x.name, x.props) for x in bodies_a], [Item(x.name, x.props) for x in bodies_b],
                      size=size, limit=settings.match)
     notes = []
@@ -394,8 +396,9 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
     global_b = np.eye(4)  # B's bodies into A's frame
     global_b[:3, :3], global_b[:3, 3] = m.rotation / m.scale, m.shift
     done: dict[tuple, list] = {}  # (definition of A, of B) → [(relative placement, A's placement, B's box corners, ab, ba)]
-    for i, j, cost in m.pairs:
+    for k, (i, j, cost) in enumerate(m.pairs):
         ba_, bb_ = bodies_a[i], bodies_b[j]
+        stage(f"compare: deviation of pair {k + 1} of {len(m.pairs)} ({ba_.name})")
         pa, pb = ba_.placement, global_b @ bb_.placement
         rel = np.linalg.solve(pa, pb)  # B's definition placed in A's definition frame
         same = m.scale == 1.0 and not m.moved

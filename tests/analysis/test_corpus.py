@@ -3,34 +3,30 @@ diagnostic; never a crash, never a silent number. One test per file (each file i
 
 import dataclasses
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from propgeo_occ.errors import PropgeoError
 from propgeo_occ.analysis.files import analyse_step
+from corpus import ABSENT, CORPUS  # noqa: E402 (tests/ is on the path)
 
 
-def _corpus() -> Path:
-    """$PROPGEO_CORPUS if set, else ../shared/corpus beside the repository (a folder of STEP
-    files with a manifest.json)."""
-    if os.environ.get("PROPGEO_CORPUS"):
-        return Path(os.environ["PROPGEO_CORPUS"]).expanduser().resolve()
-    here = Path(__file__).resolve()
-    for base in (here.parents[3], here.parents[2]):
-        if (base / "shared" / "corpus" / "manifest.json").exists():
-            return base / "shared" / "corpus"
-    return here.parents[3] / "shared" / "corpus"
-
-
-CORPUS = _corpus()
 MANIFEST = json.loads((CORPUS / "manifest.json").read_text()) if (CORPUS / "manifest.json").exists() else {"files": []}
 ENTRIES = {f["file"]: f for f in MANIFEST["files"]}
 TOL = 1e-7
 
-pytestmark = pytest.mark.skipif(not ENTRIES, reason=f"no corpus at {CORPUS} (set PROPGEO_CORPUS to a folder with a manifest.json)")
+pytestmark = pytest.mark.skipif(not ENTRIES, reason=ABSENT)
+
+# by default a sample that covers the corpus's kinds (writers, assemblies, tolerances, B-splines,
+# tessellated, corrupted, PMI); every file with -m corpus_full (.ci/run runs both)
+SAMPLE = {"as1-oc-214.stp", "dm1-id-214.stp", "occt_caxif_b2-oc-214.stp", "occt_screw.step", "kicad_sot-23.step",
+          "b123d_m6_countersunk_screw.step", "occt_corrupted_bug32314.stp", "occt_nist_ftc_08_ap242_tessellated.stp",
+          "soarm_passive_horn.step", "occt_box_openshell_bug25169.stp", "s1-tu-203_headfront.stp", "nist_mbe_pmi_3.stp",
+          "occt_toroidal_bug28414.stp", "axom_sliced_cylinder.step"}
+if not SAMPLE & set(ENTRIES):  # another corpus: every fourth file
+    SAMPLE = set(sorted(ENTRIES)[::4])
+FILES = [name if name in SAMPLE else pytest.param(name, marks=pytest.mark.corpus_full) for name in sorted(ENTRIES)]
 
 
 def _analysis(name, eps=1e-9, model=None):
@@ -67,7 +63,7 @@ def _valid_solid(s) -> bool:
     return s["kind"] in ("solid", "closed shell") and s.get("status") == "ok" and not s.get("diagnostics")
 
 
-@pytest.mark.parametrize("name", sorted(ENTRIES))
+@pytest.mark.parametrize("name", FILES)
 def test_corpus_file(name):
     from propgeo_occ import load_step
 
@@ -139,7 +135,7 @@ def _validation_verdicts_are_sound(rows):
                 f"{what}: RIM {r['rim_rel_diff']:.2e} from the file, OCCT {r['occt_rel_diff']:.2e}"
 
 
-@pytest.mark.parametrize("name", sorted(ENTRIES))
+@pytest.mark.parametrize("name", FILES)
 def test_estimate_covers_a_rule_twice_as_fine(name):
     """On every solid of the file, the difference to a rule twice as fine (every quadrature block
     bisected once more) is within the two error estimates, for volume, area, centroid and
@@ -168,7 +164,7 @@ def test_estimate_covers_a_rule_twice_as_fine(name):
         assert np.all(np.abs(a.inertia - b.inertia) <= a.error.inertia + b.error.inertia + slack * imax), s.name
 
 
-@pytest.mark.parametrize("name", sorted(ENTRIES))
+@pytest.mark.parametrize("name", FILES)
 def test_closed_solids_do_not_depend_on_the_point_and_their_estimate_is_tight(name):
     """Every corpus solid is closed by the gap closure: its volume, centroid and inertia taken
     about points up to 10 sizes away agree to 1e-12 (or within the two estimates, which then

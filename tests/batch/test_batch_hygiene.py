@@ -245,22 +245,18 @@ def test_out_of_memory_inside_the_kernel_is_named(tmp_path):
     assert by["crash_me"]["status"] == "crashed" and "SIGSEGV" in by["crash_me"]["result"]["error"]
 
 
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
-
-
-@pytest.mark.skipif(not (CORPUS / "as1-oc-214.stp").exists(), reason="needs ../shared/corpus")
-def test_props_on_an_assembly_shows_progress_per_solid(tmp_path):
+def test_props_on_an_assembly_shows_progress_per_solid(tmp_path, corpus):
     """PROPGEO_PROGRESS=1 (or a terminal): each solid, how many are done and an ETA on stderr;
     stdout stays strict JSON."""
     env = dict(os.environ, PROPGEO_PROGRESS="1")
-    r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(CORPUS / "as1-oc-214.stp"), "--json",
+    r = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(corpus / "as1-oc-214.stp"), "--json",
                         "--engine", "rim"], capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     bodies = json.loads(r.stdout)["solids"]
     lines = [l for l in r.stderr.splitlines() if "solids of as1-oc-214.stp" in l]
     assert lines and lines[0].startswith("[") and "0/" in lines[0] and "now " in lines[0]
     assert f"{len(bodies)}/{len(bodies)} solids" in lines[-1] and "ETA" in " ".join(lines)
-    quiet = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(CORPUS / "as1-oc-214.stp"), "--json",
+    quiet = subprocess.run([sys.executable, "-m", "propgeo_occ.cli", "props", str(corpus / "as1-oc-214.stp"), "--json",
                             "--engine", "rim"], capture_output=True, text=True, timeout=300,
                            env={k: v for k, v in os.environ.items() if k != "PROPGEO_PROGRESS"})
     assert quiet.returncode == 0 and quiet.stderr == ""  # not a terminal, not asked: silent

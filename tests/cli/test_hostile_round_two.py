@@ -235,7 +235,7 @@ def test_a_broken_bspline_face_is_named_never_dropped_silently(tmp_path_factory,
     if res.returncode == 2:  # refused, naming the entity
         _one_line(res, "entity #")
         return
-    assert res.returncode in (0, 1), res.stderr
+    assert res.returncode == 1, res.stderr  # its one body has no numbers: props says so, as validate would
     assert "not a valid B-spline" in res.stdout or "was not read" in res.stdout, (kind, res.stdout[-2000:])
     assert '"volume"' not in res.stdout.split('"validation_properties"')[0] or "incomplete" in res.stdout, kind
 

@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "propgeo_occ"
 
 # lowest first; a module may import from its own layer and any layer listed before it
 LAYERS = [
-    {"errors", "settings", "io", "version", "progress", "faults", "text"},
+    {"errors", "settings", "io", "version", "progress", "faults", "text", "units"},
     {"nurbs"},
     {"brep"},
     {"quadrature"},

@@ -7,7 +7,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-AS1 = ROOT.parent / "shared" / "corpus" / "as1-oc-214.stp"
 
 
 def _walk():
@@ -17,10 +16,9 @@ def _walk():
     return mod
 
 
-@pytest.mark.parametrize("path", [ROOT / "examples" / "c_beam.step", AS1], ids=["c_beam", "as1"])
-def test_props_walks_load_analyse_judge_render_without_a_return(path):
-    if not path.exists():
-        pytest.skip(f"{path.name} is not here (the corpus is beside the repository)")
+@pytest.mark.parametrize("name", ["c_beam", "as1"])
+def test_props_walks_load_analyse_judge_render_without_a_return(name, corpus):
+    path = ROOT / "examples" / "c_beam.step" if name == "c_beam" else corpus / "as1-oc-214.stp"
     w = _walk()
     stays = w.walk(str(path))
     assert stays == ["occ.load", "occ.body_facts", "properties.mass", "analysis.references", "analysis.matching",

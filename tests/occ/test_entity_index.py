@@ -13,7 +13,6 @@ from occ_builders import grid_cube  # noqa: E402
 
 from propgeo_occ.occ.step_io import write_step  # noqa: E402
 
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 
 
 @pytest.fixture(scope="module")
@@ -38,15 +37,13 @@ def _occt_reader(path):
 
 
 @pytest.mark.parametrize("name", ["polyhedron", "occt_caxif_b2-oc-214.stp", "occt_cornetta.stp", "nist_mbe_pmi_3.stp"])
-def test_the_map_agrees_with_occts_lookup_on_every_face(name, polyhedron):
+def test_the_map_agrees_with_occts_lookup_on_every_face(name, polyhedron, corpus):
     from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
 
     from propgeo_occ.occ.step_read import EntityIndex
 
-    path = polyhedron if name == "polyhedron" else CORPUS / name
-    if not path.exists():
-        pytest.skip(f"needs {path}")
+    path = polyhedron if name == "polyhedron" else corpus / name
     reader = _occt_reader(path)
     model = reader.StepModel()
     number = {model.Value(i): i for i in range(1, model.NbEntities() + 1)}

@@ -259,17 +259,15 @@ def test_the_face_check_finds_a_face_in_the_wrong_place_or_turned_over():
     assert "oriented the other way" in flipped[0].cause
 
 
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 
 
-@pytest.mark.skipif(not (CORPUS / "dm1-id-214.stp").exists(), reason="needs ../shared/corpus")
-def test_ribbons_whose_faces_cross_are_not_refined_for_their_own_area():
+def test_ribbons_whose_faces_cross_are_not_refined_for_their_own_area(corpus):
     """dm1-id's bolt: its faces' boundaries cross each other in 3D along four edges (the gap
     passes through zero), where the ribbons' |n| has a kink. The ribbons' own area is reported
     beside the faces' area, never in it: the area's estimate is the faces' (it was 4e-10 of the
     area, from the ribbons' rule difference) and still covers a rule twice as fine; the closing
     area stays good for what it is (a diagnostic) and the volume for its estimate."""
-    bolt = next(s for s in pg.load_step(CORPUS / "dm1-id-214.stp").solids() if "bolt" in s.name)
+    bolt = next(s for s in pg.load_step(corpus / "dm1-id-214.stp").solids() if "bolt" in s.name)
     p, fine = pg.mass_properties(bolt), pg.mass_properties(bolt, refine=1)
     assert p.error.area <= 1e-12 * p.area
     assert abs(p.area - fine.area) <= p.error.area

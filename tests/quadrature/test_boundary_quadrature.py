@@ -15,7 +15,6 @@ from propgeo_occ.errors import PropgeoError
 from propgeo_occ.properties.boundary import solid_angle_sum
 
 ROOT = Path(__file__).resolve().parents[2]
-CORPUS = ROOT.parent / "shared" / "corpus"
 BEAM = ROOT / "examples" / "c_beam.step"
 
 
@@ -53,20 +52,16 @@ CLOSED = ["as1-oc-214.stp", "occt_screw.step", "kicad_sot-23.step", "b123d_m6_co
 
 
 @pytest.mark.parametrize("name", CLOSED)
-def test_corpus_solids(name):
-    if not (CORPUS / name).exists():
-        pytest.skip(f"corpus file {name} not here")
-    model = pg.load_step(CORPUS / name)
+def test_corpus_solids(name, corpus):
+    model = pg.load_step(corpus / name)
     for solid in model.solids()[:3]:
         q = pg.boundary_quadrature(solid)
         _moments_agree(solid, q)
 
 
 @pytest.mark.parametrize("name", ["c_beam.step", "occt_caxif_b2-oc-214.stp", "as1-oc-214.stp"])
-def test_each_point_is_its_face_surface_at_its_uv(name):
-    path = BEAM if name == "c_beam.step" else CORPUS / name
-    if not path.exists():
-        pytest.skip(f"corpus file {name} not here")
+def test_each_point_is_its_face_surface_at_its_uv(name, corpus):
+    path = BEAM if name == "c_beam.step" else corpus / name
     model = pg.load_step(path)
     faces = [f for s in model.solids() for f in s.faces]
     q = pg.boundary_quadrature(model)

@@ -13,7 +13,6 @@ from propgeo_occ.analysis.stamp import stamp_step
 from propgeo_occ.cli import main
 
 REF = Path(__file__).resolve().parents[2] / "reference"
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 
 
 def occt_props(path: Path) -> list[tuple[float, float]]:
@@ -149,12 +148,11 @@ WRITERS = ["as1-oc-214.stp", "as1-tu-203.stp", "as1_pe_203.stp", "dm1-id-214.stp
            "b123d_m6_countersunk_screw.step", "kicad_sot-23.step", "s1-tu-203_headfront.stp", "occt_screw.step"]
 
 
-@pytest.mark.skipif(not CORPUS.exists(), reason="needs ../shared/corpus")
 @pytest.mark.parametrize("name", WRITERS)
-def test_round_trip_on_corpus_writers(tmp_path, name):
+def test_round_trip_on_corpus_writers(tmp_path, name, corpus):
     import propgeo_occ as pg
 
-    src = CORPUS / name
+    src = corpus / name
     dst = tmp_path / name
     rep = stamp_step(src, dst, replace=True)
     assert rep.stamped

@@ -28,11 +28,14 @@ def test_snapshot_stores_then_catches_a_1e_6_fillet_change(pytester, monkeypatch
     first = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     first.assert_outcomes(passed=1)
     (snap,) = (pytester.path / "__propgeo_snapshots__" / "test_part").glob("*.json")
+    assert f"propgeo: snapshot created: {snap}" in first.stdout.str()  # never made in silence
     record = json.loads(snap.read_text())
     assert record["propgeo"] and record["occt"].startswith("7.") and record["values"]["volume"] > 0
     assert set(record["values"]["inertia"]) == {a + b for a in "xyz" for b in "xyz"}
     assert snap.read_text().count("\n") > 30  # one named number per line: readable in review
-    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)  # unchanged: passes
+    same = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    same.assert_outcomes(passed=1)  # unchanged: passes, and writes nothing
+    assert "propgeo: snapshot" not in same.stdout.str()
     monkeypatch.setenv("FILLET_RADIUS", repr(2.0 + 1e-6))
     moved = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     moved.assert_outcomes(failed=1)
@@ -45,6 +48,7 @@ def test_snapshot_stores_then_catches_a_1e_6_fillet_change(pytester, monkeypatch
     assert table and all(len(c.strip()) >= 17 for c in table[0].split("|")[1:3])  # 17 digits, not cut
     updated = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--propgeo-update")
     updated.assert_outcomes(passed=1)
+    assert f"propgeo: snapshot updated: {snap}" in updated.stdout.str()
     pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
 
 
@@ -116,3 +120,17 @@ def test_tight(propgeo_snapshot):
     res.assert_outcomes(passed=1, failed=1)  # volume within 1e-3; inertia (default 1e-9) moved
     out = res.stdout.str()
     assert "test_tight" in out and "inertia" in out and "<- moved" in out
+
+
+def test_a_centroid_at_round_off_about_zero_shows_no_relative_difference():
+    """A centred box: centroid x and y are zero to round-off. A change in z shows its relative
+    difference (to the part's length), x and y none (a ratio of round-offs means nothing)."""
+    from build123d import Box
+
+    from propgeo_occ.testing import PropertiesMismatch, assert_mass_properties
+
+    with pytest.raises(PropertiesMismatch) as info:
+        assert_mass_properties(Box(2, 2, 2), centroid=(1e-17, -1e-17, 1e-6))
+    lines = {l.split("|")[0].strip(): [c.strip() for c in l.split("|")] for l in str(info.value).splitlines() if "|" in l}
+    assert lines["centroid.x"][4] == "— (≈ 0)" and lines["centroid.y"][4] == "— (≈ 0)"
+    assert float(lines["centroid.z"][4]) == pytest.approx(1e-6 / 2, rel=1e-6)  # against the cube root of 8

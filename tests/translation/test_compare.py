@@ -15,7 +15,6 @@ from propgeo_occ.cli import main
 from propgeo_occ.translation.pairs import PairVerdict, compare
 from propgeo_occ.settings import CompareSettings
 
-CORPUS = Path(__file__).resolve().parents[3] / "shared" / "corpus"
 FAST = CompareSettings(budget=30)
 
 
@@ -175,9 +174,8 @@ def test_folders_pair_by_relative_path_through_the_batch(parts, tmp_path, capsys
     assert json.loads(capsys.readouterr().out)["verdicts"] == {"pass": 1}
 
 
-@pytest.mark.skipif(not (CORPUS / "as1-oc-214.stp").exists(), reason="needs ../shared/corpus")
-def test_as1_oc_and_tu_every_body_matched_and_equal():
-    c = compare(CORPUS / "as1-oc-214.stp", CORPUS / "as1-tu-203.stp", CompareSettings(budget=20))
+def test_as1_oc_and_tu_every_body_matched_and_equal(corpus):
+    c = compare(corpus / "as1-oc-214.stp", corpus / "as1-tu-203.stp", CompareSettings(budget=20))
     assert len(c.pairs) == 18 and not c.unmatched and c.scale == 1.0 and not c.notes
     for p in c.pairs:
         assert p.a.split("/")[-1].split()[0] == p.b.split("/")[-1].split()[0]  # nut ↔ nut, rod ↔ rod, ...
@@ -185,11 +183,10 @@ def test_as1_oc_and_tu_every_body_matched_and_equal():
         assert p.hausdorff < 1e-4 and p.verdict is not PairVerdict.DIFFERS
 
 
-@pytest.mark.skipif(not (CORPUS / "as1_pe_203.stp").exists(), reason="needs ../shared/corpus")
-def test_as1_pe_matched_through_its_unit_and_placement():
+def test_as1_pe_matched_through_its_unit_and_placement(corpus):
     """as1_pe_203 declares inches but writes millimetres, and places the assembly elsewhere:
     both are found and reported; the bodies that kept their shape then agree as with tu."""
-    c = compare(CORPUS / "as1-oc-214.stp", CORPUS / "as1_pe_203.stp", CompareSettings(budget=20))
+    c = compare(corpus / "as1-oc-214.stp", corpus / "as1_pe_203.stp", CompareSettings(budget=20))
     assert len(c.pairs) == 18 and not c.unmatched and c.scale == 25.4
     assert any("placed differently" in n for n in c.notes) and any("scaled by 25.4" in n for n in c.notes)
     kinds = {}
