@@ -27,6 +27,8 @@ _LAZY = {
     "LinearProperties": ".properties.linear",
     "Section": ".sections", "PlaneFigure": ".sections.figure", "SectionProperties": ".sections.properties",
     "extrude": ".solids", "revolve": ".solids",
+    **dict.fromkeys(("inertia_about", "moment_about_axis", "with_density"), ".properties.frames"),
+    "load_material_map": ".analysis.materials", "analyse_step": ".analysis.files",
 }
 
 
@@ -58,6 +60,9 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and readers
     from .sections.properties import SectionProperties
     from .solids import extrude, revolve
     from .translation.pairs import Comparison
+    from .properties.frames import inertia_about, moment_about_axis, with_density
+    from .analysis.materials import load_material_map
+    from .analysis.files import analyse_step
 
 
 def load_step(path: str | PathLike[str], units: str | None = None) -> StepModel:
@@ -95,5 +100,6 @@ __all__ = [
     "LinearProperties", "MassErrors", "MassProperties", "NoAreaError", "NoVolumeError", "NotClosedError", "NurbsError", "PlaneFigure", "PropgeoError", "Section", "SectionError", "SectionProperties",
     "Solid", "StepReadError", "StepWriteError", "SurfaceProperties", "Tolerances", "TrimmedFace", "__version__",
     "boundary_quadrature", "boundary_quadrature_chunks", "extrude", "flux", "integrate", "integrate_surface", "linear_properties", "load_figure", "load_step", "mass_properties", "revolve", "section_properties",
-    "solids_of", "surface_properties",
+    "solids_of", "surface_properties", "inertia_about", "moment_about_axis", "with_density", "load_material_map",
+    "analyse_step",
 ]

@@ -265,6 +265,27 @@ def _validate_command(args) -> int:
     return EXIT_OK if suite.ok else EXIT_FAIL
 
 
+def _mass_options(args):
+    """The material map and the --about frame of props (bad input named before any file is read)."""
+    from .analysis.materials import load_material_map
+    from .errors import PropgeoError
+
+    materials = load_material_map(args.materials, fill=args.materials_fill) if args.materials else None
+    if args.materials_fill and not args.materials:
+        raise PropgeoError("--materials-fill needs --materials FILE")
+    if args.axes is not None and args.about is None:
+        raise PropgeoError("--axes needs --about X Y Z")
+    axes = None
+    if args.axes is not None:
+        if len(args.axes) not in (6, 9):
+            raise PropgeoError(f"--axes takes 6 numbers (x and y) or 9 (x, y, z), got {len(args.axes)}")
+        axes = [args.axes[k:k + 3] for k in range(0, len(args.axes), 3)]
+        from .properties.frames import _axes
+
+        _axes(axes)  # orthonormal and right-handed, or one line naming it
+    return materials, ((args.about, axes) if args.about is not None else None)
+
+
 def _props_command(args) -> int:
     from .analysis.files import analyse_step
     from .analysis.reports import NO_NUMBERS
@@ -272,10 +293,12 @@ def _props_command(args) -> int:
     from .render import console
 
     reports, failures = [], []
+    materials, about = _mass_options(args)
     for path in args.files:  # one failure never stops the others
         try:
             reports.append(analyse_step(path, units=args.units, eps=args.eps, engine=args.engine, faces=args.faces,
-                                        progress=True))
+                                        progress=True, materials=materials, mass_unit=args.mass_units, about=about,
+                                        overlaps=args.overlaps))
         except Exception as exc:  # noqa: BLE001 - each file gets a result or a one-line diagnostic
             msg = str(exc) if isinstance(exc, PropgeoError) else f"{path}: {type(exc).__name__}: {exc}"
             failures.append((path, msg))
@@ -333,6 +356,17 @@ def build_parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("props", help="properties of the solids in STEP files (RIM, OCCT, the file's own values)")
     pr.add_argument("files", nargs="+", metavar="PART.step", help="STEP files (AP203, AP214, AP242)")
     pr.add_argument("--json", action="store_true", help="print JSON (one object for one file, else a list; null = not computed)")
+    pr.add_argument("--materials", metavar="FILE", help="material map (TOML or CSV): densities by product name, occurrence "
+                    "path (glob) or material name; it overrides the file's materials (see --materials-fill)")
+    pr.add_argument("--materials-fill", action="store_true", help="the map only fills the bodies the file gives no density")
+    pr.add_argument("--mass-units", choices=("kg", "g", "lb"), default="kg", help="unit of mass (default kg)")
+    pr.add_argument("--about", type=_number("finite"), nargs=3, metavar=("X", "Y", "Z"),
+                    help="also the total's inertia about this point (in the results' unit)")
+    pr.add_argument("--axes", type=_number("finite"), nargs="+", metavar="V",
+                    help="with --about: the frame's x and y axes (6 numbers) or x, y, z (9); default the global axes")
+    pr.add_argument("--overlaps", choices=("auto", "report", "subtract", "off"), default="auto",
+                    help="overlapping solids: auto (default) checks the solids of each part, report and subtract every "
+                         "pair (subtract takes them out of the total), off none")
     pr.add_argument("--engine", choices=["auto", "all", "rim", "occt"], default="auto",
                     help="auto (default): our quadrature and OCCT's default rule, compared, with OCCT's adaptive rule, "
                          "the referee and the per-face check only where they do not agree; all: OCCT's adaptive rule "
@@ -471,7 +505,7 @@ def _stamp_command(args) -> int:
         print(_safe(f"{rep.target}: {count(len(rep.stamped), 'product')} stamped" + (f", {count(rep.replaced, 'entity', 'entities')} replaced" if rep.replaced else "")))
         for s in rep.stamped:
             print(_safe(f"  {s.product} ({s.kind}): volume {s.volume:.12g} {u}³, area {s.area:.12g} {u}², centroid "
-                        f"({', '.join(f'{c:.10g}' for c in s.centroid)}) {u}"))
+                        f"({', '.join(f'{c + 0.0:.10g}' for c in s.centroid)}) {u}"))
         for k in rep.skipped:
             print(_safe(f"  note: {k}"))
     return EXIT_OK

@@ -7,7 +7,7 @@ from __future__ import annotations
 # names a person reads (the short form is what the results are keyed on)
 UNIT_NAMES = {"mm": "mm", "cm": "cm", "m": "m", "in": "inch", "inch": "inch", "ft": "foot", "um": "µm"}
 
-NO_MASS = "none: no density (the mass columns are volume × 1)"
+NO_MASS = "none: no density known (the mass columns are volume × 1)"
 
 
 def unit_name(unit: str) -> str:
@@ -16,7 +16,8 @@ def unit_name(unit: str) -> str:
 
 def units_block(unit: str, file_unit: str | None = None, mass: str | None = None) -> dict[str, str]:
     """The ``units`` block of strict JSON output: the unit of every dimension a value can have."""
-    out = {"length": unit, "area": f"{unit}^2", "volume": f"{unit}^3", "inertia": f"{unit}^5",
+    out = {"length": unit, "area": f"{unit}^2", "volume": f"{unit}^3",
+           "inertia": f"{mass}·{unit}^2" if mass else f"{unit}^5 (volume × length², unit density)",
            "mass": mass or NO_MASS, "relative": "1 (a difference over its scale)", "time": "s"}
     if file_unit is not None:
         out["file_length"] = file_unit

@@ -51,6 +51,7 @@ from bench_reading import bench_part21, part21_lines, part21_table  # noqa: E402
 from bench_command import bench_cad, bench_command, bench_pipeline, command_lines, command_table, pipeline_lines  # noqa: E402
 from bench_torsion import bench_torsion, convergence_plot, torsion_lines, torsion_table  # noqa: E402
 from bench_cadquery import bench_cadquery, cadquery_lines  # noqa: E402
+from bench_mass import bench_mass, mass_lines  # noqa: E402
 from bench_polyhedra import bench_polyhedra, polyhedra_lines  # noqa: E402
 
 EPS_LOOSE, EPS_TIGHT = 1e-9, 1e-12
@@ -651,7 +652,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="smaller scaling series, no corpus")
     ap.add_argument("--only", default=None,
-                    help="comma-separated groups: suite,section,torsion,corpus,scaling,part21,command,cad,pipeline,cadquery,polyhedra")
+                    help="comma-separated groups: suite,section,torsion,corpus,scaling,part21,command,cad,pipeline,cadquery,polyhedra,mass")
     ap.add_argument("--big-mb", type=float, default=200.0,
                     help="part21: size of the big file made from the corpus's largest (0: none)")
     ap.add_argument("--cases", default=None, help="suite: comma-separated case names only")
@@ -659,7 +660,7 @@ def main(argv=None) -> int:
                     help="cadquery: a git repository of CadQuery/cadquery (its tests at v2.8.0 are run; "
                          "default $PROPGEO_CADQUERY)")
     args = ap.parse_args(argv)
-    groups = set((args.only or "suite,section,torsion,corpus,scaling,part21,command,cad,pipeline,cadquery,polyhedra")
+    groups = set((args.only or "suite,section,torsion,corpus,scaling,part21,command,cad,pipeline,cadquery,polyhedra,mass")
                  .split(","))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -695,6 +696,9 @@ def main(argv=None) -> int:
     if "cadquery" in groups and not args.quick:
         print("cadquery:", flush=True)
         rows += bench_cadquery(args.cadquery)
+    if "mass" in groups:
+        print("mass:", flush=True)
+        rows += bench_mass(Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "propgeo-bench" / "mass")
     if "polyhedra" in groups:
         print("polyhedra:", flush=True)
         cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "propgeo-bench" / "polyhedra"
@@ -705,7 +709,7 @@ def main(argv=None) -> int:
         rows += bench_trim_scaling(args.repeat, args.quick)
     seconds = time.perf_counter() - t0
     lines = (summary(rows) + part21_lines(rows) + command_lines(rows) + pipeline_lines(rows) + torsion_lines(rows)
-             + cadquery_lines(rows) + polyhedra_lines(rows))
+             + cadquery_lines(rows) + polyhedra_lines(rows) + mass_lines(rows))
     print("\n".join(lines))
     write_atomic(out / "bench.json", dumps({"seconds": seconds, "summary": lines, "rows": rows}))
     write_atomic(out / "bench.md", markdown(rows, lines, seconds))

@@ -153,7 +153,8 @@ ENGINES = ("auto", "all", "rim", "occt")
 
 
 def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, engine: str = "auto",
-                 model=None, faces: bool = False, progress: bool = False) -> FileReport:
+                 model=None, faces: bool = False, progress: bool = False, materials=None, mass_unit: str = "kg",
+                 about=None, overlaps: str = "auto") -> FileReport:
     """Everything ``propgeo props`` reports for one file.
 
     Parameters
@@ -168,6 +169,14 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
     faces : add the per-face cross-check (RIM vs OCCT at eps 1e-12 and default, with causes)
     progress : solids done, the one running and an ETA on stderr when it is a terminal
         (or PROPGEO_PROGRESS=1)
+    materials : a :class:`~propgeo_occ.analysis.materials.MaterialMap` (or what
+        :func:`~propgeo_occ.analysis.materials.load_material_map` takes: a TOML or CSV path, a
+        mapping, a callable) for the densities the file does not give, or overrides
+    mass_unit : kg, g or lb (inertia in mass_unit · length²)
+    about : (point, axes or None): the total's inertia about that point in those axes too
+    overlaps : "auto" (default: the solids of each product occurrence checked, the sum kept),
+        "report" (every pair of solids checked, the sum kept), "subtract" (every pair, overlaps
+        taken out of the total) or "off"
 
     Raises
     ------
@@ -214,8 +223,14 @@ def analyse_step(path, *, units: str | None = None, eps: float = TOL.occt_eps, e
         from .references import referenced
 
         rows = list(zip([b for b, _ in rows], referenced(rows, f, faces=faces)))
+    stage(f"{Path(path).name}: materials, assembly masses and overlaps")
+    from .mass_report import mass_report
+    from .materials import MaterialMap, load_material_map
+
+    mapping = materials if materials is None or isinstance(materials, MaterialMap) else load_material_map(materials)
+    masses = mass_report(model, rows, materials=mapping, mass_unit=mass_unit, about=about, overlaps=overlaps)
     report = FileReport(str(path), model.file_unit[0], model.unit[0], tuple(r for _, r in rows), per_product, total,
-                        tuple(match_validation(model, rows, f, eps=eps, rim="rim" in engines)))
+                        tuple(match_validation(model, rows, f, eps=eps, rim="rim" in engines)), masses=masses)
     if set(engines) != {"rim", "occt"}:
         return report  # a verdict weighs RIM against OCCT: with one engine there is none
     from .verdicts import judge_body, judge_file

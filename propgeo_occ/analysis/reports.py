@@ -18,6 +18,7 @@ from .faces import FaceCheck
 
 if TYPE_CHECKING:
     from ..occ.referee import Ruling
+    from .mass_report import MassReport
 
 
 class BodyKind(StrEnum):
@@ -282,6 +283,7 @@ class FileReport:
     total: MassProperties | None = None
     validation: tuple[ValidationMatch, ...] = ()
     verdict: Verdict | None = None  # the file's (analysis/verdicts.py), when both engines ran
+    masses: "MassReport | None" = None  # materials, mass per body and assembly node, overlaps
 
     def worst_rim_vs_occt(self) -> dict[str, float] | None:
         """The largest RIM-vs-OCCT-adaptive difference per quantity over the bodies compared."""
@@ -297,10 +299,18 @@ class FileReport:
         return out
 
     def to_dict(self) -> dict:
+        m = self.masses
+        solids = [b.to_dict() for b in self.bodies]
+        if m is not None:
+            for d, bm in zip(solids, m.bodies):
+                d.update(bm.to_dict())
+        mass_unit = (m.mass_unit if m is not None and any(b.props is not None for b in m.bodies) else None)
         return {
-            "file": self.path, "file_unit": self.file_unit, "unit": self.unit, "units": units_block(self.unit, self.file_unit),
+            "file": self.path, "file_unit": self.file_unit, "unit": self.unit,
+            "units": units_block(self.unit, self.file_unit, mass_unit),
             **({"verdict": str(self.verdict)} if self.verdict is not None else {}),
-            "solids": [b.to_dict() for b in self.bodies],
+            "solids": solids,
+            **({"mass": m.to_dict()} if m is not None else {}),
             "products": {k: mass_dict(v) for k, v in self.products.items()},
             "total": mass_dict(self.total) if self.total is not None else None,
             "validation_properties": [v.to_dict() for v in self.validation],

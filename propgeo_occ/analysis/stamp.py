@@ -9,7 +9,8 @@ a REPRESENTATION in the context of the product's shape representation, holding a
 MEASURE_REPRESENTATION_ITEM (VOLUME_MEASURE / AREA_MEASURE with a DERIVED_UNIT of the
 context's length unit) or a CARTESIAN_POINT('centre point', ...). Parts get their values in
 their own coordinates; an assembly (the root product) gets the values of all its solids in the
-assembly's frame. Values are in the file's length unit.
+assembly's frame, and the root assembly its assembly validation properties too: its number of
+children (COUNT_MEASURE) and its notional solids centroid. Values are in the file's length unit.
 """
 
 from __future__ import annotations
@@ -78,6 +79,33 @@ def _children(p21: Part21) -> tuple[set[int], set[int]]:
     return child, parent
 
 
+def _child_count(p21: Part21, pd: int) -> int:
+    """The assembly usages whose parent is ``pd`` (its direct children)."""
+    n = 0
+    for i in p21.of_type("NEXT_ASSEMBLY_USAGE_OCCURRENCE"):
+        args = p21.get(i).get("NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+        n += bool(args and isinstance(args[3], Ref) and args[3].id == pd)
+    return n
+
+
+def _notional_centroid(bodies) -> np.ndarray | None:
+    """CAx-IF's notional solids centroid of the root (mm): the point (10, 10, 10) placed by each
+    direct child, averaged, in the root's frame (as propgeo reads it back)."""
+    from .matching import NOTIONAL_POINT
+
+    seen, pts = set(), []
+    for b in bodies:
+        if len(b.frames) < 2 or not b.occurrences:
+            continue
+        key = (b.occurrences[0], b.occurrence_names[1] if len(b.occurrence_names) > 1 else "")
+        if key in seen:
+            continue
+        seen.add(key)
+        child = np.linalg.inv(b.frames[0]) @ b.frames[1]
+        pts.append(child[:3, :3] @ NOTIONAL_POINT + child[:3, 3])
+    return np.mean(pts, axis=0) if pts else None
+
+
 def _context(p21: Part21, pds: int) -> int | None:
     """The representation context of the product's shape representation."""
     for i in p21.of_type("SHAPE_DEFINITION_REPRESENTATION"):
@@ -142,10 +170,11 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     src, dst = Path(src), Path(dst)
     model = load_step(src)
     p21 = model.part21 if model.part21 is not None else read_part21(src)  # the reading load_step made
-    existing = [e for e in validation_properties(p21) if e.family == "geometric"]
+    existing = [e for e in validation_properties(p21) if e.family in ("geometric", "assembly")]
     if existing and not replace:
         n_defs = len({e.entity for e in existing})
-        raise PropgeoError(f"{src}: already carries {n_defs} geometric validation propert{'y' if n_defs == 1 else 'ies'} "
+        fams = " and ".join(sorted({e.family for e in existing}))
+        raise PropgeoError(f"{src}: already carries {n_defs} {fams} validation propert{'y' if n_defs == 1 else 'ies'} "
                            f"({len(existing)} value{'' if len(existing) == 1 else 's'}): --replace to replace them")
     f = 1.0 / model.unit[1]  # mm → the file's unit
     products = _products(p21)
@@ -164,12 +193,16 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
     if not props:
         raise PropgeoError(f"{src}: no solid whose properties could be computed")
     values: list[tuple[int, str, str, float, float, np.ndarray]] = []
+    assemblies: dict[int, tuple[int, np.ndarray]] = {}  # root assembly's pds → (children, notional solids centroid)
     names = Counter(pname for _, _, pname in products.values())
     for pds, (pd, pid, pname) in sorted(products.items()):
         if pd in parent:  # an assembly: only the root one, in its frame
             if pds in roots:
                 total = combined(props)
                 values.append((pds, pname or pid, "assembly", total.volume, total.area, total.centroid))
+                notional = _notional_centroid(model.bodies)
+                if notional is not None:
+                    assemblies[pds] = (_child_count(p21, pd), notional * f)
             continue
         parts = by_part.get(pname) or by_part.get(pid)
         if not parts:
@@ -188,7 +221,7 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
         values.append((pds, pname or pid, "part", part.volume, part.area, _local(part.centroid, first, f)))
     if not values:
         raise PropgeoError(f"{src}: no product to stamp ({'; '.join(skipped)})")
-    edit = DataEdit(p21, 16 * len(values))  # 16 instances per product at most
+    edit = DataEdit(p21, 16 * len(values) + 8 * len(assemblies))  # 16 per product, 8 more per assembly
     if existing and replace:
         for i in p21.of_type("PROPERTY_DEFINITION_REPRESENTATION"):
             args = p21.get(i).get("PROPERTY_DEFINITION_REPRESENTATION")
@@ -210,19 +243,24 @@ def stamp_step(src: str | Path, dst: str | Path, *, replace: bool = False) -> St
             continue
         start = len(edit.ids)
         add = edit.add
+        def prop(family: str, label: str, item: int, rep_name: str | None = None) -> None:
+            """PROPERTY_DEFINITION(family, label) on the product, with its representation of ``item``."""
+            pd_ = add(f"PROPERTY_DEFINITION({string(family + ' validation property')},{string(label)},#{pds})")
+            rep_id = add(f"REPRESENTATION({string(rep_name or label)},(#{item}),#{ctx})")
+            add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
+
         for label, measure, power, value in (("volume", "VOLUME_MEASURE", 3, volume),
                                              ("surface area", "AREA_MEASURE", 2, area)):
-            pd_ = add(f"PROPERTY_DEFINITION('geometric validation property',{string(label)},#{pds})")
             element = add(f"DERIVED_UNIT_ELEMENT(#{unit},{real(power)})")
             du = add(f"DERIVED_UNIT((#{element}))")
-            item = add(f"MEASURE_REPRESENTATION_ITEM({string(label + ' measure')},{measure}({real(value)}),#{du})")
-            rep_id = add(f"REPRESENTATION({string(label)},(#{item}),#{ctx})")
-            add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
-        pd_ = add(f"PROPERTY_DEFINITION('geometric validation property','centroid',#{pds})")
-        pt = add("CARTESIAN_POINT('centre point',(" + ",".join(real(c) for c in centroid) + "))")
-        rep_id = add(f"REPRESENTATION('centroid',(#{pt}),#{ctx})")
-        add(f"PROPERTY_DEFINITION_REPRESENTATION(#{pd_},#{rep_id})")
-        cx, cy, cz = (float(c) for c in centroid)
+            prop("geometric", label, add(f"MEASURE_REPRESENTATION_ITEM({string(label + ' measure')},{measure}({real(value)}),#{du})"))
+        point = lambda xyz: add("CARTESIAN_POINT('centre point',(" + ",".join(real(c) for c in xyz) + "))")  # noqa: E731
+        prop("geometric", "centroid", point(centroid))
+        if pds in assemblies:  # CAx-IF's assembly validation properties
+            n, notional = assemblies[pds]
+            prop("assembly", "number of children", add(f"VALUE_REPRESENTATION_ITEM('number of children',COUNT_MEASURE({int(n)}))"))
+            prop("assembly", "notional solids centroid", point(notional))
+        cx, cy, cz = (float(c) + 0.0 for c in centroid)  # + 0.0: no -0
         ids = tuple(edit.ids[start:])
         stamped.append(Stamped(name, kind, volume, area, (cx, cy, cz), ids))
     text = src.read_bytes().decode("latin-1")  # the file's own text, edited byte for byte

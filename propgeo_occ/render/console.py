@@ -140,10 +140,12 @@ def props_report_text(rep) -> str:
         if b.verdict is not None:
             lines.append(f"      verdict: {b.verdict}" + (f" ({b.reason})" if b.reason else ""))
         lines += face_check_lines(b, u)
+        lines += _body_mass_lines(rep, b, u)
     if rep.total is not None and len([b for b in rep.bodies if b.rim is not None]) > 1:
         t = rep.total
         lines.append(f"  total: volume {t.volume:.12g} {u}³, area {t.area:.12g} {u}², centroid ("
                      + ", ".join(f"{x:.10g}" for x in t.centroid) + f") {u}")
+    lines += mass_lines(rep)
     if rep.validation:
         lines.append("  validation properties in the file (what they are attached to; the file's value; ours and "
                      "OCCT's relative difference; verdict):")
@@ -166,6 +168,61 @@ def props_report_text(rep) -> str:
         lines.append(f"  verdict: {rep.verdict} (RIM against OCCT, and the file's own validation properties; as "
                      "propgeo validate gives it)")
     return visible_lines(lines)
+
+
+def _point(x, u: str) -> str:
+    return "(" + ", ".join(f"{c + 0.0:.10g}" for c in x) + f") {u}"
+
+
+def _body_mass_lines(rep, b, u: str) -> list[str]:
+    m = rep.masses
+    if m is None:
+        return []
+    bm = m.bodies[rep.bodies.index(b)]
+    mat = bm.material
+    if mat is None:
+        return ["      material: none in the file or the map (its mass is unknown: --materials gives one)"]
+    what = f"{mat.name or 'unnamed'} ({'the file' if mat.source == 'file' else 'the map: ' + mat.detail})"
+    if bm.props is None:
+        why = mat.problem or "no density given"
+        return [f"      material: {what}; no mass: {why}"]
+    p = bm.props
+    return [f"      material: {what}, density {mat.density:.6g} kg/m³: mass {p.mass:.10g} {m.mass_unit} "
+            f"(± {p.error.mass + p.file_precision.mass:.1e}), centre of mass {_point(p.centroid, u)}"]
+
+
+def mass_lines(rep) -> list[str]:
+    """The assembly's masses (each node: mass, share of the total, centre of mass), the overlaps
+    found, and the total's inertia about the user's frame."""
+    m = rep.masses
+    if m is None or not m.nodes or all(n.props is None for n in m.nodes):
+        return []
+    u, mu = rep.unit, m.mass_unit
+    total = m.nodes[0].props.mass if m.nodes[0].props is not None else None
+    out = [f"  mass by assembly node (mass in {mu}, centre of mass in {u}; inertia in {mu}·{u}² in --json):"]
+    for n in m.nodes:
+        pad = "    " + "  " * n.depth
+        if n.props is None:
+            out.append(f"{pad}{n.label}  [{count(n.bodies, 'body', 'bodies')}]  no mass: no body under it has a density")
+            continue
+        share = f" ({100 * n.props.mass / total:.3g} % of the total)" if total else ""
+        gap = f"  [incomplete: {count(len(n.missing), 'body', 'bodies')} without a density]" if n.missing else ""
+        out.append(f"{pad}{n.label}  [{count(n.bodies, 'body', 'bodies')}]  mass {n.props.mass:.10g}{share}, "
+                   f"centre of mass {_point(n.props.centroid, u)}{gap}")
+    for o in m.overlaps:
+        mass = f", {o.mass:.6g} {mu} counted twice" if o.mass is not None else ""
+        out.append(f"  overlap: {o.a} and {o.b} share {o.volume:.10g} {u}³ (± {o.error:.1e}{mass}; {o.how})")
+    if m.overlaps:
+        out.append("  the total " + ("has the overlaps taken out (--overlaps subtract)" if m.overlaps_subtracted else
+                                     "keeps them (each counted in both bodies; --overlaps subtract takes them out)"))
+    if m.about is not None:
+        a = m.about
+        out.append(f"  inertia of the total about {_point(a.point, u)}, axes (rows) "
+                   + "; ".join("(" + ", ".join(f"{c + 0.0:.6g}" for c in row) + ")" for row in a.axes) + f", in {mu}·{u}²:")
+        out += ["    " + "  ".join(f"{x + 0.0: .12g}" for x in row) for row in a.tensor]
+        out.append(f"    (± {float(np.max(a.error)):.1e}); principal moments "
+                   + ", ".join(f"{x:.12g}" for x in a.principal_moments))
+    return out
 
 
 def validation_line(v) -> str:

@@ -77,6 +77,15 @@ def _file_rows(r: dict) -> list[dict]:
                 row["verdict"] = str(Verdict.FILE_DIFFERS)
                 kinds = ", ".join(sorted({v["kind"] for v in mine if v.get("verdict") == ValueVerdict.DIFFERS}))
                 row["reason"] = f"the file's own validation value ({kinds}) disagrees with RIM and OCCT"
+        mat = s.get("material") or {}
+        if mat:
+            row["material"] = mat.get("name") or ""
+            row["density"] = mat.get("density")
+            if mat.get("problem"):
+                row["reason"] = "; ".join(x for x in (row.get("reason"), f"no mass: {mat['problem']}") if x)
+        if s.get("mass") is not None:
+            row["mass"] = s["mass"]
+            row["centre_of_mass"] = s.get("centre_of_mass")
         for m in s.get("mesh", []) or []:
             if "deflection" in m:
                 tag = f"mesh_{m['deflection']:g}"
@@ -180,7 +189,7 @@ COLUMNS = [("file", "file"), ("solid", "solid"), ("position", "placed at"), ("fa
            ("file_values", "file's validation values"), ("rim_vs_occt_adaptive_volume", "Δ vol RIM/OCCT ad."),
            ("rim_vs_occt_adaptive_area", "Δ area"), ("rim_vs_occt_adaptive_centroid", "Δ centroid"),
            ("rim_vs_occt_adaptive_inertia", "Δ inertia"), ("rim_vs_occt_default_volume", "Δ vol RIM/OCCT def."),
-           ("rim_vs_file", "Δ RIM/file"), ("mesh_0.01_volume_diff", "mesh coarse Δ vol"),
+           ("rim_vs_file", "Δ RIM/file"), ("material", "material"), ("mass", "mass [kg]"), ("mesh_0.01_volume_diff", "mesh coarse Δ vol"),
            ("mesh_0.001_volume_diff", "mesh fine Δ vol"), ("mesh_0.001_watertight", "OCCT mesh closed"),
            ("reason", "reason / diagnostics")]
 
@@ -292,7 +301,7 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
             "adaptive mode (ad.), its default rule (def.), the file's own validation values, and meshes "
             "of OCCT's tessellation at 1e-2 and 1e-3 of the part's size. Each column shows the digits that are "
             "known (from the largest estimate in it, ours plus the file's band); report.csv has every digit.</p>" + results,
-            "<h2>Parts</h2><div class='thumbs'>" + "".join(parts) + "</div>"]
+            "<h2>Parts</h2><div class='thumbs'>" + "".join(parts) + "</div>"] + _trees(rows)
     return page("propgeo validation report", body, PAGE_CSS)
 
 
@@ -301,6 +310,34 @@ def _titled(columns, unit: str | None):
     u = unit or "unit"
     power = {"volume": "³", "area": "²", "length": ""}
     return [(k, f"{t} [{u}{power[d]}]" if (d := dimension(k)) in power else t) for k, t in columns]
+
+
+def _trees(rows) -> list[str]:
+    """Each file's assembly as a tree: mass, share of the file's total and centre of mass per node."""
+    out = []
+    for r in rows:
+        m = ((r["result"].get("report") or {}).get("mass") or {})
+        nodes = [n for n in m.get("assembly", []) if n.get("mass") is not None]
+        if not nodes:
+            continue
+        unit = (r["result"].get("report") or {}).get("unit", "")
+        items = []
+        for n in m["assembly"]:
+            pad = f"padding-left:{1.2 * n['depth']:.1f}em"
+            if n.get("mass") is None:
+                items.append(f"<tr><td style='{pad}'>{esc(n['node'])}</td><td>{n['bodies']}</td><td colspan=3>no density</td></tr>")
+                continue
+            share = f"{100 * n['share_of_total_mass']:.3g} %" if n.get("share_of_total_mass") is not None else ""
+            com = "(" + ", ".join(f"{x + 0.0:.6g}" for x in n["centre_of_mass"]) + ")"
+            gap = "" if n.get("complete") else f" (incomplete: {len(n['missing_density'])} without a density)"
+            mass = grouped(f"{n['mass']:.6g}")
+            items.append(f"<tr><td style='{pad}'>{esc(n['node'])}</td><td>{n['bodies']}</td>"
+                         f"<td class='n'>{esc(mass)}{esc(gap)}</td>"
+                         f"<td class='n'>{share}</td><td class='n'>{esc(com)}</td></tr>")
+        out.append(f"<h3>{esc(Path(r['path']).name)}: assembly</h3><table class='tree'><tr><th>node</th><th>bodies</th>"
+                   f"<th>mass [{esc(m.get('mass_unit', 'kg'))}]</th><th>share of the total</th>"
+                   f"<th>centre of mass [{esc(unit)}]</th></tr>" + "".join(items) + "</table>")
+    return (["<h2>Mass by assembly node</h2>"] + out) if out else []
 
 
 def markdown_report(srows, summary) -> str:

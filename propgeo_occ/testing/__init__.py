@@ -18,7 +18,9 @@ import numpy as np
 
 from ..api.cad import mass_properties
 from ..properties import MassProperties
-from ..properties.compare import QUANTITIES
+from ..properties.compare import QUANTITIES as _GEOMETRIC
+
+QUANTITIES = _GEOMETRIC + ("mass",)  # mass: density × volume (chosen with quantities=..., or stored with a density)
 
 
 
@@ -52,12 +54,12 @@ class Row:
         return f"{self.quantity}.{self.component}" if self.component else self.quantity
 
 
-COMPONENTS = {"volume": ("",), "area": ("",), "centroid": ("x", "y", "z"),
+COMPONENTS = {"volume": ("",), "area": ("",), "mass": ("",), "centroid": ("x", "y", "z"),
               "inertia": tuple(a + b for a in "xyz" for b in "xyz")}
 
 
 def _values(p: MassProperties) -> dict[str, np.ndarray]:
-    return {"volume": np.array([p.volume]), "area": np.array([p.area]), "centroid": np.asarray(p.centroid),
+    return {"volume": np.array([p.volume]), "area": np.array([p.area]), "mass": np.array([p.mass]), "centroid": np.asarray(p.centroid),
             "inertia": np.asarray(p.inertia).reshape(-1)}
 
 
@@ -66,7 +68,7 @@ def _errors(p: MassProperties) -> dict[str, np.ndarray]:
     band (:class:`~propgeo_occ.properties.mass.FileBand`; round-off for exact CAD-as-code
     shapes, what the tolerances allow for a read file), the same band the verdicts use."""
     e, b = p.error, p.file_precision
-    return {"volume": np.array([e.volume + b.volume]), "area": np.array([e.area + b.area]),
+    return {"volume": np.array([e.volume + b.volume]), "area": np.array([e.area + b.area]), "mass": np.array([e.mass + b.mass]),
             "centroid": np.asarray(e.centroid) + np.asarray(b.centroid),
             "inertia": (np.asarray(e.inertia) + np.asarray(b.inertia)).reshape(-1)}
 
@@ -83,7 +85,7 @@ def occt_default_errors(x, ref: MassProperties) -> dict[str, float] | None:
     except Exception:  # noqa: BLE001 - our own Solid, or OCCT could not: no comparison to offer
         return None
     ov, rv = _values(o), _values(ref)
-    return {q: float(np.max(np.abs(ov[q] - rv[q]))) for q in QUANTITIES}
+    return {q: float(np.max(np.abs(ov[q] - rv[q]))) for q in _GEOMETRIC} | {"mass": float(abs(o.volume - ref.volume) * ref.density)}
 
 
 def _table(rows: list[Row], occt: dict | None) -> str:
@@ -123,7 +125,7 @@ DEFAULT_RTOL = 1e-9
 
 
 def _selected(quantities) -> tuple[str, ...]:
-    qs = tuple(QUANTITIES if quantities is None else quantities)
+    qs = tuple(_GEOMETRIC if quantities is None else quantities)
     unknown = [q for q in qs if q not in QUANTITIES]
     if unknown or not qs:
         raise ValueError(f"quantities: {unknown or 'none'} (choose from {', '.join(QUANTITIES)})")
@@ -132,7 +134,7 @@ def _selected(quantities) -> tuple[str, ...]:
 
 def _check(got: MassProperties, expected: dict, rtol, atol, err_b: dict | None = None, quantities=None):
     """Rows for every component of the expected quantities, and the quantities that moved."""
-    qs = [q for q in _selected(quantities) if expected.get(q) is not None]
+    qs = [q for q in (QUANTITIES if quantities is None else _selected(quantities)) if expected.get(q) is not None]
     rt, at = _per_quantity(rtol, "rtol", qs), _per_quantity(atol, "atol", qs)
     gv, ge = _values(got), _errors(got)
     rows: list[Row] = []
@@ -163,7 +165,7 @@ def _tolerances(rtol, atol) -> str:
     return f"rtol {f(rtol)}, atol {f(atol)}"
 
 
-def assert_mass_properties(shape, *, volume=None, area=None, centroid=None, inertia=None, rtol=DEFAULT_RTOL,
+def assert_mass_properties(shape, *, volume=None, area=None, centroid=None, inertia=None, mass=None, rtol=DEFAULT_RTOL,
                            atol=0.0, density: float = 1.0) -> MassProperties:
     """Assert the exact properties of ``shape`` (a build123d/cadquery/OCP shape or our Solid):
     each given quantity within ``atol + rtol × |expected| + our error estimate`` (centroid and
@@ -177,7 +179,8 @@ def assert_mass_properties(shape, *, volume=None, area=None, centroid=None, iner
     """
     __tracebackhide__ = True
     got = mass_properties(shape, density)
-    rows, bad = _check(got, {"volume": volume, "area": area, "centroid": centroid, "inertia": inertia}, rtol, atol)
+    rows, bad = _check(got, {"volume": volume, "area": area, "centroid": centroid, "inertia": inertia, "mass": mass},
+                       rtol, atol)
     if bad:
         raise PropertiesMismatch(f"{', '.join(bad)} not as expected ({_tolerances(rtol, atol)}):\n"
                                  + _table(rows, occt_default_errors(shape, got)), rows)

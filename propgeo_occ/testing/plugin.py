@@ -63,7 +63,7 @@ class Snapshot:
         area, centroid, inertia; ``rtol``/``atol``: numbers or mappings per quantity); returns
         them."""
         __tracebackhide__ = True
-        qs = _selected(quantities)
+        qs = _selected(quantities) if quantities is not None or density == 1.0 else _selected(None) + ("mass",)
         path = self.path(name)
         self.checked += 1
         got = mass_properties(part, density)

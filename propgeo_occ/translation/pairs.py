@@ -101,6 +101,7 @@ class PairReport:
     faces: FaceFindings
     match_cost: float
     scale: float = 1.0  # B is A scaled by this (a wrongly declared unit): always "differs"
+    materials: tuple = (None, None)  # each side's material as its file gives it: (name, kg/m³) or None
 
     @property
     def hausdorff(self) -> float:
@@ -165,7 +166,31 @@ class PairReport:
         if self.scale != 1.0:
             out.append(Reason("scale", PairVerdict.DIFFERS, self.scale, 1.0,
                               f"B is A scaled by {self.scale:.6g} (a length unit declared wrongly?)"))
+        material = _material_reason(*self.materials, self.props_a.volume)
+        if material is not None:
+            out.append(material)
         return tuple(out)
+
+
+MATERIAL_RTOL = 1e-9  # densities that differ by more than this are another material
+
+
+def _material_reason(a, b, volume: float) -> Reason | None:
+    """A material changed, lost or gained between the two files (None: the same, or none either side)."""
+    if a is None and b is None:
+        return None
+    text = lambda m: "none" if m is None else f"{m[0] or 'unnamed'} ({'no density' if m[1] is None else f'{m[1]:.6g} kg/m³'})"  # noqa: E731
+    if a is not None and b is not None and a[1] is not None and b[1] is not None:
+        rel = abs(a[1] - b[1]) / max(a[1], b[1])
+        if rel > MATERIAL_RTOL:
+            return Reason("material", PairVerdict.DIFFERS, rel, MATERIAL_RTOL,
+                          f"the material changed: A {text(a)}, B {text(b)}; the mass differs by {_f(rel)} relative")
+        if (a[0] or "").strip().lower() != (b[0] or "").strip().lower() and a[0] and b[0]:
+            return Reason("material", PairVerdict.WITHIN, 0.0, MATERIAL_RTOL,
+                          f"the material's name changed (A {a[0]!r}, B {b[0]!r}), its density did not")
+        return None
+    return Reason("material", PairVerdict.WITHIN, 1.0, MATERIAL_RTOL,
+                  f"only one file gives the material: A {text(a)}, B {text(b)} (its mass is not in the other)")
 
 
 def _worst(reasons) -> PairVerdict:
@@ -215,6 +240,7 @@ class _Body:
     shape: object
     precision: float
     placement: np.ndarray | None = None  # (4, 4) in the model unit: where the shape's definition is placed
+    material: tuple | None = None  # (name, density kg/m³ or None) as the file gives it
 
 
 def _placed(shape, f: float) -> np.ndarray:
@@ -276,8 +302,11 @@ def _bodies(model, f: float, side: str) -> tuple[list[_Body], list[Unmatched]]:
     from ..occ.face_types import surface_types
     from ..occ.load import body_solid
 
+    from ..analysis.mass_report import _file_materials
+
     out, skipped = [], []
-    for b in model.bodies:
+    mats = _file_materials(model, model.bodies)
+    for b, fm in zip(model.bodies, mats):
         solid = body_solid(b, f)
         if isinstance(solid, str):
             skipped.append(Unmatched(side, b.name, f"not compared: {solid}"))
@@ -287,7 +316,8 @@ def _bodies(model, f: float, side: str) -> tuple[list[_Body], list[Unmatched]]:
         except PropgeoError as exc:
             skipped.append(Unmatched(side, b.name, f"not compared: {exc}"))
             continue
-        out.append(_Body(b.name, solid, props, surface_types(b.shape), b.shape, solid.precision, _placed(b.shape, f)))
+        out.append(_Body(b.name, solid, props, surface_types(b.shape), b.shape, solid.precision, _placed(b.shape, f),
+                         (fm.name, fm.density) if fm is not None else None))
     return out, skipped
 
 
@@ -431,7 +461,7 @@ def compare(a, b, settings: CompareSettings = CompareSettings()) -> Comparison:
         pairs.append(PairReport(
             ba_.name, bb_.name, ba_.props, props_b, _differences(ba_.props, props_b, body_size, settings.properties),
             ab, ba, dev_tol, allowed,
-            _findings(ba_, bb_, ab, ba, dev_tol), cost, m.scale,
+            _findings(ba_, bb_, ab, ba, dev_tol), cost, m.scale, (ba_.material, bb_.material),
         ))
         placed.append((ba_.shape, (f * np.eye(3), np.zeros(3)), bb_.shape, (f * m.rotation / m.scale, m.shift)))
     unmatched = (skip_a + skip_b + [Unmatched("A", bodies_a[i].name, "no body of B matches it") for i in m.unmatched_a]

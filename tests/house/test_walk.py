@@ -21,6 +21,6 @@ def test_props_walks_load_analyse_judge_render_without_a_return(name, corpus):
     path = ROOT / "examples" / "c_beam.step" if name == "c_beam" else corpus / "as1-oc-214.stp"
     w = _walk()
     stays = w.walk(str(path))
-    assert stays == ["occ.load", "occ.body_facts", "properties.mass", "analysis.references", "analysis.matching",
-                     "analysis.verdicts", "render.console"]
+    assert stays == ["occ.load", "occ.body_facts", "properties.mass", "analysis.references", "analysis.mass_report",
+                     "analysis.matching", "analysis.verdicts", "render.console"]
     assert w.figures(stays)["returns"] == 0

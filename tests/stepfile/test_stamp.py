@@ -162,3 +162,17 @@ def test_round_trip_on_corpus_writers(tmp_path, name, corpus):
     for s in rep.stamped:
         assert values[("volume", s.product)] == pytest.approx(s.volume * mm ** 3, rel=1e-12)
     assert len(model.bodies) == len(pg.load_step(src).bodies)
+
+
+def test_stamp_writes_the_assembly_validation_properties(tmp_path, corpus):
+    """as1: the root gets its number of children and its notional solids centroid, which props
+    reads back and agrees with."""
+    from propgeo_occ.analysis.files import analyse_step
+
+    out = tmp_path / "as1.step"
+    stamp_step(corpus / "as1-oc-214.stp", out, replace=True)
+    rep = analyse_step(out, engine="rim")
+    got = {v.kind: v for v in rep.validation if v.kind in ("number of children", "notional solids centroid")}
+    assert got["number of children"].file_value == 4 and str(got["number of children"].verdict) == "agrees"
+    assert str(got["notional solids centroid"].verdict) == "agrees"
+    assert "-0." not in out.read_text().split("propgeo")[-1]  # no negative zero in what we wrote

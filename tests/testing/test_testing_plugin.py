@@ -134,3 +134,24 @@ def test_a_centroid_at_round_off_about_zero_shows_no_relative_difference():
     lines = {l.split("|")[0].strip(): [c.strip() for c in l.split("|")] for l in str(info.value).splitlines() if "|" in l}
     assert lines["centroid.x"][4] == "— (≈ 0)" and lines["centroid.y"][4] == "— (≈ 0)"
     assert float(lines["centroid.z"][4]) == pytest.approx(1e-6 / 2, rel=1e-6)  # against the cube root of 8
+
+
+def test_mass_with_a_density_is_asserted_and_snapshotted(pytester):
+    """A density makes mass a checked quantity: asserted directly, and stored by the snapshot."""
+    from build123d import Box
+
+    from propgeo_occ.testing import PropertiesMismatch, assert_mass_properties
+
+    assert_mass_properties(Box(10, 10, 10), mass=7.85e-3 * 1000, density=7.85e-3, rtol=1e-13)
+    with pytest.raises(PropertiesMismatch, match="mass"):
+        assert_mass_properties(Box(10, 10, 10), mass=7.86, density=7.85e-3)
+    pytester.makepyfile(test_heavy="""
+from build123d import Box
+
+def test_heavy(propgeo_snapshot):
+    propgeo_snapshot.check(Box(10, 10, 10), density=7.85e-3)
+""")
+    pytester.runpytest_subprocess("-p", "no:cacheprovider").assert_outcomes(passed=1)
+    (snap,) = (pytester.path / "__propgeo_snapshots__" / "test_heavy").glob("*.json")
+    record = json.loads(snap.read_text())
+    assert record["values"]["mass"] == pytest.approx(7.85, rel=1e-13) and record["density"] == 7.85e-3
