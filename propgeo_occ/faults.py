@@ -1,5 +1,5 @@
 """Fault injection for the tests (never active in a normal run): with
-``PROPGEO_FAULT="crash:NAME,hang:NAME,slow:NAME,oom:NAME,oomsegv:NAME,badalloc:NAME"`` in its environment, a batch worker, or
+``PROPGEO_FAULT="crash:NAME,hang:NAME,overtime:NAME,slow:NAME,oom:NAME,oomsegv:NAME,badalloc:NAME"`` in its environment, a batch worker, or
 ``load_step`` in any command, misbehaves on files whose name contains NAME, to prove that the
 batch and the CLI survive it. Callers call :func:`inject` only when the variable is set.
 ``startfill`` makes a worker fill its memory limit and wait before it is ready (see
@@ -13,6 +13,7 @@ import time
 
 FAULT_ENV = "PROPGEO_FAULT"
 SLOW_S = 5.0  # how long a "slow" fault takes
+EXIT_OVERTIME = 71  # batch/worker.EXIT_OVERTIME (a test checks they agree): faults sits below batch
 MARK_ENV = "PROPGEO_FAULT_MARK"  # a file a hang writes the path it hangs on to, once it hangs
 
 
@@ -39,6 +40,8 @@ def inject(path: str, spec: str) -> None:
                         blocks.append(np.ones(1 << 24))
                 except MemoryError:
                     os.kill(os.getpid(), signal.SIGSEGV)
+            if kind == "overtime":  # the worker's own watchdog firing (batch/worker.EXIT_OVERTIME), at once
+                os._exit(EXIT_OVERTIME)
             if kind == "slow":  # a long step that is not a hang (progress must show it)
                 time.sleep(SLOW_S)
             if kind == "badalloc":  # what pybind11 makes of OCCT's std::bad_alloc

@@ -18,10 +18,10 @@ from ..properties import MassProperties, combined
 from ..properties.frames import FrameInertia, inertia_about, with_density
 from ..properties.mass import _frozen, principal_frame
 from .materials import MASS_KG, Material, MaterialMap, assign
+from .serial import massive_dict
 
 if TYPE_CHECKING:
     from ..occ.load import StepModel
-    from .reports import BodyReport
 
 # auto: the solids of one product (a multi-body part, a compound) are checked for overlaps, an
 # assembly's parts against each other only when asked (report, subtract): parts that touch are the
@@ -37,13 +37,11 @@ class BodyMass:
     props: MassProperties | None
 
     def to_dict(self) -> dict:
-        from .reports import mass_dict
-
         out: dict = {"material": self.material.to_dict() if self.material else None}
         if self.props is not None:
             out["mass"] = self.props.mass
             out["centre_of_mass"] = self.props.centroid.tolist()
-            out["mass_properties"] = mass_dict(self.props)
+            out["mass_properties"] = massive_dict(self.props)
         return out
 
 
@@ -65,8 +63,6 @@ class AssemblyNode:
         return not self.missing
 
     def to_dict(self, total: float | None) -> dict:
-        from .reports import mass_dict
-
         p = self.props
         return {"node": self.label, "depth": self.depth, "bodies": self.bodies, "complete": self.complete,
                 "missing_density": list(self.missing),
@@ -74,7 +70,7 @@ class AssemblyNode:
                 "centre_of_mass": p.centroid.tolist() if p else None,
                 "inertia_about_centre_of_mass": p.inertia.tolist() if p else None,
                 "inertia_about_origin": p.inertia_origin.tolist() if p else None,
-                "mass_properties": mass_dict(p) if p else None}
+                "mass_properties": massive_dict(p) if p else None}
 
 
 @dataclass(frozen=True, slots=True)

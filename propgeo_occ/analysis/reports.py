@@ -14,6 +14,7 @@ import numpy as np
 from ..properties import MassProperties, SurfaceProperties
 from ..properties.compare import relative_differences
 from ..units import units_block
+from .serial import mass_dict
 from .faces import FaceCheck
 
 if TYPE_CHECKING:
@@ -91,13 +92,6 @@ class ValueVerdict(StrEnum):
     NOT_COMPARED = "not compared (see note)"  # its target has no value we can compute, and the note says why
     REPORTED = "reported, not judged"  # a family we do not compute (pmi, tessellated, attribute ...)
     EXPLAINED = "explained (see note)"  # differs for a stated reason, e.g. faces counted twice
-
-
-def mass_dict(p: MassProperties) -> dict:
-    """The JSON form of mass properties in reports (the error estimates with them)."""
-    return {"volume": p.volume, "area": p.area, "centroid": p.centroid.tolist(), "inertia": p.inertia.tolist(),
-            "principal_moments": p.principal_moments.tolist(), "closing_area": p.closing_area,
-            "error": p.error.to_dict(), "file_precision": p.file_precision.to_dict()}
 
 
 @dataclass(frozen=True, slots=True)

@@ -107,20 +107,11 @@ def _validate_file(path: str, settings: dict) -> dict:
 def warm_up() -> None:
     """Import what a task needs (numpy, scipy, OCP and the readers, the compiled kernels'
     cache), so that a worker's start-up is paid before its first task's clock starts."""
-    import importlib
-
     from ..nurbs import kernels
 
     if kernels.COMPILED:
         kernels.load_compiled()
     from ..occ import load, step_read  # noqa: F401
+    from ..occ.step_io import warm_occt
 
-    for name in WARM_MODULES:  # OCCT's libraries load here, not inside the first file's time
-        importlib.import_module(f"OCP.{name}")
-
-
-WARM_MODULES = ("TopoDS", "TopAbs", "TopExp", "BRep", "gp", "XCAFDoc", "TopLoc", "STEPCAFControl", "IFSelect", "Geom",
-                "BRepGProp", "BRepBuilderAPI", "XCAFApp", "TDocStd", "TDF", "TCollection", "TColStd", "ShapeFix",
-                "STEPControl", "GeomAbs", "GProp", "BRepLib", "BRepAdaptor", "TDataStd", "GeomConvert", "GCPnts",
-                "BRepTools", "BRepCheck", "TopTools", "TColgp", "ShapeAnalysis", "Message", "Interface", "Bnd",
-                "BRepMesh", "BRepExtrema", "BRepBndLib")
+    warm_occt()  # OCCT's libraries load here (through occ/, the one door), not inside the first file's time

@@ -363,3 +363,18 @@ def read_step(path: str | Path) -> StepContents:
         for s in shapes:
             b.Add(shape, s)
     return StepContents(shape, tuple(props))
+
+
+WARM_MODULES = ("TopoDS", "TopAbs", "TopExp", "BRep", "gp", "XCAFDoc", "TopLoc", "STEPCAFControl", "IFSelect", "Geom",
+                "BRepGProp", "BRepBuilderAPI", "XCAFApp", "TDocStd", "TDF", "TCollection", "TColStd", "ShapeFix",
+                "STEPControl", "GeomAbs", "GProp", "BRepLib", "BRepAdaptor", "TDataStd", "GeomConvert", "GCPnts",
+                "BRepTools", "BRepCheck", "TopTools", "TColgp", "ShapeAnalysis", "Message", "Interface", "Bnd",
+                "BRepMesh", "BRepExtrema", "BRepBndLib", "BRepAlgoAPI")
+
+
+def warm_occt() -> None:
+    """Load the OCP modules a task uses (a batch worker does this before its first file)."""
+    import importlib
+
+    for name in WARM_MODULES:
+        importlib.import_module(f"OCP.{name}")

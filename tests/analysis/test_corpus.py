@@ -28,6 +28,19 @@ if not SAMPLE & set(ENTRIES):  # another corpus: every fourth file
     SAMPLE = set(sorted(ENTRIES)[::4])
 FILES = [name if name in SAMPLE else pytest.param(name, marks=pytest.mark.corpus_full) for name in sorted(ENTRIES)]
 
+# the files we refuse, each with the words of its refusal: any other refusal fails the tests (a
+# file that starts being refused must be seen, never passed over)
+REFUSED = {"occt_corrupted_bug32314.stp": "closes a parameter list it never opened"}
+
+
+def _model(name):
+    """The file read, or (for a file we refuse by design) an explicit skip naming why."""
+    from propgeo_occ import load_step
+
+    if name in REFUSED:
+        pytest.skip(f"{name} is refused by design ({REFUSED[name]}); test_corpus_file checks the refusal")
+    return load_step(CORPUS / name)
+
 
 def _analysis(name, eps=1e-9, model=None):
     try:
@@ -67,12 +80,12 @@ def _valid_solid(s) -> bool:
 def test_corpus_file(name):
     from propgeo_occ import load_step
 
-    try:
-        model = load_step(CORPUS / name)
-    except PropgeoError as exc:  # a named, one-line diagnostic is an acceptable outcome
-        assert name in str(exc) and len(str(exc).splitlines()) == 1
-        assert not ENTRIES[name].get("carries_validation_properties")
+    if name in REFUSED:  # refused as expected: named, one line, with the words we expect
+        with pytest.raises(PropgeoError) as info:
+            load_step(CORPUS / name)
+        assert name in str(info.value) and REFUSED[name] in str(info.value) and len(str(info.value).splitlines()) == 1
         return
+    model = load_step(CORPUS / name)  # any other file reads: a refusal here fails the test
     rep = _analysis(name, model=model)
     assert "error" not in rep, rep
     _api_agrees_with_props(model, rep)
@@ -95,10 +108,12 @@ def test_corpus_file(name):
                 # beyond TOL only where the file itself leaves that much undefined (p-curves that
                 # miss each other at vertices: OCCT integrates the open loop, we close it), which
                 # our estimate then carries
+                # the room is the file's own band (what its tolerances leave open), never our
+                # quadrature estimate: a widened estimate must not make this pass
                 for q in ("volume", "area"):
-                    room = rim["error"][q] + rim["file_precision"][q]
+                    room = rim["file_precision"][q]
                     assert diff[q] <= max(TOL, room / rim[q]), \
-                        f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}, RIM's estimate and band {room / rim[q]:.1e}"
+                        f"{s['name']}: RIM vs OCCT adaptive (eps 1e-12) {diff}, the file's band {room / rim[q]:.1e}"
                 if diff["centroid"] > TOL:
                     # BRepGProp's adaptive rule controls the mass only; where its centroid moves
                     # between eps 1e-9 and 1e-12 by more than the tolerance, it has not converged
@@ -140,20 +155,14 @@ def test_estimate_covers_a_rule_twice_as_fine(name):
     """On every solid of the file, the difference to a rule twice as fine (every quadrature block
     bisected once more) is within the two error estimates, for volume, area, centroid and
     inertia: the estimate never understates."""
-    from propgeo_occ import load_step, mass_properties
+    from propgeo_occ import mass_properties
     from propgeo_occ.brep import Solid
 
-    try:
-        model = load_step(CORPUS / name)
-    except PropgeoError:
-        return
+    model = _model(name)
     for s in model.solids():
         # the quadrature's own estimate: without the file's tolerances, which would cover anything
         exact = Solid(tuple(dataclasses.replace(f, tolerance=0.0, uncertain_area=0.0) for f in s.faces), s.name)
-        try:
-            a = mass_properties(exact)
-        except PropgeoError:
-            continue
+        a = mass_properties(exact)  # every solid of the corpus integrates: a refusal fails the test
         b = mass_properties(Solid(exact.faces, s.name), refine=1)
         size = s.size
         imax = float(np.abs(b.inertia).max())
@@ -172,18 +181,12 @@ def test_closed_solids_do_not_depend_on_the_point_and_their_estimate_is_tight(na
     measured ambiguities (the other admissible closure, a rule twice as fine, 1e-14 of the
     value), or at round-off (1e-12) anyway; and it is <= 1e-6 wherever the file's edge
     tolerances are <= 1e-4 of the part."""
-    from propgeo_occ import load_step, mass_properties
+    from propgeo_occ import mass_properties
 
-    try:
-        model = load_step(CORPUS / name)
-    except PropgeoError:
-        return
+    model = _model(name)
     rng = np.random.default_rng(7)
     for s in model.solids():
-        try:
-            p = mass_properties(s)
-        except PropgeoError:
-            continue
+        p = mass_properties(s)  # every solid of the corpus integrates: a refusal fails the test
         size, imax = s.size, float(np.abs(p.inertia).max())
         centre = 0.5 * (s.box()[0] + s.box()[1])
         for _ in range(2):

@@ -155,10 +155,14 @@ def _count(db: Path) -> int:
 def test_killed_worker_and_killed_run_resume_without_recomputing(tmp_path):
     n = 240
     d = _variants(tmp_path, n)
+    # one file holds its worker until the run is killed (injected): the run cannot finish before
+    # the test kills it, whatever the machine's speed
+    (d / f"part_{n - 1:04d}.step").rename(d / "part_hold_me.step")
     db = tmp_path / "store.sqlite"
     cmd = [sys.executable, "-m", "propgeo_occ.cli", "validate", str(d), "--db", str(db), "--report", str(tmp_path / "rep"),
            "--workers", "2", "--no-mesh", "--no-thumbnails", "--quiet", "--json"]
-    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                           env=dict(os.environ, PROPGEO_FAULT="hang:hold_me"))
     deadline = time.time() + 400
     while _count(db) < 30 and time.time() < deadline and run.poll() is None:
         time.sleep(0.2)

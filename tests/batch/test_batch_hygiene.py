@@ -70,7 +70,8 @@ def test_workers_die_with_a_killed_run(tmp_path):
     """kill -9 of the run while its worker hangs on a file (for an hour, injected): the worker
     dies with it (the kernel's PR_SET_PDEATHSIG). The wait is a generous bound, not a speed check."""
     _boxes(tmp_path / "in", "hang_me")
-    env = dict(os.environ, PROPGEO_FAULT="hang:hang_me")
+    mark = tmp_path / "hanging"
+    env = dict(os.environ, PROPGEO_FAULT="hang:hang_me", PROPGEO_FAULT_MARK=str(mark))
     run = subprocess.Popen([sys.executable, "-m", "propgeo_occ.cli", "validate", str(tmp_path / "in"), "--timeout", "300",
                             "--report", str(tmp_path / "rep"), "--workers", "1", "--quiet", "--no-mesh", "--no-thumbnails"],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -82,7 +83,9 @@ def test_workers_die_with_a_killed_run(tmp_path):
                    and "propgeo_occ.batch.worker" in Path(f"/proc/{p}/cmdline").read_text()]
         time.sleep(0.2)
     assert workers, "the run started a worker"
-    time.sleep(3)  # the worker is inside the file (hanging)
+    while not mark.exists() and time.time() < deadline:  # the worker says when it is inside the file
+        time.sleep(0.05)
+    assert mark.exists(), "the worker reached the file"
     assert all(_alive(w) for w in workers)
     run.kill()
     run.wait()
@@ -109,9 +112,11 @@ def test_a_worker_stops_itself_past_its_time_limit(tmp_path):
 
 def test_environment_failures_are_retried_and_no_retry_keeps_them(tmp_path, monkeypatch, capsys):
     _boxes(tmp_path / "in", "hang_me", "crash_me", "fine")
+    # the time-out is injected (the worker exits as its own watchdog does), so the good file has
+    # all the time it needs: no limit in this test depends on the machine's speed
     args = ["validate", str(tmp_path / "in"), "--report", str(tmp_path / "rep"), "--quiet", "--json", "--no-mesh",
-            "--no-thumbnails", "--workers", "2", "--timeout", "4"]
-    monkeypatch.setenv("PROPGEO_FAULT", "hang:hang_me,crash:crash_me")
+            "--no-thumbnails", "--workers", "2", "--timeout", "300"]
+    monkeypatch.setenv("PROPGEO_FAULT", "overtime:hang_me,crash:crash_me")
     main(args)
     first = json.loads(capsys.readouterr().out)
     assert first["computed"] == 3 and first["statuses"] == {"crashed": 1, "timed out": 1, "ok": 1}
@@ -119,7 +124,7 @@ def test_environment_failures_are_retried_and_no_retry_keeps_them(tmp_path, monk
     kept = json.loads(capsys.readouterr().out)
     assert kept["computed"] == 0 and kept["reused"] == 3 and kept["statuses"] == first["statuses"]
     monkeypatch.delenv("PROPGEO_FAULT")
-    main(args[:-1] + ["30"])  # larger limits, the faults gone: the failures are computed again, the pass is not
+    main(args)  # the faults gone: the failures are computed again, the pass is not
     again = json.loads(capsys.readouterr().out)
     assert again["computed"] == 2 and again["reused"] == 1 and again["statuses"] == {"ok": 3}
     main(args)
@@ -272,3 +277,10 @@ def test_suite_shows_progress_per_case(capsys, monkeypatch):
     err = capsys.readouterr().err.splitlines()
     assert err[0].startswith("[") and "0/2 cases" in err[0] and f"now {cases[0].name}" in err[0]
     assert "2/2 cases" in err[-1]
+
+
+def test_the_injected_overtime_is_the_workers_own():
+    from propgeo_occ import faults
+    from propgeo_occ.batch.worker import EXIT_OVERTIME
+
+    assert faults.EXIT_OVERTIME == EXIT_OVERTIME

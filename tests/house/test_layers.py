@@ -92,6 +92,11 @@ def test_only_occ_touches_ocp_and_the_core_needs_numpy_and_scipy_only():
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
                 [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
             bad += [f"{rel}:{node.lineno} imports {n}" for n in names if n.split(".")[0] in forbidden]
+            # around the rule: importlib.import_module("OCP...") or __import__ with a CAD name
+            if isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", "")) in (
+                    "import_module", "__import__") and node.args and isinstance(node.args[0], (ast.Constant, ast.JoinedStr)):
+                text = ast.unparse(node.args[0])
+                bad += [f"{rel}:{node.lineno} imports {text} dynamically" for c in cad if c in text]
     assert not bad, "\n".join(bad)
 
 
@@ -106,3 +111,48 @@ def test_the_package_imports_its_public_names_on_first_use():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
     assert "propgeo_occ.sections" not in out[0] and "propgeo_occ.api.cad" not in out[0] and "propgeo_occ.brep" not in out[0]
     assert out[1] == "propgeo_occ.sections.section"
+
+
+# module-level cycles (every import counted: top-level, inside functions and for type checkers);
+# the one left is named here, so that no new one comes in unseen and this one is not forgotten
+KNOWN_CYCLES = [["sections.properties", "sections.torsion"]]  # torsion asks for section_properties when not given it
+
+
+def _module_targets(mods: dict, cur: str, node) -> list[str]:
+    parts = cur.split(".") if cur else []
+    pkg = parts if mods[cur].name == "__init__.py" else parts[:-1]
+    if isinstance(node, ast.Import):
+        return [n for n in (".".join(a.name.split(".")[1:]) for a in node.names if a.name.startswith("propgeo_occ."))
+                if n in mods]
+    if node.level == 0:
+        if not (node.module or "").startswith("propgeo_occ"):
+            return []
+        base = node.module.split(".")[1:]
+    else:
+        base = pkg[: len(pkg) - (node.level - 1)] + (node.module.split(".") if node.module else [])
+    out = []
+    for a in node.names:
+        cand = ".".join(base + [a.name])
+        out += [cand] if cand in mods else [".".join(base)] if ".".join(base) in mods else []
+    return out
+
+
+def test_no_module_imports_round_in_a_cycle():
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    mods = {}
+    for p in PACKAGE.rglob("*.py"):
+        rel = p.relative_to(PACKAGE).with_suffix("").parts
+        mods[".".join(rel[:-1] if rel[-1] == "__init__" else rel)] = p
+    names = sorted(mods)
+    idx = {n: i for i, n in enumerate(names)}
+    edges = {(idx[n], idx[t]) for n, p in mods.items() for node in ast.walk(ast.parse(p.read_text()))
+             if isinstance(node, (ast.Import, ast.ImportFrom)) for t in _module_targets(mods, n, node)
+             if t and t != n and not n.startswith(t + ".")}  # a package's own __init__ is not a cycle
+    a, b = zip(*edges)
+    k, label = connected_components(csr_matrix((np.ones(len(a)), (a, b)), shape=(len(names),) * 2),
+                                    directed=True, connection="strong")
+    cycles = [sorted(names[i] for i in np.nonzero(label == c)[0]) for c in range(k)]
+    assert sorted(c for c in cycles if len(c) > 1) == KNOWN_CYCLES

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.interpolate import BSpline
 
@@ -96,8 +96,7 @@ def test_line_and_reversal():
 @given(st.floats(0.01, 0.99), st.integers(1, 2))
 def test_curve_knot_insertion_keeps_geometry(u, times):
     arc = make_arc(np.array([0.3, 0.1]), 1.7, 0.4, 4.0)
-    if np.sum(arc.knots == u) + times > arc.degree:
-        return
+    assume(np.sum(arc.knots == u) + times <= arc.degree)  # Hypothesis draws another, never a silent pass
     refined = insert_knot_curve(arc, u, times)
     t = np.linspace(0, 1, 101)
     np.testing.assert_allclose(refined.points(t), arc.points(t), atol=1e-14)
@@ -115,8 +114,7 @@ def _revolved_test_surface() -> NurbsSurface:
 def test_surface_knot_insertion_keeps_geometry(u, direction):
     s = _revolved_test_surface()
     knots = s.knots_u if direction == 0 else s.knots_v
-    if np.sum(knots == u) + 1 > 2:
-        return
+    assume(np.sum(knots == u) + 1 <= 2)
     r = insert_knot_surface(s, u, direction)
     uu, vv = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 7), indexing="ij")
     a = s.derivatives(uu.ravel(), vv.ravel())
