@@ -19,14 +19,14 @@ TOL = 1e-7
 pytestmark = pytest.mark.skipif(not ENTRIES, reason=ABSENT)
 
 # by default a sample that covers the corpus's kinds (writers, assemblies, tolerances, B-splines,
-# tessellated, corrupted, PMI); every file with -m corpus_full (.ci/run runs both)
+# tessellated, corrupted, PMI); every file with -m full (.ci/run runs both)
 SAMPLE = {"as1-oc-214.stp", "dm1-id-214.stp", "occt_caxif_b2-oc-214.stp", "occt_screw.step", "kicad_sot-23.step",
           "b123d_m6_countersunk_screw.step", "occt_corrupted_bug32314.stp", "occt_nist_ftc_08_ap242_tessellated.stp",
           "soarm_passive_horn.step", "occt_box_openshell_bug25169.stp", "s1-tu-203_headfront.stp", "nist_mbe_pmi_3.stp",
           "occt_toroidal_bug28414.stp", "axom_sliced_cylinder.step"}
 if not SAMPLE & set(ENTRIES):  # another corpus: every fourth file
     SAMPLE = set(sorted(ENTRIES)[::4])
-FILES = [name if name in SAMPLE else pytest.param(name, marks=pytest.mark.corpus_full) for name in sorted(ENTRIES)]
+FILES = [name if name in SAMPLE else pytest.param(name, marks=pytest.mark.full) for name in sorted(ENTRIES)]
 
 # the files we refuse, each with the words of its refusal: any other refusal fails the tests (a
 # file that starts being refused must be seen, never passed over)

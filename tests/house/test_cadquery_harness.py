@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("cadquery")
+pytestmark = pytest.mark.full  # the cadquery harness's smoke run: `python -m pytest -m full` (.ci/run)
 
 SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 

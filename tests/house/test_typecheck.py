@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.full  # the type check: `python -m pytest -m full` (.ci/run runs it)
+
 ROOT = Path(__file__).resolve().parents[2]
 PUBLIC = ["propgeo_occ/__init__.py", "propgeo_occ/brep", "propgeo_occ/errors.py", "propgeo_occ/settings.py",
           "propgeo_occ/io.py", "propgeo_occ/nurbs", "propgeo_occ/quadrature", "propgeo_occ/properties",
