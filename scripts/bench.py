@@ -240,7 +240,9 @@ def _corpus_file(args) -> list[dict]:
                "engines": {"rim": {"seconds": t_rim, "error": worst(rim, tight, size),
                                    "estimate": _estimate(rim, rim, size), "closure": float(rim.error.closure),
                                    "loop_gaps": float(rim.error.gaps), "notes": list(rim.notes), "points": rim.n_points,
-                                   "file_precision": float(rim.error.tolerance_area / rim.area),
+                                   # what the file's tolerances leave open, of the area or the volume
+                                   "file_precision": float(max(rim.file_precision.area / rim.area,
+                                                               rim.file_precision.volume / abs(rim.volume))),
                                    "limits": [n for n in rim.notes if not n.startswith(SOURCE_NOTES)],
                                    "vs_refined": worst(rim, fine, size), "refined_covered": _covered(rim, fine, size),
                                    "vs_high_order": worst(rim, high, size)},
@@ -284,7 +286,7 @@ def _certificate(solid, shape, rim, fine) -> dict:
             "edge_tolerance": solid.precision / solid.size,
             "far_point": max(abs(far.volume - rim.volume) / v, float(np.abs(far.centroid - rim.centroid).max()) / solid.size),
             "parts": {"quadrature": rim.error.quadrature_volume / v, "rounding": rim.error.rounding_volume / v,
-                      "closure": rim.error.closure_volume / v, "file": rim.error.tolerance_volume / v}}
+                      "closure": rim.error.closure_volume / v, "file": rim.file_precision.volume / v}}
 
 
 def _covered(a, b, size) -> bool:

@@ -28,7 +28,14 @@ from propgeo_occ.occ.step_io import write_step
 write_step(grid_cube(int(sys.argv[1])), sys.argv[2])
 """
 
-_OCCT = """
+_HWM = """
+def _hwm():  # this process's own peak (VmHWM is reset at exec; ru_maxrss keeps the forking parent's)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+"""
+
+_OCCT = _HWM + """
 import json, sys, time
 from OCP.STEPControl import STEPControl_Reader
 from OCP.GProp import GProp_GProps
@@ -36,22 +43,20 @@ from OCP.BRepGProp import BRepGProp
 t = time.perf_counter()
 r = STEPControl_Reader(); r.ReadFile(sys.argv[1]); r.TransferRoots(); s = r.OneShape()
 g = GProp_GProps(); BRepGProp.VolumeProperties_s(s, g)
-import resource
 print(json.dumps({"seconds": time.perf_counter() - t, "volume": g.Mass(),
-                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  "peak_mb": _hwm()}))
 """
 
-_OURS = """
+_OURS = _HWM + """
 import json, sys, time
 from propgeo_occ.occ.load import load_step
 t = time.perf_counter()
 m = load_step(sys.argv[1])
 faces = sum(len(b.faces) for b in m.bodies)
 mapped = sum(f is not None for b in m.bodies for f in b.face_entities)
-import resource
 print(json.dumps({"seconds": time.perf_counter() - t, "faces": faces, "mapped": mapped,
                   "incomplete": sum(bool(b.diagnostics) for b in m.bodies),
-                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  "peak_mb": _hwm()}))
 """
 
 
