@@ -4,6 +4,7 @@ hoped for. Off a terminal the same command writes nothing to stderr."""
 
 import os
 import pty
+import re
 import select
 import subprocess
 import sys
@@ -53,18 +54,39 @@ def test_a_slow_step_is_shown_at_least_every_two_seconds(tmp_path, command):
     args = [sys.executable, "-m", "propgeo_occ.cli", command[0], str(slow)] + ([str(BOX)] if len(command) > 1 else [])
     env = dict(os.environ, PROPGEO_FAULT="slow:slow_box")
     env.pop("PROPGEO_PROGRESS", None)
-    code, out, chunks, took = _run_on_a_terminal(args, env)
+    code, out, chunks, _ = _run_on_a_terminal(args, env)
     assert code == 0, out[-2000:]
-    assert took >= 5.0  # the injected step ran
     text = b"".join(d for _, d in chunks).decode(errors="replace")
-    assert f"propgeo {command[0]}" in text and "reading slow_box.step" in text and "elapsed" in text
-    # from the first line (after a second: a fast command stays silent) to the end, no gap of
-    # 2 s, over the whole injected wait
-    times = [t for t, _ in chunks]
-    assert times[-1] - times[0] >= 4.0, times
-    gaps = [b - a for a, b in zip(times, times[1:])]
-    assert max(gaps) < 2.0, gaps
+    assert f"propgeo {command[0]}" in text and "reading slow_box.step" in text
+    # the line is redrawn while the injected 5 s step runs, its elapsed time read on the
+    # command's own clock (no wall-clock figure of this test's: a busy machine cannot fail it)
+    shown = [int(x) for x in re.findall(r"reading slow_box\.step[^,]*, elapsed (\d+) s", text)]
+    assert len(shown) >= 2 and shown == sorted(shown) and max(shown) >= 4, shown
     assert out.strip()  # the results still go to stdout, apart from the progress
+
+
+def test_the_ticker_redraws_every_half_second(monkeypatch):
+    """The mechanism behind "never silent": the innermost running line is redrawn every TICK
+    seconds (0.5, well inside the 2 s promised), counted on an injected sleep, not on a clock."""
+    from propgeo_occ import progress
+
+    assert progress.TICK <= 0.5
+    drawn, naps = [], []
+
+    class Line:
+        def redraw(self):
+            drawn.append(len(naps))
+
+    def nap(seconds):
+        naps.append(seconds)
+        if len(naps) > 6:
+            raise SystemExit  # out of the ticker's endless loop
+
+    monkeypatch.setattr(progress.time, "sleep", nap)
+    monkeypatch.setattr(progress, "_shown", [Line()])
+    with pytest.raises(SystemExit):
+        progress._tick()
+    assert naps == [progress.TICK] * 7 and drawn == [1, 2, 3, 4, 5, 6]
 
 
 def test_off_a_terminal_nothing_goes_to_stderr(tmp_path):
