@@ -41,3 +41,15 @@ def visible_lines(lines) -> str:
 def count(n: int, one: str, many: str | None = None) -> str:
     """``1 file``, ``2 files``; ``many`` for a plural that is not ``one + "s"`` (body, bodies)."""
     return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
+def indexed(names: list[str]) -> list[str]:
+    """The names told apart: one that repeats gets its occurrence index (``bolt #1``, ``bolt #2``),
+    one that does not stays as it is."""
+    from collections import Counter
+
+    total, seen, out = Counter(names), Counter(), []
+    for n in names:
+        seen[n] += 1
+        out.append(f"{n} #{seen[n]}" if total[n] > 1 else n)
+    return out

@@ -46,15 +46,20 @@ def dimension(key: str) -> str | None:
     return None
 
 
+GEOMETRIC = ("length", "area", "volume")
+
+
+def unit_of(key: str, unit: str, pretty: bool = False) -> str | None:
+    """The unit of a report column by its key (``mm^3``, or ``mm³`` with ``pretty``; ``s``,
+    ``relative``); None for a count, a name or a verdict."""
+    d = dimension(key)
+    if d in GEOMETRIC:
+        return unit + {"length": "", "area": "²" if pretty else "^2", "volume": "³" if pretty else "^3"}[d]
+    return {"time": "s", "relative": "relative"}.get(d or "")
+
+
 def with_unit(key: str, unit: str) -> str:
     """A column header that names its unit: ``rim_volume [mm^3]``; ``unit``: the rows' unit, or
     'unit' when rows differ (the row's own ``unit`` column then says it)."""
-    d = dimension(key)
-    power = {"length": "", "area": "^2", "volume": "^3"}
-    if d in power:
-        return f"{key} [{unit}{power[d]}]"
-    if d == "time":
-        return f"{key} [s]"
-    if d == "relative":
-        return f"{key} [relative]"
-    return key
+    u = unit_of(key, unit)
+    return f"{key} [{u}]" if u else key

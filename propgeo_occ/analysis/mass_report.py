@@ -18,6 +18,7 @@ from ..properties import MassProperties, combined
 from ..properties.frames import FrameInertia, inertia_about, with_density
 from ..properties.mass import _frozen, principal_frame
 from .materials import MASS_KG, Material, MaterialMap, assign
+from ..text import indexed
 from .serial import massive_dict
 
 if TYPE_CHECKING:
@@ -153,19 +154,7 @@ def _node_keys(body) -> list[tuple]:
 
 
 def _labels(keys: list[tuple]) -> dict[tuple, str]:
-    raw = {k: "/".join(n for n, _ in k) for k in keys}
-    count: dict[str, int] = {}
-    for k in keys:
-        count[raw[k]] = count.get(raw[k], 0) + 1
-    seen: dict[str, int] = {}
-    out = {}
-    for k in keys:
-        if count[raw[k]] > 1:
-            seen[raw[k]] = seen.get(raw[k], 0) + 1
-            out[k] = f"{raw[k]} #{seen[raw[k]]}"
-        else:
-            out[k] = raw[k]
-    return out
+    return dict(zip(keys, indexed(["/".join(n for n, _ in k) for k in keys])))
 
 
 def subtracted(total: MassProperties, part: MassProperties) -> MassProperties:

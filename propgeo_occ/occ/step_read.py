@@ -15,6 +15,7 @@ import numpy as np
 
 
 from ..errors import PropgeoError
+from ..text import indexed
 from ..brep import Solid, TrimmedFace
 from .face_convert import face_as_trimmed
 from .bounds import shape_diagonal
@@ -426,17 +427,11 @@ def unique_names(bodies: list[Body]) -> list[Body]:
     """Every body named apart: instances of one part whose occurrence paths read the same (the
     same usage name under two parents of one name) get their instance index, ``... solid 1 #2``,
     in their faces' names and notes too, so that every report, the store and stamp tell them apart."""
-    total: dict[str, int] = {}
-    for b in bodies:
-        total[b.name] = total.get(b.name, 0) + 1
-    seen: dict[str, int] = {}
     out = []
-    for b in bodies:
-        if total[b.name] == 1:
+    for b, name in zip(bodies, indexed([b.name for b in bodies])):
+        if name == b.name:
             out.append(b)
             continue
-        seen[b.name] = seen.get(b.name, 0) + 1
-        name = f"{b.name} #{seen[b.name]}"
         faces = tuple(dataclasses.replace(f, name=f.name[: -len(b.name)] + name) if f.name.endswith(f" of {b.name}") else f
                       for f in b.faces)
         out.append(dataclasses.replace(b, name=name, faces=faces,

@@ -11,7 +11,7 @@ from ..analysis.reports import ValueVerdict, Verdict
 from ..io import dumps, png_base64, write_atomic
 from ..properties.compare import QUANTITIES
 from ..stepfile.validation import format_value
-from ..units import dimension, units_block, units_phrase, with_unit
+from ..units import GEOMETRIC, dimension, unit_of, units_block, units_phrase, with_unit
 from .cells import csv_text, fmt, md_escape, shared_digits
 from .html import esc, facts, page, png, table, verdict_class
 
@@ -307,9 +307,7 @@ def html_report(rows, srows, summary, pics, preface: str = "") -> str:
 
 def _titled(columns, unit: str | None):
     """Column titles with their units (the common one, or 'unit' pointing at the unit column)."""
-    u = unit or "unit"
-    power = {"volume": "³", "area": "²", "length": ""}
-    return [(k, f"{t} [{u}{power[d]}]" if (d := dimension(k)) in power else t) for k, t in columns]
+    return [(k, f"{t} [{unit_of(k, unit or 'unit', pretty=True)}]" if dimension(k) in GEOMETRIC else t) for k, t in columns]
 
 
 def _trees(rows) -> list[str]:
